@@ -1,0 +1,12 @@
+//! Forward kinematics, the tip Jacobian and their exact derivatives with respect to `q`.
+//!
+//! Everything is expressed in world axes (the robot's base frame; see `Robot`). Each joint's
+//! motion is kept as a unit twist `S_i` at the world origin (`math::Motion`), which makes the
+//! derivatives one cross product each: a quantity carried by body `b` changes with joint `m`
+//! (`m < b`) at rate `S_m × (·)`.
+
+mod derivatives;
+mod forward;
+
+pub use derivatives::{tip_jacobian_derivatives, tip_pose_derivative};
+pub use forward::{forward_kinematics, forward_kinematics_from, tip_jacobian, Kinematics};

@@ -1,0 +1,11 @@
+//! rivet: vibration-aware robot configurations and task planning for robotic riveting.
+//!
+//! Data flows one way: robot model → kinematics and dynamics → vibration analysis. See
+//! `ARCHITECTURE.md` for the layout. The library never prints and never exits.
+
+pub mod dynamics;
+pub mod inspect;
+pub mod kinematics;
+pub mod math;
+pub mod model;
+pub mod vibration;

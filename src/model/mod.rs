@@ -1,0 +1,212 @@
+//! The robot model: an immutable serial chain from a root link to a tip frame, read from a URDF.
+//!
+//! Fixed joints are merged away: every link hangs on the *body* of the nearest movable joint
+//! above it (or on the root body), with its placement in that body's frame, and its inertia is
+//! added to the body's. Bodies are numbered `0` (the root, which never moves) to `n`, body `i + 1`
+//! being moved by joint `i`. Links behind a movable joint that is not on the chain are left out.
+
+mod embedded;
+mod urdf;
+
+use std::path::PathBuf;
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::math::Pose;
+
+pub use embedded::{panda, PANDA_TIP, PANDA_URDF};
+pub use urdf::{load_urdf_file, load_urdf_str};
+
+/// How a movable joint moves its child.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis, within limits.
+    Revolute,
+    /// Rotation about the axis, unlimited.
+    Continuous,
+    /// Translation along the axis, within limits.
+    Prismatic,
+}
+
+impl JointKind {
+    pub fn is_prismatic(self) -> bool {
+        self == JointKind::Prismatic
+    }
+}
+
+/// A movable joint of the chain.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// The joint frame at `q = 0` in the frame of the body it hangs on (fixed joints between
+    /// them folded in).
+    pub parent_from_joint: Pose,
+    /// Unit axis in the joint frame.
+    pub axis: Vector3<f64>,
+    /// Position limits (rad or m); `±inf` for a continuous joint.
+    pub lower: f64,
+    pub upper: f64,
+    /// Velocity limit (rad/s or m/s), `inf` when the URDF gives none.
+    pub velocity_limit: f64,
+    /// Effort limit (N·m or N), `inf` when the URDF gives none.
+    pub effort_limit: f64,
+}
+
+/// Mass properties of one body, in the body's frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyInertia {
+    /// kg; zero for a massless body.
+    pub mass: f64,
+    /// Centre of mass, m.
+    pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass, body axes, kg·m².
+    pub inertia_com: Matrix3<f64>,
+}
+
+impl BodyInertia {
+    pub const MASSLESS: BodyInertia =
+        BodyInertia { mass: 0.0, com: Vector3::new(0.0, 0.0, 0.0), inertia_com: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
+
+    /// The union of two rigidly joined inertias, both in the same frame.
+    pub fn merge(&self, other: &BodyInertia) -> BodyInertia {
+        let mass = self.mass + other.mass;
+        if mass == 0.0 {
+            return BodyInertia::MASSLESS;
+        }
+        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        let shifted = |b: &BodyInertia| {
+            let d = b.com - com;
+            b.inertia_com + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * b.mass
+        };
+        BodyInertia { mass, com, inertia_com: shifted(self) + shifted(other) }
+    }
+
+    /// This inertia seen from a frame in which its own frame sits at `pose`.
+    pub fn transformed(&self, pose: &Pose) -> BodyInertia {
+        BodyInertia {
+            mass: self.mass,
+            com: pose.transform_point(&self.com),
+            inertia_com: pose.rotation * self.inertia_com * pose.rotation.transpose(),
+        }
+    }
+}
+
+/// Where a mesh's bytes come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshSource {
+    /// A file on disk (resolved against the URDF's folder; may not exist, checked on use).
+    File(PathBuf),
+    /// Bytes compiled into the binary (the embedded default robot).
+    Embedded(&'static [u8]),
+}
+
+/// A URDF `<geometry>`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Geometry {
+    /// Full edge lengths.
+    Box { size: [f64; 3] },
+    /// Axis along local z, centred.
+    Cylinder { radius: f64, length: f64 },
+    /// Axis along local z, centred; `length` between the sphere centres.
+    Capsule { radius: f64, length: f64 },
+    Sphere { radius: f64 },
+    Mesh { filename: String, source: MeshSource, scale: [f64; 3] },
+}
+
+/// One `<collision>` or `<visual>` element: a geometry placed in its link.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    pub link_from_shape: Pose,
+    pub geometry: Geometry,
+}
+
+/// A URDF link that belongs to the model, with the geometry kept for collision and drawing.
+#[derive(Clone, Debug)]
+pub struct Link {
+    pub name: String,
+    /// The body it is rigidly attached to (0 = root).
+    pub body: usize,
+    pub body_from_link: Pose,
+    pub collision: Vec<Shape>,
+    pub visual: Vec<Shape>,
+}
+
+/// An immutable serial-chain robot. Every algorithm takes `&Robot` and the joint vector.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    pub name: String,
+    /// The file it was read from, or `embedded:<name>`.
+    pub source: String,
+    pub root_link: String,
+    pub tip_frame: String,
+    /// Movable joints, root to tip.
+    pub joints: Vec<Joint>,
+    /// `joints.len() + 1` bodies; body `i + 1` is moved by joint `i`.
+    pub bodies: Vec<BodyInertia>,
+    /// Every link on the chain or fixed to it.
+    pub links: Vec<Link>,
+    /// The tip frame in the last body's frame.
+    pub body_from_tip: Pose,
+}
+
+impl Robot {
+    /// Degrees of freedom `n`.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints.iter().map(|j| j.name.as_str()).collect()
+    }
+
+    pub fn lower_limits(&self) -> Vec<f64> {
+        self.joints.iter().map(|j| j.lower).collect()
+    }
+
+    pub fn upper_limits(&self) -> Vec<f64> {
+        self.joints.iter().map(|j| j.upper).collect()
+    }
+
+    /// Whether every joint value lies within its limits (inclusive).
+    pub fn within_limits(&self, q: &[f64]) -> bool {
+        q.iter().zip(&self.joints).all(|(&v, j)| v >= j.lower && v <= j.upper)
+    }
+
+    /// Checks that `q` has one finite value per joint.
+    pub fn check_configuration(&self, q: &[f64]) -> Result<(), ConfigurationError> {
+        if q.len() != self.dof() {
+            return Err(ConfigurationError::WrongLength { expected: self.dof(), found: q.len() });
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(ConfigurationError::NotFinite { joint: self.joints[i].name.clone(), value: q[i] });
+        }
+        Ok(())
+    }
+
+    pub fn link(&self, name: &str) -> Option<&Link> {
+        self.links.iter().find(|l| l.name == name)
+    }
+}
+
+/// A joint vector that does not fit the robot.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ConfigurationError {
+    #[error("expected {expected} joint values (one per movable joint), found {found}")]
+    WrongLength { expected: usize, found: usize },
+    #[error("joint `{joint}` has value {value}; expected a finite number")]
+    NotFinite { joint: String, value: f64 },
+}
+
+/// Errors in reading a URDF. Each names the file, and where it can the line and element.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("cannot read URDF file `{path}`: {source}")]
+    Io { path: String, source: std::io::Error },
+    #[error("{file}: malformed XML: {message}")]
+    Xml { file: String, message: String },
+    #[error("{file}:{line}: {element}: {message}")]
+    Invalid { file: String, line: u32, element: String, message: String },
+    #[error("{file}: {message}")]
+    Structure { file: String, message: String },
+}

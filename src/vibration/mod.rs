@@ -1,0 +1,26 @@
+//! The vibration model of SPEC §2: frequency response of the impedance-controlled arm to the
+//! hammer's periodic force, the tip displacement (`impact` and `peak` metrics) with its exact
+//! gradient, and the natural frequencies.
+//!
+//! `H(ω) = J (K − ω² M + jωC)⁻¹ Jᵀ` (paper eq. 3–4 with the first factor corrected to `J`).
+//! The force is the cosine series of a rectangular pulse train about the pulse centre,
+//! `a_k = 2 Fm sin(πkD)/(πk)`, `k = 1 … h`, acting along `u` at the tip with no torque.
+
+mod gradient;
+mod modes;
+mod response;
+mod settings;
+
+pub use gradient::{displacement_gradient, Gradient};
+pub use modes::{natural_frequencies, resonance_margin};
+pub use response::{displacement, Response};
+pub use settings::{Gains, Metric, SettingsError, VibrationModel, VibrationSettings};
+
+/// A numerical failure of the model at one configuration.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum VibrationError {
+    #[error("the mass matrix is not positive definite (a joint moves no mass)")]
+    MassNotPositiveDefinite,
+    #[error("K − ω²M + jωC is singular at harmonic {harmonic} of ω = {omega} rad/s")]
+    Singular { harmonic: usize, omega: f64 },
+}
