@@ -1,0 +1,45 @@
+//! Value parsers shared by the commands.
+
+/// A comma-separated list of numbers, one argument (a newtype, so that clap does not take it
+/// for a repeated argument).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FloatList(pub Vec<f64>);
+
+/// A comma-separated list of finite numbers: `0.1,-2,3e-3`.
+pub fn float_list(text: &str) -> Result<FloatList, String> {
+    parse_floats(text).map(FloatList)
+}
+
+fn parse_floats(text: &str) -> Result<Vec<f64>, String> {
+    let values: Result<Vec<f64>, String> = text
+        .split(',')
+        .map(|t| {
+            let t = t.trim();
+            match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(format!("expected comma-separated finite numbers, found `{t}`")),
+            }
+        })
+        .collect();
+    let values = values?;
+    if values.is_empty() {
+        return Err("expected at least one number".into());
+    }
+    Ok(values)
+}
+
+/// A finite number.
+pub fn finite(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected a finite number, found `{text}`")),
+    }
+}
+
+/// Three finite numbers `x,y,z`.
+pub fn vector3(text: &str) -> Result<[f64; 3], String> {
+    match parse_floats(text)?.as_slice() {
+        &[x, y, z] => Ok([x, y, z]),
+        other => Err(format!("expected three numbers x,y,z, found {}", other.len())),
+    }
+}

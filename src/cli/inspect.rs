@@ -1,0 +1,224 @@
+//! `rivet inspect`: kinematics, dynamics and vibration of given configurations.
+
+use std::path::PathBuf;
+
+use anyhow::{anyhow, Context};
+use clap::Args;
+use serde_json::{json, Value};
+
+use super::args::{finite, float_list, vector3, FloatList};
+use super::json::{float_or_null, rows};
+use super::Failure;
+use rivet::inspect::{inspect, Inspection};
+use rivet::model::{load_urdf_file, panda, Robot, PANDA_TIP};
+use rivet::vibration::{Gains, VibrationModel, VibrationSettings};
+
+#[derive(Args)]
+#[command(group = clap::ArgGroup::new("input").required(true).args(["q", "configs"]))]
+pub struct InspectArgs {
+    /// Robot URDF file [default: the embedded Panda with bucking bar].
+    #[arg(long, value_name = "URDF")]
+    robot: Option<PathBuf>,
+    /// Tip frame (a link of the URDF).
+    #[arg(long, value_name = "FRAME", default_value = PANDA_TIP)]
+    tip: String,
+    /// One configuration: joint values, comma-separated (rad, or m for prismatic joints).
+    #[arg(long, value_name = "a,b,…", value_parser = float_list, allow_hyphen_values = true)]
+    q: Option<FloatList>,
+    /// A JSON file holding an array of joint vectors.
+    #[arg(long, value_name = "FILE.json")]
+    configs: Option<PathBuf>,
+    /// Fundamental frequencies of the hammer, rad/s.
+    #[arg(long, value_name = "w,…", value_parser = float_list, default_value = "70,100,150")]
+    omega: FloatList,
+    /// Joint stiffness, N·m/rad: one value per joint, or one for all [default: 1e5].
+    #[arg(long, value_name = "k1,…|k", value_parser = float_list, allow_hyphen_values = true)]
+    stiffness: Option<FloatList>,
+    /// Joint damping, N·m·s/rad: one value per joint, or one for all [default: 0.06].
+    #[arg(long, value_name = "c1,…|c", value_parser = float_list, allow_hyphen_values = true)]
+    damping: Option<FloatList>,
+    /// Pulse amplitude Fm, N.
+    #[arg(long, value_parser = finite, default_value = "550", allow_hyphen_values = true)]
+    amplitude: f64,
+    /// Duty cycle of the pulse train, in (0, 1); 0.5 is a square wave.
+    #[arg(long, value_parser = finite, default_value = "0.08", allow_hyphen_values = true)]
+    duty: f64,
+    /// Number of harmonics of the force.
+    #[arg(long, default_value_t = 9)]
+    harmonics: usize,
+    /// Response rows: 3 = tip position, 6 = position and rotation.
+    #[arg(long, default_value_t = 3, value_parser = rows_parser)]
+    rows: usize,
+    /// Force direction in world axes [default: the tip frame's +z, the tool axis].
+    #[arg(long, value_name = "x,y,z", value_parser = vector3, allow_hyphen_values = true)]
+    force_direction: Option<[f64; 3]>,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn rows_parser(text: &str) -> Result<usize, String> {
+    match text.trim() {
+        "3" => Ok(3),
+        "6" => Ok(6),
+        other => Err(format!("expected 3 (position) or 6 (position and rotation), found `{other}`")),
+    }
+}
+
+fn gains(values: Option<FloatList>, default: f64) -> Gains {
+    match values.map(|l| l.0) {
+        None => Gains::Uniform(default),
+        Some(v) if v.len() == 1 => Gains::Uniform(v[0]),
+        Some(v) => Gains::PerJoint(v),
+    }
+}
+
+pub fn load_robot(path: Option<&PathBuf>, tip: &str) -> anyhow::Result<Robot> {
+    Ok(match path {
+        None => panda(tip)?,
+        Some(p) => load_urdf_file(p, tip)?,
+    })
+}
+
+/// Reads a JSON array of joint vectors, each checked against the robot.
+pub fn read_configurations(path: &PathBuf, robot: &Robot) -> anyhow::Result<Vec<Vec<f64>>> {
+    let file = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read configurations file `{file}`"))?;
+    let configs: Vec<Vec<f64>> =
+        serde_json::from_str(&text).with_context(|| format!("{file}: expected a JSON array of joint vectors (arrays of numbers)"))?;
+    if configs.is_empty() {
+        return Err(anyhow!("{file}: expected at least one joint vector, found an empty array"));
+    }
+    for (i, q) in configs.iter().enumerate() {
+        robot.check_configuration(q).with_context(|| format!("{file}: configuration {i}"))?;
+    }
+    Ok(configs)
+}
+
+pub fn run(args: InspectArgs) -> Result<(), Failure> {
+    let robot = load_robot(args.robot.as_ref(), &args.tip)?;
+    let settings = VibrationSettings {
+        stiffness: gains(args.stiffness, 1e5),
+        damping: gains(args.damping, 0.06),
+        amplitude: args.amplitude,
+        duty: args.duty,
+        harmonics: args.harmonics,
+        rows: args.rows,
+        force_direction: args.force_direction,
+        ..Default::default()
+    };
+    let model = settings.resolve(robot.dof()).map_err(|e| Failure::Usage(anyhow!("--{}", e.to_string().replace('_', "-"))))?;
+    if let Some(&w) = args.omega.0.iter().find(|w| **w <= 0.0) {
+        return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
+    }
+    let configs = match (&args.q, &args.configs) {
+        (Some(FloatList(q)), _) => {
+            robot.check_configuration(q).map_err(|e| Failure::Usage(anyhow!("--q: {e}")))?;
+            vec![q.clone()]
+        }
+        (None, Some(path)) => read_configurations(path, &robot)?,
+        (None, None) => unreachable!("clap requires --q or --configs"),
+    };
+    let reports = configs
+        .iter()
+        .enumerate()
+        .map(|(i, q)| inspect(&robot, &model, q, &args.omega.0).with_context(|| format!("configuration {i}")))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if args.json {
+        let doc = document(&robot, &model, &reports);
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        print!("{}", table(&robot, &model, &reports));
+    }
+    Ok(())
+}
+
+fn settings_json(model: &VibrationModel) -> Value {
+    json!({
+        "stiffness": model.stiffness.as_slice(),
+        "damping": model.damping.as_slice(),
+        "amplitude": model.settings.amplitude,
+        "duty": model.settings.duty,
+        "harmonics": model.settings.harmonics,
+        "rows": model.rows,
+        "metric": model.metric.name(),
+        "force_direction": model.force_direction.map(|u| vec![u.x, u.y, u.z]),
+    })
+}
+
+fn document(robot: &Robot, model: &VibrationModel, reports: &[Inspection]) -> Value {
+    let configurations: Vec<Value> = reports
+        .iter()
+        .map(|r| {
+            json!({
+                "q": r.q,
+                "within_limits": r.within_limits,
+                "tip_position": r.tip_position.as_slice(),
+                "tip_rotation": rows(&r.tip_rotation),
+                "jacobian": rows(&r.jacobian),
+                "mass_matrix": rows(&r.mass_matrix),
+                "natural_frequencies": r.natural_frequencies,
+                "displacement": r.displacement.iter().map(|d| json!({
+                    "omega": d.omega,
+                    "impact": d.response.impact,
+                    "peak": d.response.peak,
+                    "impact_vector": d.response.impact_vector.as_slice(),
+                    "resonance_margin": d.resonance_margin,
+                    "peak_phase": d.response.peak_phase,
+                })).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    json!({
+        "robot": robot.source,
+        "robot_name": robot.name,
+        "tip": robot.tip_frame,
+        "root": robot.root_link,
+        "joint_names": robot.joint_names(),
+        "lower_limits": robot.joints.iter().map(|j| float_or_null(j.lower)).collect::<Vec<_>>(),
+        "upper_limits": robot.joints.iter().map(|j| float_or_null(j.upper)).collect::<Vec<_>>(),
+        "settings": settings_json(model),
+        "configurations": configurations,
+    })
+}
+
+fn table(robot: &Robot, model: &VibrationModel, reports: &[Inspection]) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let s = &model.settings;
+    let _ = writeln!(out, "robot {} ({}), tip {}, {} joints", robot.name, robot.source, robot.tip_frame, robot.dof());
+    let direction = match model.force_direction {
+        None => "along the tool axis".to_string(),
+        Some(u) => format!("along ({:.4}, {:.4}, {:.4})", u.x, u.y, u.z),
+    };
+    let _ = writeln!(
+        out,
+        "force: pulse train {} N, duty {}, {} harmonics, {direction}; response rows {}",
+        s.amplitude, s.duty, s.harmonics, model.rows
+    );
+    for (i, r) in reports.iter().enumerate() {
+        let _ = writeln!(out, "\nconfiguration {i}{}", if r.within_limits { "" } else { "  (outside the joint limits)" });
+        let q: Vec<String> = r.q.iter().map(|v| format!("{v:.4}")).collect();
+        let _ = writeln!(out, "  q [rad]            {}", q.join(" "));
+        let p = r.tip_position;
+        let z = r.tip_rotation.column(2);
+        let _ = writeln!(out, "  tip position [m]   {:.4} {:.4} {:.4}", p.x, p.y, p.z);
+        let _ = writeln!(out, "  tool axis          {:.4} {:.4} {:.4}", z[0], z[1], z[2]);
+        let f: Vec<String> = r.natural_frequencies.iter().map(|w| format!("{w:.1}")).collect();
+        let hz: Vec<String> = r.natural_frequencies.iter().map(|w| format!("{:.2}", w / std::f64::consts::TAU)).collect();
+        let _ = writeln!(out, "  modes [rad/s]      {}", f.join(" "));
+        let _ = writeln!(out, "  modes [Hz]         {}", hz.join(" "));
+        let _ = writeln!(out, "  {:>10} {:>12} {:>12} {:>17}", "ω [rad/s]", "impact [mm]", "peak [mm]", "resonance margin");
+        for d in &r.displacement {
+            let _ = writeln!(
+                out,
+                "  {:>10} {:>12.4} {:>12.4} {:>16.2}%",
+                d.omega,
+                d.response.impact * 1e3,
+                d.response.peak * 1e3,
+                d.resonance_margin * 100.0
+            );
+        }
+    }
+    out
+}
