@@ -59,11 +59,12 @@ pub fn displacement_gradient(
         .fold(DVector::zeros(n), |acc, ((y, &a), &p)| acc + y.map(|v| (v * p).re * a));
     let jr = jac.rows(0, model.rows);
     let x = &jr * &z;
-    let value = x.norm();
-    if value == 0.0 {
+    // Reported as the response computes it (the same number up to rounding as ‖x‖).
+    let value = response.metric(metric);
+    if x.norm() == 0.0 {
         return Ok(Gradient { value, gradient: DVector::zeros(n), response });
     }
-    let r = &x / value;
+    let r = &x / x.norm();
     let s = (jr.transpose() * &r).map(|v| Complex::new(v, 0.0));
 
     let mut rho = DVector::zeros(n);
