@@ -1,0 +1,160 @@
+//! `rivet inspect` end to end: its JSON against the library, and every bad input it must refuse
+//! with a message naming the offending file, element or flag.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn rivet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rivet")).args(args).output().expect("run rivet")
+}
+
+fn scratch(name: &str, contents: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rivet-inspect-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, contents).unwrap();
+    path
+}
+
+/// Asserts exit `code`, no panic, and every one of `needles` in stderr.
+fn assert_refused(out: &Output, code: i32, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "exit code; stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "stderr lacks `{n}`: {stderr}");
+    }
+    assert!(out.stdout.is_empty(), "no partial output on stdout");
+}
+
+const READY: &str = "0,-0.785398,0,-2.356194,0,1.570796,0.785398";
+
+#[test]
+fn json_report_holds_the_public_fields_at_full_precision() {
+    let out = rivet(&["inspect", "--q", READY, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["tip"], "bar_tip");
+    assert_eq!(doc["settings"]["stiffness"].as_array().unwrap().len(), 7);
+    assert_eq!(doc["settings"]["duty"], 0.08);
+    let c = &doc["configurations"][0];
+    for key in ["q", "within_limits", "tip_position", "tip_rotation", "jacobian", "mass_matrix", "natural_frequencies", "displacement"] {
+        assert!(!c[key].is_null(), "missing `{key}`");
+    }
+    assert_eq!(c["jacobian"].as_array().unwrap().len(), 6);
+    assert_eq!(c["mass_matrix"].as_array().unwrap().len(), 7);
+    let d = c["displacement"].as_array().unwrap();
+    assert_eq!(d.iter().map(|x| x["omega"].as_f64().unwrap()).collect::<Vec<_>>(), [70.0, 100.0, 150.0]);
+
+    // The printed numbers are the library's to the last bit.
+    let robot = rivet::model::panda("bar_tip").unwrap();
+    let model = rivet::vibration::VibrationSettings::default().resolve(7).unwrap();
+    let q: Vec<f64> = READY.split(',').map(|t| t.parse().unwrap()).collect();
+    let direct = rivet::inspect::inspect(&robot, &model, &q, &[70.0, 100.0, 150.0]).unwrap();
+    for (printed, exact) in d.iter().zip(&direct.displacement) {
+        assert_eq!(printed["impact"].as_f64().unwrap().to_bits(), exact.response.impact.to_bits());
+        assert_eq!(printed["peak"].as_f64().unwrap().to_bits(), exact.response.peak.to_bits());
+    }
+    for (i, row) in c["mass_matrix"].as_array().unwrap().iter().enumerate() {
+        for (j, v) in row.as_array().unwrap().iter().enumerate() {
+            assert_eq!(v.as_f64().unwrap().to_bits(), direct.mass_matrix[(i, j)].to_bits());
+        }
+    }
+}
+
+#[test]
+fn configs_file_and_options_are_honoured() {
+    let file = scratch("two.json", &format!("[[{READY}], [0.1,0.2,0.3,-1.5,0.4,1.0,0.5]]"));
+    let out = rivet(&[
+        "inspect", "--configs", file.to_str().unwrap(), "--json", "--omega", "80", "--stiffness", "600,600,600,600,250,150,50",
+        "--damping", "5", "--duty", "0.5", "--harmonics", "3", "--rows", "6", "--force-direction", "0,0,-2",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["configurations"].as_array().unwrap().len(), 2);
+    assert_eq!(doc["settings"]["damping"][6], 5.0);
+    assert_eq!(doc["settings"]["rows"], 6);
+    assert_eq!(doc["settings"]["force_direction"], serde_json::json!([0.0, 0.0, -1.0]));
+    let d = &doc["configurations"][1]["displacement"][0];
+    assert_eq!(d["omega"], 80.0);
+    assert_eq!(d["impact_vector"].as_array().unwrap().len(), 6);
+}
+
+#[test]
+fn readable_table_reports_millimetres_and_hertz() {
+    let out = rivet(&["inspect", "--q", READY]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("impact [mm]") && text.contains("modes [Hz]"), "{text}");
+}
+
+const ARM: &str = r#"<robot name="one">
+  <link name="base"/>
+  <link name="arm">MASS</link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"#;
+
+fn arm_with(inertial: &str) -> PathBuf {
+    scratch(&format!("arm{}.urdf", inertial.len()), &ARM.replace("MASS", inertial))
+}
+
+#[test]
+fn bad_urdfs_are_refused_with_file_line_and_element() {
+    let missing = rivet(&["inspect", "--robot", "/nonexistent/robot.urdf", "--q", "0"]);
+    assert_refused(&missing, 1, &["/nonexistent/robot.urdf", "cannot read"]);
+
+    let malformed = scratch("malformed.urdf", "<robot name='x'><link name='a'></robot>");
+    assert_refused(&rivet(&["inspect", "--robot", malformed.to_str().unwrap(), "--q", "0"]), 1, &["malformed.urdf", "malformed XML"]);
+
+    let zero_mass = arm_with(r#"<inertial><mass value="0"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#);
+    assert_refused(&rivet(&["inspect", "--robot", zero_mass.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["link `arm` > inertial > mass @value", "positive mass", ":3:"]);
+
+    let bad_inertia = arm_with(r#"<inertial><mass value="1"/><inertia ixx="1" ixy="2" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#);
+    assert_refused(&rivet(&["inspect", "--robot", bad_inertia.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["inertia", "positive definite"]);
+
+    let nan = arm_with(r#"<inertial><mass value="NaN"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#);
+    assert_refused(&rivet(&["inspect", "--robot", nan.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["mass @value", "finite number", "NaN"]);
+
+    let ok = arm_with(r#"<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#);
+    assert_refused(&rivet(&["inspect", "--robot", ok.to_str().unwrap(), "--tip", "hand", "--q", "0"]), 1, &["tip frame `hand`", "base, arm"]);
+    assert_refused(&rivet(&["inspect", "--robot", ok.to_str().unwrap(), "--tip", "base", "--q", "0"]), 1, &["no movable joint", "root link `base`"]);
+    assert!(rivet(&["inspect", "--robot", ok.to_str().unwrap(), "--tip", "arm", "--q", "0.5"]).status.success());
+
+    let two_roots = scratch("roots.urdf", &ARM.replace("MASS", "").replace("</robot>", "<link name='stray'/></robot>"));
+    assert_refused(&rivet(&["inspect", "--robot", two_roots.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["one root link", "stray"]);
+
+    let no_limit = scratch("nolimit.urdf", &ARM.replace("MASS", "").replace(r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#, ""));
+    assert_refused(&rivet(&["inspect", "--robot", no_limit.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["joint `j`", "<limit>"]);
+}
+
+#[test]
+fn bad_command_lines_exit_with_2_and_name_the_flag() {
+    assert_refused(&rivet(&["inspect"]), 2, &["--q"]);
+    assert_refused(&rivet(&["inspect", "--q", "0,0,0"]), 2, &["--q", "expected 7 joint values", "found 3"]);
+    assert_refused(&rivet(&["inspect", "--q", "0,0,nan,0,0,0,0"]), 2, &["--q", "finite"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--stiffness", "1,2,3"]), 2, &["--stiffness", "7 values"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--damping", "-0.1"]), 2, &["--damping", "positive"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--stiffness", "0"]), 2, &["--stiffness", "positive"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--duty", "1.5"]), 2, &["--duty"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--rows", "4"]), 2, &["--rows", "3", "6"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--harmonics", "0"]), 2, &["--harmonics"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--omega", "70,-1"]), 2, &["--omega"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--omega", "inf"]), 2, &["--omega", "finite"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--force-direction", "0,0,0"]), 2, &["--force-direction", "non-zero"]);
+    assert_refused(&rivet(&["inspect", "--q", READY, "--amplitude", "-5"]), 2, &["--amplitude"]);
+}
+
+#[test]
+fn bad_configuration_files_name_the_file_and_entry() {
+    let short = scratch("short.json", &format!("[[{READY}], [0, 1]]"));
+    assert_refused(&rivet(&["inspect", "--configs", short.to_str().unwrap()]), 1, &["short.json", "configuration 1", "expected 7"]);
+    let truncated = scratch("truncated.json", "[[0, 1, 2");
+    assert_refused(&rivet(&["inspect", "--configs", truncated.to_str().unwrap()]), 1, &["truncated.json", "JSON array of joint vectors", "line 1"]);
+    let wrong_type = scratch("strings.json", r#"[["a", "b"]]"#);
+    assert_refused(&rivet(&["inspect", "--configs", wrong_type.to_str().unwrap()]), 1, &["strings.json"]);
+    let empty = scratch("empty.json", "[]");
+    assert_refused(&rivet(&["inspect", "--configs", empty.to_str().unwrap()]), 1, &["empty.json", "empty"]);
+    assert_refused(&rivet(&["inspect", "--configs", "/nonexistent/c.json"]), 1, &["/nonexistent/c.json"]);
+}
