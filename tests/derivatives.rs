@@ -6,7 +6,7 @@ use common::{assert_close, central_difference, random_configurations};
 use rivet::dynamics::{mass_matrix, mass_matrix_derivatives};
 use rivet::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_derivatives, tip_pose_derivative};
 use rivet::model::{panda, Robot};
-use rivet::vibration::{displacement_gradient, Gains, Metric, VibrationSettings};
+use rivet::vibration::{displacement, displacement_gradient, Gains, Metric, VibrationSettings};
 
 const H: f64 = 1e-6;
 
@@ -81,8 +81,9 @@ fn check_gradient(settings: VibrationSettings, metric: Metric, seed: u64) {
             let value = |q: &[f64]| vec![displacement_gradient(&robot, &model, q, omega, metric).unwrap().value];
             let fd: Vec<f64> = (0..robot.dof()).map(|m| central_difference(&value, &q, m, 1e-7)[0]).collect();
             assert_close(&format!("∂d/∂q ({metric:?}, ω={omega}, q={q:?})"), g.gradient.as_slice(), &fd, 2e-5, 1e-9);
-            let expected = g.response.metric(metric);
-            assert_eq!(g.value, expected, "value equals the response's metric");
+            let kin = forward_kinematics(&robot, &q);
+            let response = displacement(&model, &kin, &tip_jacobian(&kin), &mass_matrix(&robot, &kin), omega).unwrap();
+            assert_eq!(g.value, response.metric(metric), "value equals the response's metric");
         }
     }
 }

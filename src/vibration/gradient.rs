@@ -9,10 +9,11 @@
 //! with `λ_k = A_k⁻¹ s` (`A_k` is complex symmetric), `μ_k = a_k φ_k λ_k`, `ρ = Re Σ_k μ_k`, and
 //! `W = Σ_k (kω)² Re(μ_k y_kᵀ)`. One extra solve per harmonic, whatever `n`.
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
-use super::response::{force_direction, peak, solve_harmonics};
-use super::{Metric, Response, VibrationError, VibrationModel};
+use super::linalg::C64;
+use super::response::{force_direction, impact_vector, peak, solve_harmonics, Basis};
+use super::{Metric, VibrationError, VibrationModel};
 use crate::dynamics::{mass_matrix, mass_matrix_derivatives};
 use crate::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_derivatives};
 use crate::model::Robot;
@@ -24,7 +25,10 @@ pub struct Gradient {
     pub value: f64,
     /// `∂d/∂q`, m per rad (or per m).
     pub gradient: DVector<f64>,
-    pub response: Response,
+    /// `x(0)`.
+    pub impact_vector: DVector<f64>,
+    /// `ω t*` of the peak (`peak` metric only).
+    pub peak_phase: Option<f64>,
 }
 
 /// `d(q, ω)` under `metric` and `∂d/∂q`. At `d = 0` the gradient is zero.
@@ -36,63 +40,112 @@ pub fn displacement_gradient(
     metric: Metric,
 ) -> Result<Gradient, VibrationError> {
     let n = robot.dof();
+    let rows = model.rows;
     let kin = forward_kinematics(robot, q);
     let jac = tip_jacobian(&kin);
     let mass = mass_matrix(robot, &kin);
     let u = force_direction(model, &kin);
     let harmonics = solve_harmonics(model, &jac, &mass, &u, omega)?;
 
-    let impact_vector = harmonics.tip.iter().fold(DVector::zeros(model.rows), |acc, c| acc + c.map(|v| v.re));
-    let (peak_value, peak_phase) = peak(&harmonics.tip);
-    let response = Response { impact: impact_vector.norm(), impact_vector, peak: peak_value, peak_phase };
-    let theta = match metric {
-        Metric::Impact => 0.0,
-        Metric::Peak => peak_phase,
-    };
-    let phase: Vec<Complex<f64>> = (1..=model.coefficients.len()).map(|k| Complex::from_polar(1.0, k as f64 * theta)).collect();
-
-    let z = harmonics
-        .y
-        .iter()
-        .zip(&model.coefficients)
-        .zip(&phase)
-        .fold(DVector::zeros(n), |acc, ((y, &a), &p)| acc + y.map(|v| (v * p).re * a));
-    let jr = jac.rows(0, model.rows);
-    let x = &jr * &z;
-    // Reported as the response computes it (the same number up to rounding as ‖x‖).
-    let value = response.metric(metric);
-    if x.norm() == 0.0 {
-        return Ok(Gradient { value, gradient: DVector::zeros(n), response });
-    }
-    let r = &x / x.norm();
-    let s = (jr.transpose() * &r).map(|v| Complex::new(v, 0.0));
-
-    let mut rho = DVector::zeros(n);
-    let mut w = DMatrix::zeros(n, n);
-    for (idx, ((lu, y), (&a, &p))) in harmonics.factors.iter().zip(&harmonics.y).zip(model.coefficients.iter().zip(&phase)).enumerate() {
-        let lambda = lu.solve(&s).ok_or(VibrationError::Singular { harmonic: idx + 1, omega })?;
-        let mu = lambda * (p * a);
-        rho += mu.map(|v| v.re);
-        let wk = (idx + 1) as f64 * omega;
-        for j in 0..n {
-            for i in 0..n {
-                w[(i, j)] += wk * wk * (mu[i] * y[j]).re;
-            }
+    let impact_vector = impact_vector(&harmonics);
+    let (value, peak_phase) = match metric {
+        Metric::Impact => (impact_vector.norm(), None),
+        Metric::Peak => {
+            let (value, phase) = peak(&harmonics);
+            (value, Some(phase))
         }
+    };
+    let theta = peak_phase.unwrap_or(0.0);
+    // a_k φ_k.
+    let weights: Vec<C64> =
+        model.coefficients.iter().enumerate().map(|(idx, &a)| C64::from_polar(a, (idx + 1) as f64 * theta)).collect();
+
+    let z = weighted_sum(&harmonics.basis, &weights, n);
+    // x equals x(θ) of the response up to rounding; `value` is reported as the response
+    // computes it, so that it agrees with `displacement` to the bit.
+    let x: Vec<f64> = (0..rows).map(|r| (0..n).map(|j| jac[(r, j)] * z[j]).sum()).collect();
+    let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if norm == 0.0 {
+        return Ok(Gradient { value, gradient: DVector::zeros(n), impact_vector, peak_phase });
     }
+    let r: Vec<f64> = x.iter().map(|v| v / norm).collect();
+    let s: Vec<f64> = (0..n).map(|j| (0..rows).map(|i| jac[(i, j)] * r[i]).sum()).collect();
+    let (rho, w) = adjoint(&harmonics.basis, &weights, &s, omega);
 
     let d_jac = tip_jacobian_derivatives(&kin);
     let d_mass = mass_matrix_derivatives(robot, &kin);
-    let jv = jac.fixed_rows::<3>(0);
     let gradient = DVector::from_fn(n, |m, _| {
         let dj = &d_jac[m];
-        let dx = dj.rows(0, model.rows) * &z;
-        let mut dg = dj.fixed_rows::<3>(0).transpose() * u;
-        if model.force_direction.is_none() {
-            let du = jac.fixed_view::<3, 1>(3, m).cross(&u);
-            dg += jv.transpose() * du;
+        let mut total = 0.0;
+        for (i, ri) in r.iter().enumerate() {
+            total += ri * (0..n).map(|j| dj[(i, j)] * z[j]).sum::<f64>();
         }
-        r.dot(&dx) + rho.dot(&dg) + d_mass[m].dot(&w)
+        // ∂u/∂q_m = ω_m × u when u is the tool axis.
+        let du = if model.force_direction.is_none() { jac.fixed_view::<3, 1>(3, m).cross(&u) } else { nalgebra::Vector3::zeros() };
+        for (j, rj) in rho.iter().enumerate() {
+            let dg = (0..3).map(|i| dj[(i, j)] * u[i] + jac[(i, j)] * du[i]).sum::<f64>();
+            total += rj * dg;
+        }
+        total + d_mass[m].dot(&w)
     });
-    Ok(Gradient { value, gradient, response })
+    Ok(Gradient { value, gradient, impact_vector, peak_phase })
+}
+
+/// `Re Σ_k w_k v_k` over harmonic-major vectors `v_k`.
+fn weighted_real_sum(v: &[C64], weights: &[C64], n: usize) -> Vec<f64> {
+    let mut z = vec![0.0; n];
+    for (vk, wk) in v.chunks_exact(n).zip(weights) {
+        for (zi, vi) in z.iter_mut().zip(vk) {
+            *zi += (vi * wk).re;
+        }
+    }
+    z
+}
+
+/// `z = Σ_k Re(w_k y_k)`, `w_k = a_k φ_k`.
+fn weighted_sum(basis: &Basis, weights: &[C64], n: usize) -> Vec<f64> {
+    match basis {
+        Basis::Direct { y, .. } => weighted_real_sum(y, weights, n),
+        Basis::Reduced { p, y_hat, .. } => (p * DVector::from_vec(weighted_real_sum(y_hat, weights, n))).as_slice().to_vec(),
+    }
+}
+
+/// `W += Σ_k (kω)² Re(w_k λ_k y_kᵀ)` over harmonic-major `λ`, `y`.
+fn accumulate_w(w: &mut DMatrix<f64>, lambda: &[C64], y: &[C64], weights: &[C64], omega: f64, n: usize) {
+    for (idx, ((lk, yk), wk)) in lambda.chunks_exact(n).zip(y.chunks_exact(n)).zip(weights).enumerate() {
+        let wk2 = ((idx + 1) as f64 * omega).powi(2);
+        for j in 0..n {
+            let yj = yk[j];
+            for i in 0..n {
+                let mu = lk[i] * wk * wk2;
+                w[(i, j)] += mu.re * yj.re - mu.im * yj.im;
+            }
+        }
+    }
+}
+
+/// `ρ = Re Σ_k μ_k` and `W = Σ_k (kω)² Re(μ_k y_kᵀ)` with `μ_k = w_k A_k⁻¹ s`.
+fn adjoint(basis: &Basis, weights: &[C64], s: &[f64], omega: f64) -> (Vec<f64>, DMatrix<f64>) {
+    let n = s.len();
+    let mut w = DMatrix::<f64>::zeros(n, n);
+    match basis {
+        Basis::Direct { factors, y } => {
+            let mut lambda = Vec::with_capacity(y.len());
+            for lu in factors {
+                let start = lambda.len();
+                lambda.extend(s.iter().map(|&v| C64::new(v, 0.0)));
+                lu.solve_in_place(&mut lambda[start..]);
+            }
+            accumulate_w(&mut w, &lambda, y, weights, omega, n);
+            (weighted_real_sum(&lambda, weights, n), w)
+        }
+        Basis::Reduced { p, factors, y_hat } => {
+            // λ_k = P λ̂_k with λ̂_k = T_k⁻¹ σ, σ = Pᵀ s; then ρ = P Re Σ w_k λ̂_k, W = P Ŵ Pᵀ.
+            let sigma: Vec<C64> = (0..n).map(|i| C64::new((0..n).map(|j| p[(j, i)] * s[j]).sum(), 0.0)).collect();
+            let lambda = factors.solve_shared(&sigma);
+            accumulate_w(&mut w, &lambda, y_hat, weights, omega, n);
+            let rho = p * DVector::from_vec(weighted_real_sum(&lambda, weights, n));
+            (rho.as_slice().to_vec(), p * w * p.transpose())
+        }
+    }
 }

@@ -7,13 +7,14 @@
 //! `a_k = 2 Fm sin(πkD)/(πk)`, `k = 1 … h`, acting along `u` at the tip with no torque.
 
 mod gradient;
+mod linalg;
 mod modes;
 mod response;
 mod settings;
 
 pub use gradient::{displacement_gradient, Gradient};
 pub use modes::{natural_frequencies, resonance_margin};
-pub use response::{displacement, Response};
+pub use response::{displacement, impact, Response};
 pub use settings::{Gains, Metric, SettingsError, VibrationModel, VibrationSettings};
 
 /// A numerical failure of the model at one configuration.

@@ -1,0 +1,55 @@
+//! The model's hot paths on the Panda with bar, at Franka's ready pose.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+use rivet::dynamics::{mass_matrix, mass_matrix_derivatives};
+use rivet::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_derivatives};
+use rivet::model::panda;
+use rivet::vibration::{displacement, displacement_gradient, Metric, VibrationSettings};
+
+const Q: [f64; 7] = [0.1, -0.7, 0.2, -2.3, 0.1, 1.6, 0.8];
+
+fn benches(c: &mut Criterion) {
+    let robot = panda("bar_tip").unwrap();
+    let model = VibrationSettings::default().resolve(7).unwrap();
+    let kin = forward_kinematics(&robot, &Q);
+    let jac = tip_jacobian(&kin);
+    let mass = mass_matrix(&robot, &kin);
+
+    c.bench_function("kinematics/fk_and_jacobian", |b| {
+        b.iter(|| tip_jacobian(&forward_kinematics(&robot, black_box(&Q))))
+    });
+    c.bench_function("kinematics/jacobian_derivatives", |b| b.iter(|| tip_jacobian_derivatives(black_box(&kin))));
+    c.bench_function("dynamics/mass_matrix", |b| b.iter(|| mass_matrix(&robot, black_box(&kin))));
+    c.bench_function("dynamics/fk_and_mass_matrix", |b| {
+        b.iter(|| mass_matrix(&robot, &forward_kinematics(&robot, black_box(&Q))))
+    });
+    c.bench_function("dynamics/mass_matrix_derivatives", |b| b.iter(|| mass_matrix_derivatives(&robot, black_box(&kin))));
+    c.bench_function("vibration/impact_value_from_q", |b| {
+        b.iter(|| displacement_gradient_free_impact(&robot, &model, black_box(&Q)))
+    });
+    c.bench_function("vibration/impact_from_jacobian_and_mass", |b| {
+        b.iter(|| rivet::vibration::impact(&model, &kin, &jac, black_box(&mass), 70.0).unwrap())
+    });
+    c.bench_function("vibration/impact_and_gradient_from_q", |b| {
+        b.iter(|| displacement_gradient(&robot, &model, black_box(&Q), 70.0, Metric::Impact).unwrap())
+    });
+    c.bench_function("vibration/peak_and_gradient_from_q", |b| {
+        b.iter(|| displacement_gradient(&robot, &model, black_box(&Q), 70.0, Metric::Peak).unwrap())
+    });
+    c.bench_function("vibration/response_impact_and_peak", |b| {
+        b.iter(|| displacement(&model, &kin, &jac, black_box(&mass), 70.0).unwrap())
+    });
+}
+
+fn displacement_gradient_free_impact(robot: &rivet::model::Robot, model: &rivet::vibration::VibrationModel, q: &[f64]) -> f64 {
+    let kin = forward_kinematics(robot, q);
+    let jac = tip_jacobian(&kin);
+    let mass = mass_matrix(robot, &kin);
+    rivet::vibration::impact(model, &kin, &jac, &mass, 70.0).unwrap().0
+}
+
+criterion_group!(model, benches);
+criterion_main!(model);
+
