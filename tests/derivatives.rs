@@ -122,3 +122,26 @@ fn gradients_match_finite_differences_with_a_fixed_world_force_direction() {
     check_gradient(s.clone(), Metric::Impact, 9);
     check_gradient(s, Metric::Peak, 10);
 }
+
+#[test]
+fn derivative_contractions_equal_the_explicit_derivatives() {
+    use nalgebra::{DMatrix, Vector3};
+    use rivet::dynamics::mass_matrix_derivative_contraction;
+    use rivet::kinematics::tip_jacobian_contraction;
+    let robot = robot();
+    for (c, q) in random_configurations(&robot, 10, 15).into_iter().enumerate() {
+        let kin = forward_kinematics(&robot, &q);
+        let w = DMatrix::from_fn(7, 7, |i, j| ((i * 3 + j * 5 + c) % 7) as f64 - 3.0);
+        let contracted = mass_matrix_derivative_contraction(&robot, &kin, &w);
+        let explicit: Vec<f64> = mass_matrix_derivatives(&robot, &kin).iter().map(|d| d.dot(&w)).collect();
+        assert_close("⟨∂M, W⟩", &contracted, &explicit, 1e-13, 1.0);
+        let a: Vec<Vector3<f64>> = (0..7).map(|j| Vector3::new(j as f64, 1.0 - c as f64, 0.5)).collect();
+        let b: Vec<Vector3<f64>> = (0..7).map(|j| Vector3::new(-0.3, j as f64 * 0.1, c as f64)).collect();
+        let contracted = tip_jacobian_contraction(&kin, &a, &b);
+        let explicit: Vec<f64> = tip_jacobian_derivatives(&kin)
+            .iter()
+            .map(|d| (0..7).map(|j| a[j].dot(&d.fixed_view::<3, 1>(0, j)) + b[j].dot(&d.fixed_view::<3, 1>(3, j))).sum())
+            .collect();
+        assert_close("⟨∂J, (a, b)⟩", &contracted, &explicit, 1e-13, 1.0);
+    }
+}

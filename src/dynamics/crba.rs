@@ -11,7 +11,7 @@
 use nalgebra::DMatrix;
 
 use crate::kinematics::Kinematics;
-use crate::math::{Force, SpatialInertia};
+use crate::math::{Force, Motion, SpatialInertia};
 use crate::model::Robot;
 
 /// The spatial inertia of every body (`0` = root) in world axes about the world origin.
@@ -82,6 +82,49 @@ pub fn mass_matrix_derivatives(robot: &Robot, kin: &Kinematics) -> Vec<DMatrix<f
                 dm[(i, j)] = v;
                 dm[(j, i)] = v;
             }
+        }
+    }
+    out
+}
+
+/// `⟨∂M/∂q_m, W⟩ = Σ_ij (∂M/∂q_m)_ij W_ij` for every `m`, without forming `∂M/∂q` (O(n²)
+/// spatial operations instead of O(n³)).
+///
+/// With `W̃ = W + Wᵀ`, `Y_i = S_m × S_i` and the cases of the module doc,
+/// `⟨∂M/∂q_m, W⟩ = −Σ_{i<m} Y_i · (G_i + C_m T_i)`, where `G_i = Σ_{j≥m} W̃_ij C_j S_j` and
+/// `T_i = Σ_{j<m} W̃_ij S_j` are kept as running sums over `m`.
+pub fn mass_matrix_derivative_contraction(robot: &Robot, kin: &Kinematics, w: &DMatrix<f64>) -> Vec<f64> {
+    let n = robot.dof();
+    let composite = composites(robot, kin);
+    let s = &kin.joint_motion;
+    let f: Vec<Force> = (0..n).map(|j| composite[j].apply(&s[j])).collect();
+    let wt = |i: usize, j: usize| w[(i, j)] + w[(j, i)];
+    // G_i for m = 0: Σ_j W̃_ij F_j; T_i = 0.
+    let mut g: Vec<Force> = (0..n)
+        .map(|i| {
+            (0..n).fold(Force::default(), |acc, j| {
+                let c = wt(i, j);
+                Force { moment: acc.moment + f[j].moment * c, force: acc.force + f[j].force * c }
+            })
+        })
+        .collect();
+    let mut t: Vec<Motion> = vec![Motion::ZERO; n];
+    let mut out = vec![0.0; n];
+    for m in 0..n {
+        let mut total = 0.0;
+        for i in 0..m {
+            let y = s[m].cross(&s[i]);
+            let ct = composite[m].apply(&t[i]);
+            total -= y.dot(&Force { moment: g[i].moment + ct.moment, force: g[i].force + ct.force });
+        }
+        out[m] = total;
+        // Move column m from the G sums to the T sums.
+        for i in 0..n {
+            let c = wt(i, m);
+            g[i].moment -= f[m].moment * c;
+            g[i].force -= f[m].force * c;
+            t[i].angular += s[m].angular * c;
+            t[i].linear += s[m].linear * c;
         }
     }
     out

@@ -2,4 +2,4 @@
 
 mod crba;
 
-pub use crba::{mass_matrix, mass_matrix_derivatives, world_inertias};
+pub use crba::{mass_matrix, mass_matrix_derivative_contraction, mass_matrix_derivatives, world_inertias};

@@ -8,7 +8,7 @@
 use nalgebra::{Matrix3, Matrix6xX, Vector3};
 
 use super::Kinematics;
-use crate::math::skew;
+use crate::math::{skew, Force};
 
 /// `∂J/∂q_m` for `m = 0 … n−1`, each 6×n like [`super::tip_jacobian`].
 pub fn tip_jacobian_derivatives(kin: &Kinematics) -> Vec<Matrix6xX<f64>> {
@@ -41,4 +41,23 @@ pub fn tip_pose_derivative(kin: &Kinematics, m: usize) -> (Vector3<f64>, Matrix3
     let dp = s.velocity_at(&kin.tip_position());
     let dr = skew(&s.angular) * kin.world_from_tip.rotation;
     (dp, dr)
+}
+
+/// `Σ_j a_j · ∂J_v,j/∂q_m + b_j · ∂J_ω,j/∂q_m` for every `m`, without forming `∂J/∂q`
+/// (O(n²) instead of O(n³)): the contraction that gradients of functions of `J` need.
+///
+/// With `X_mj = S_m × S_j` and `f_j = [p × a_j + b_j; a_j]`, the term is
+/// `Σ_{j>m} X_mj · f_j + J_v,m · Σ_j a_j × ω_j`.
+pub fn tip_jacobian_contraction(kin: &Kinematics, a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Vec<f64> {
+    let p = kin.tip_position();
+    let s = &kin.joint_motion;
+    let n = s.len();
+    let forces: Vec<Force> = a.iter().zip(b).map(|(a, b)| Force { moment: p.cross(a) + b, force: *a }).collect();
+    let spin: Vector3<f64> = a.iter().zip(s).map(|(a, sj)| a.cross(&sj.angular)).sum();
+    (0..n)
+        .map(|m| {
+            let carried: f64 = (m + 1..n).map(|j| s[m].cross(&s[j]).dot(&forces[j])).sum();
+            carried + s[m].velocity_at(&p).dot(&spin)
+        })
+        .collect()
 }

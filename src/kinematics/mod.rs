@@ -8,5 +8,5 @@
 mod derivatives;
 mod forward;
 
-pub use derivatives::{tip_jacobian_derivatives, tip_pose_derivative};
+pub use derivatives::{tip_jacobian_contraction, tip_jacobian_derivatives, tip_pose_derivative};
 pub use forward::{forward_kinematics, forward_kinematics_from, tip_jacobian, Kinematics};

@@ -9,13 +9,13 @@
 //! with `λ_k = A_k⁻¹ s` (`A_k` is complex symmetric), `μ_k = a_k φ_k λ_k`, `ρ = Re Σ_k μ_k`, and
 //! `W = Σ_k (kω)² Re(μ_k y_kᵀ)`. One extra solve per harmonic, whatever `n`.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::linalg::C64;
 use super::response::{force_direction, impact_vector, peak, solve_harmonics, Basis};
 use super::{Metric, VibrationError, VibrationModel};
-use crate::dynamics::{mass_matrix, mass_matrix_derivatives};
-use crate::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_derivatives};
+use crate::dynamics::{mass_matrix, mass_matrix_derivative_contraction};
+use crate::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_contraction};
 use crate::model::Robot;
 
 /// The chosen metric's value and its gradient at one configuration.
@@ -72,21 +72,19 @@ pub fn displacement_gradient(
     let s: Vec<f64> = (0..n).map(|j| (0..rows).map(|i| jac[(i, j)] * r[i]).sum()).collect();
     let (rho, w) = adjoint(&harmonics.basis, &weights, &s, omega);
 
-    let d_jac = tip_jacobian_derivatives(&kin);
-    let d_mass = mass_matrix_derivatives(robot, &kin);
+    // r·(∂J_r/∂q_m) z + ρ·(∂J_vᵀ/∂q_m) u as one contraction of ∂J: column j weighted by
+    // a_j = z_j r_v + ρ_j u (linear rows) and b_j = z_j r_ω (angular rows, 6-row response).
+    let r_v = Vector3::new(r[0], r[1], r[2]);
+    let r_w = if rows == 6 { Vector3::new(r[3], r[4], r[5]) } else { Vector3::zeros() };
+    let a: Vec<Vector3<f64>> = (0..n).map(|j| r_v * z[j] + u * rho[j]).collect();
+    let b: Vec<Vector3<f64>> = (0..n).map(|j| r_w * z[j]).collect();
+    let jacobian_part = tip_jacobian_contraction(&kin, &a, &b);
+    let mass_part = mass_matrix_derivative_contraction(robot, &kin, &w);
+    // ∂u/∂q_m = ω_m × u when u is the tool axis: ρ·(J_vᵀ ∂u) = (J_v ρ)·(ω_m × u).
+    let jv_rho: Vector3<f64> = (0..n).map(|j| jac.fixed_view::<3, 1>(0, j) * rho[j]).sum();
     let gradient = DVector::from_fn(n, |m, _| {
-        let dj = &d_jac[m];
-        let mut total = 0.0;
-        for (i, ri) in r.iter().enumerate() {
-            total += ri * (0..n).map(|j| dj[(i, j)] * z[j]).sum::<f64>();
-        }
-        // ∂u/∂q_m = ω_m × u when u is the tool axis.
-        let du = if model.force_direction.is_none() { jac.fixed_view::<3, 1>(3, m).cross(&u) } else { nalgebra::Vector3::zeros() };
-        for (j, rj) in rho.iter().enumerate() {
-            let dg = (0..3).map(|i| dj[(i, j)] * u[i] + jac[(i, j)] * du[i]).sum::<f64>();
-            total += rj * dg;
-        }
-        total + d_mass[m].dot(&w)
+        let turning = if model.force_direction.is_none() { jv_rho.dot(&jac.fixed_view::<3, 1>(3, m).cross(&u)) } else { 0.0 };
+        jacobian_part[m] + mass_part[m] + turning
     });
     Ok(Gradient { value, gradient, impact_vector, peak_phase })
 }
