@@ -110,13 +110,16 @@ fn weighted_sum(basis: &Basis, weights: &[C64], n: usize) -> Vec<f64> {
 
 /// `W += Σ_k (kω)² Re(w_k λ_k y_kᵀ)` over harmonic-major `λ`, `y`.
 fn accumulate_w(w: &mut DMatrix<f64>, lambda: &[C64], y: &[C64], weights: &[C64], omega: f64, n: usize) {
+    let mut mu = vec![C64::new(0.0, 0.0); n];
     for (idx, ((lk, yk), wk)) in lambda.chunks_exact(n).zip(y.chunks_exact(n)).zip(weights).enumerate() {
-        let wk2 = ((idx + 1) as f64 * omega).powi(2);
-        for j in 0..n {
-            let yj = yk[j];
-            for i in 0..n {
-                let mu = lk[i] * wk * wk2;
-                w[(i, j)] += mu.re * yj.re - mu.im * yj.im;
+        let scale = wk * ((idx + 1) as f64 * omega).powi(2);
+        for (m, l) in mu.iter_mut().zip(lk) {
+            *m = l * scale;
+        }
+        // Column-major: column j is W[.., j].
+        for (column, yj) in w.as_mut_slice().chunks_exact_mut(n).zip(yk) {
+            for (x, m) in column.iter_mut().zip(&mu) {
+                *x += m.re * yj.re - m.im * yj.im;
             }
         }
     }

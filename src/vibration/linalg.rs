@@ -227,7 +227,11 @@ impl TridiagonalFamily {
         let (n, c) = (self.n, self.count);
         let mut b: Vec<C64> = rhs.iter().flat_map(|&v| std::iter::repeat_n(v, c)).collect();
         self.solve(&mut b);
-        (0..c * n).map(|e| b[(e % n) * c + e / n]).collect()
+        let mut out = Vec::with_capacity(c * n);
+        for m in 0..c {
+            out.extend(b.iter().skip(m).step_by(c).take(n));
+        }
+        out
     }
 }
 

@@ -67,7 +67,12 @@ fn reduced_basis(model: &VibrationModel, mass: &DMatrix<f64>, g: &[f64], omega: 
     let n = mass.nrows();
     let scale: Vec<f64> = model.stiffness.iter().map(|k| 1.0 / k.sqrt()).collect();
     // S M S, row-major (symmetric).
-    let scaled: Vec<f64> = (0..n * n).map(|e| scale[e / n] * mass.as_slice()[e] * scale[e % n]).collect();
+    let scaled: Vec<f64> = mass
+        .as_slice()
+        .chunks_exact(n)
+        .zip(&scale)
+        .flat_map(|(column, &sj)| column.iter().zip(&scale).map(move |(m, si)| si * m * sj))
+        .collect();
     let (q, t_diagonal, t_sub) = tridiagonalize(n, scaled);
     let p = DMatrix::from_fn(n, n, |i, j| scale[i] * q[i * n + j]);
     let gamma: Vec<C64> = (0..n).map(|i| C64::new((0..n).map(|j| p[(j, i)] * g[j]).sum(), 0.0)).collect();
