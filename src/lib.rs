@@ -3,9 +3,13 @@
 //! Data flows one way: robot model → kinematics and dynamics → vibration analysis. See
 //! `ARCHITECTURE.md` for the layout. The library never prints and never exits.
 
+pub mod collision;
 pub mod dynamics;
+pub mod ik;
 pub mod inspect;
 pub mod kinematics;
 pub mod math;
+pub mod mesh;
 pub mod model;
+pub mod task;
 pub mod vibration;

@@ -1,6 +1,7 @@
 //! Command-line interface: argument definitions and the mapping of errors to exit codes.
 
 mod args;
+mod check;
 mod inspect;
 mod json;
 
@@ -31,12 +32,15 @@ struct Cli {
 enum Command {
     /// Kinematics, mass matrix, natural frequencies and tip displacement of configurations.
     Inspect(inspect::InspectArgs),
+    /// Collision check of configurations or a joint path against the task's structure.
+    Check(check::CheckArgs),
 }
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(args),
+        Command::Check(args) => check::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -29,9 +29,27 @@ fn embedded_mesh(filename: &str) -> MeshSource {
         .unwrap_or_else(|| MeshSource::File(filename.into()))
 }
 
+/// The self-collision pairs of the Panda's standard collision configuration, plus the bar
+/// (`robots/README.md`): links 0–2 against links 5–7, and the bar against links 0–5.
+fn panda_self_collision_pairs() -> Vec<(String, String)> {
+    let mut pairs = Vec::new();
+    for a in 0..=2 {
+        for b in 5..=7 {
+            pairs.push((format!("panda_link{a}"), format!("panda_link{b}")));
+        }
+    }
+    for a in 0..=5 {
+        pairs.push(("bucking_bar".to_string(), format!("panda_link{a}")));
+    }
+    pairs
+}
+
 /// The embedded Panda with bar, chain from `panda_link0` to `tip`.
 pub fn panda(tip: &str) -> Result<Robot, super::ModelError> {
     let mut robot = urdf::load(PANDA_URDF, "embedded:panda_bucking_bar.urdf", tip, &embedded_mesh)?;
     robot.source = "embedded:panda_bucking_bar.urdf".into();
+    let present = |name: &str| robot.link(name).is_some();
+    let pairs = panda_self_collision_pairs().into_iter().filter(|(a, b)| present(a) && present(b)).collect();
+    robot.self_collision_pairs = Some(pairs);
     Ok(robot)
 }

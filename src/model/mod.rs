@@ -148,6 +148,9 @@ pub struct Robot {
     pub links: Vec<Link>,
     /// The tip frame in the last body's frame.
     pub body_from_tip: Pose,
+    /// Link pairs checked for self-collision when the robot's authors give them (the embedded
+    /// Panda); `None`: every pair of links on bodies not joined by one joint.
+    pub self_collision_pairs: Option<Vec<(String, String)>>,
 }
 
 impl Robot {

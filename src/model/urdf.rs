@@ -440,5 +440,6 @@ fn build_chain(d: Description, file: &str, tip: &str) -> Result<Robot, ModelErro
         bodies,
         links,
         body_from_tip: body_from_current,
+        self_collision_pairs: None,
     })
 }

@@ -1,0 +1,103 @@
+//! `rivet check`: configurations and joint paths against the task's structure and the robot itself.
+
+use std::path::PathBuf;
+
+use anyhow::{anyhow, Context};
+use clap::Args;
+use serde_json::{json, Value};
+
+use super::inspect::read_configurations;
+use super::Failure;
+use rivet::collision::{CollisionWorld, ConfigurationCheck};
+use rivet::task::{default_task, load_task_file, Task};
+
+#[derive(Args)]
+#[command(group = clap::ArgGroup::new("input").required(true).multiple(true).args(["configs", "path"]))]
+pub struct CheckArgs {
+    /// Task file (TOML) [default: the embedded Panda with bar and the 64-hole panel].
+    #[arg(long, value_name = "T")]
+    task: Option<PathBuf>,
+    /// A JSON array of joint vectors, each checked on its own.
+    #[arg(long, value_name = "FILE.json")]
+    configs: Option<PathBuf>,
+    /// A JSON array of joint vectors: the waypoints of a path, whose consecutive motions are checked.
+    #[arg(long, value_name = "FILE.json")]
+    path: Option<PathBuf>,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn load_task(path: Option<&PathBuf>) -> anyhow::Result<Task> {
+    Ok(match path {
+        None => default_task(),
+        Some(p) => load_task_file(p)?,
+    })
+}
+
+fn check_json(q: &[f64], check: &ConfigurationCheck) -> Value {
+    json!({"q": q, "valid": check.valid(), "within_limits": check.within_limits, "collisions": check.collisions})
+}
+
+pub fn run(args: CheckArgs) -> Result<(), Failure> {
+    let task = load_task(args.task.as_ref())?;
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
+    let robot = &task.robot;
+    let mut doc = serde_json::Map::new();
+    doc.insert("task".into(), json!(task.source));
+    let mut all_valid = true;
+    let mut text = String::new();
+    if let Some(file) = &args.configs {
+        let configs = read_configurations(file, robot)?;
+        let mut out = Vec::new();
+        for (i, q) in configs.iter().enumerate() {
+            let check = world.check(robot, q);
+            let clearance = world.clearance(robot, q);
+            all_valid &= check.valid();
+            let mut entry = check_json(q, &check);
+            entry["clearance"] = json!(clearance.distance);
+            entry["closest"] = json!(clearance.pair);
+            out.push(entry);
+            let status = if check.valid() { "valid" } else if !check.within_limits { "INVALID (outside the joint limits)" } else { "INVALID" };
+            let closest = clearance.pair.map(|[a, b]| format!("{a} – {b}")).unwrap_or_else(|| "—".into());
+            text += &format!("configuration {i}: {status}; clearance {:.2} mm ({closest})\n", clearance.distance * 1e3);
+            for [a, b] in &check.collisions {
+                text += &format!("  collision: {a} – {b}\n");
+            }
+        }
+        doc.insert("configurations".into(), Value::Array(out));
+    }
+    if let Some(file) = &args.path {
+        let waypoints = read_configurations(file, robot)?;
+        if waypoints.len() < 2 {
+            return Err(Failure::Failed(anyhow!("{}: expected at least two waypoints for a path, found {}", file.display(), waypoints.len())));
+        }
+        let mut motions = Vec::new();
+        for (i, pair) in waypoints.windows(2).enumerate() {
+            let first = world.first_motion_collision(robot, &pair[0], &pair[1]);
+            all_valid &= first.is_none();
+            let collision = first.as_ref().map(|c| {
+                let mut v = check_json(&c.q, &c.check);
+                v["fraction"] = json!(c.fraction);
+                v
+            });
+            text += &match &first {
+                None => format!("motion {i} → {}: valid ({} checks)\n", i + 1, world.motion_steps(&pair[0], &pair[1]) + 1),
+                Some(c) => {
+                    let what = if c.check.within_limits { c.check.collisions.iter().map(|[a, b]| format!("{a} – {b}")).collect::<Vec<_>>().join(", ") } else { "outside the joint limits".into() };
+                    format!("motion {i} → {}: INVALID at {:.1} % ({what})\n", i + 1, c.fraction * 100.0)
+                }
+            };
+            motions.push(json!({"from": i, "to": i + 1, "valid": first.is_none(), "collision": collision}));
+        }
+        doc.insert("motions".into(), Value::Array(motions));
+    }
+    doc.insert("valid".into(), json!(all_valid));
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&Value::Object(doc))?);
+    } else {
+        print!("{text}");
+        println!("{}", if all_valid { "all valid" } else { "some invalid" });
+    }
+    Ok(())
+}

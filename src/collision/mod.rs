@@ -1,0 +1,81 @@
+//! Collision checking of the robot against the structure and itself, with `parry3d-f64`.
+//!
+//! The robot's collision model comes from the URDF: meshes as their convex hulls, primitives as
+//! they are; the geometry of the tip's body is clipped by the plane `tip_allowance` behind the
+//! tip (so the bar's end may press on the skin). Obstacles are the scene's boxes, cylinders,
+//! spheres and triangle meshes. Queries: a configuration's validity (limits and collisions),
+//! every colliding pair, the minimum clearance and its pair, and a motion's validity checked at
+//! a step that moves no point of the robot more than `motion_resolution`.
+//!
+//! Never checked: shapes on the same rigid body; bodies joined by one joint; the root body
+//! against obstacles; the pairs the task ignores.
+
+mod geometry;
+mod world;
+
+pub use geometry::{parry_pose, parry_rotation};
+pub use world::{Clearance, CollisionWorld, ConfigurationCheck, MotionCollision, Pair};
+
+use crate::model::Robot;
+use crate::task::Scene;
+
+/// `[collision]` of the task file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CollisionSettings {
+    /// Length (m) of the tip body's geometry, behind the tip along the tool axis, that may touch
+    /// the structure. Default 0.005.
+    pub tip_allowance: f64,
+    /// Safety margin (m): shapes closer than this count as colliding. Default 0.
+    pub margin: f64,
+    /// Robot–robot or robot–obstacle name pairs never checked, beside the defaults.
+    pub ignore_pairs: Vec<(String, String)>,
+    /// Largest motion (m) of any point of the robot between two checks of a motion. Default 0.005.
+    pub motion_resolution: f64,
+}
+
+impl Default for CollisionSettings {
+    fn default() -> Self {
+        CollisionSettings { tip_allowance: 0.005, margin: 0.0, ignore_pairs: Vec::new(), motion_resolution: 0.005 }
+    }
+}
+
+impl CollisionSettings {
+    /// Checks values and names against the robot and scene: `Err((field, message))`.
+    pub fn check(&self, robot: &Robot, scene: &Scene) -> Result<(), (String, String)> {
+        let non_negative = |v: f64, field: &str| {
+            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err((field.to_string(), format!("expected a non-negative length in m, found {v}"))) }
+        };
+        non_negative(self.tip_allowance, "tip_allowance")?;
+        non_negative(self.margin, "margin")?;
+        if !(self.motion_resolution.is_finite() && self.motion_resolution > 0.0) {
+            return Err(("motion_resolution".into(), format!("expected a positive length in m, found {}", self.motion_resolution)));
+        }
+        let is_link = |n: &str| robot.link(n).is_some();
+        let is_obstacle = |n: &str| scene.obstacles.iter().any(|o| o.name == n);
+        for (i, (a, b)) in self.ignore_pairs.iter().enumerate() {
+            let field = format!("ignore_pairs[{i}]");
+            match (is_link(a), is_link(b)) {
+                (true, true) => {}
+                (true, false) | (false, true) => {
+                    let other = if is_link(a) { b } else { a };
+                    if !is_obstacle(other) {
+                        return Err((field, format!("`{other}` is neither a link of the robot nor an obstacle of the scene")));
+                    }
+                }
+                (false, false) => {
+                    let bad = if is_obstacle(a) { b } else { a };
+                    return Err((field, format!("expected a robot link in the pair, found `{a}` and `{b}` (`{bad}` is not a link)")));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CollisionError {
+    #[error("link `{link}`: {message}")]
+    Geometry { link: String, message: String },
+    #[error("obstacle `{obstacle}`: {message}")]
+    Obstacle { obstacle: String, message: String },
+}

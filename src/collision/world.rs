@@ -1,0 +1,350 @@
+//! The collision world: the robot's shapes, the obstacles, the pairs to check, and the queries.
+
+use nalgebra::Vector3;
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::math::Pose as ParryPose;
+use parry3d_f64::query;
+use parry3d_f64::shape::SharedShape;
+
+use super::geometry::{obstacle_shape, parry_pose, robot_shapes, RobotShape};
+use super::{CollisionError, CollisionSettings};
+use crate::kinematics::forward_kinematics_from;
+use crate::math::Pose;
+use crate::model::{JointKind, Robot};
+use crate::task::Scene;
+
+/// A pair of names: `[robot link, obstacle]` or `[link, link]`.
+pub type Pair = [String; 2];
+
+struct WorldObstacle {
+    name: String,
+    pose: ParryPose,
+    shape: SharedShape,
+    aabb: Aabb,
+}
+
+/// Everything a configuration check needs, built once per robot, scene and settings.
+pub struct CollisionWorld {
+    shapes: Vec<RobotShape>,
+    link_names: Vec<String>,
+    obstacles: Vec<WorldObstacle>,
+    /// Per robot shape, the obstacles it is checked against.
+    obstacle_checks: Vec<Vec<usize>>,
+    /// Pairs of robot shapes checked against each other.
+    self_pairs: Vec<(usize, usize)>,
+    world_from_base: Pose,
+    margin: f64,
+    resolution: f64,
+    /// Per joint, an upper bound of the distance from its axis of any point it moves (m per rad;
+    /// 1 for a prismatic joint).
+    reach: Vec<f64>,
+}
+
+/// Validity of one configuration, with every colliding pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConfigurationCheck {
+    pub within_limits: bool,
+    pub collisions: Vec<Pair>,
+}
+
+impl ConfigurationCheck {
+    pub fn valid(&self) -> bool {
+        self.within_limits && self.collisions.is_empty()
+    }
+}
+
+/// The smallest distance between checked pairs; negative: the deepest penetration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clearance {
+    pub distance: f64,
+    pub pair: Option<Pair>,
+}
+
+/// Where a motion first fails.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionCollision {
+    /// In [0, 1] along the straight joint-space segment.
+    pub fraction: f64,
+    pub q: Vec<f64>,
+    pub check: ConfigurationCheck,
+}
+
+fn sphere_aabb_distance(c: &Vector3<f64>, r: f64, aabb: &Aabb) -> f64 {
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let (lo, hi) = (aabb.mins[k] as f64, aabb.maxs[k] as f64);
+        let e = if c[k] < lo { lo - c[k] } else if c[k] > hi { c[k] - hi } else { 0.0 };
+        d2 += e * e;
+    }
+    d2.sqrt() - r
+}
+
+impl CollisionWorld {
+    pub fn new(robot: &Robot, scene: &Scene, settings: &CollisionSettings) -> Result<CollisionWorld, CollisionError> {
+        let shapes = robot_shapes(robot, settings.tip_allowance)?;
+        let link_names: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
+        let ignored = |a: &str, b: &str| settings.ignore_pairs.iter().any(|(x, y)| (x == a && y == b) || (x == b && y == a));
+        let mut obstacles = Vec::with_capacity(scene.obstacles.len());
+        for o in &scene.obstacles {
+            let (shape, pose) = obstacle_shape(o)?;
+            let pose = parry_pose(&pose);
+            let aabb = shape.compute_aabb(&pose);
+            obstacles.push(WorldObstacle { name: o.name.clone(), pose, shape, aabb });
+        }
+        let obstacle_checks = shapes
+            .iter()
+            .map(|s| {
+                if s.body == 0 {
+                    return Vec::new(); // the root never moves and stands on the structure
+                }
+                (0..obstacles.len()).filter(|&o| !ignored(&link_names[s.link], &obstacles[o].name)).collect()
+            })
+            .collect();
+        let mut self_pairs = Vec::new();
+        for a in 0..shapes.len() {
+            for b in a + 1..shapes.len() {
+                let (sa, sb) = (&shapes[a], &shapes[b]);
+                if sa.body.abs_diff(sb.body) <= 1 {
+                    continue; // one rigid body, or two joined by one joint
+                }
+                let (na, nb) = (&link_names[sa.link], &link_names[sb.link]);
+                let listed = match &robot.self_collision_pairs {
+                    None => true,
+                    Some(pairs) => pairs.iter().any(|(x, y)| (x == na && y == nb) || (x == nb && y == na)),
+                };
+                if listed && !ignored(na, nb) {
+                    self_pairs.push((a, b));
+                }
+            }
+        }
+        let reach = joint_reach(robot, &shapes);
+        Ok(CollisionWorld {
+            shapes,
+            link_names,
+            obstacles,
+            obstacle_checks,
+            self_pairs,
+            world_from_base: scene.world_from_base,
+            margin: settings.margin,
+            resolution: settings.motion_resolution,
+            reach,
+        })
+    }
+
+    /// World placement of every robot shape, and its bounding sphere centre.
+    fn placements(&self, robot: &Robot, q: &[f64]) -> Vec<(ParryPose, Vector3<f64>)> {
+        let kin = forward_kinematics_from(robot, q, &self.world_from_base);
+        self.shapes
+            .iter()
+            .map(|s| {
+                let world_from_body = &kin.world_from_body[s.body];
+                (parry_pose(&world_from_body.compose(&s.body_from_shape)), world_from_body.transform_point(&s.center))
+            })
+            .collect()
+    }
+
+    fn touching(&self, p1: &ParryPose, s1: &SharedShape, p2: &ParryPose, s2: &SharedShape) -> bool {
+        if self.margin == 0.0 {
+            query::intersection_test(p1, &**s1, p2, &**s2).map(|r| r.intersecting).unwrap_or(true)
+        } else {
+            query::distance(p1, &**s1, p2, &**s2).map(|d| (d.distance as f64) < self.margin).unwrap_or(true)
+        }
+    }
+
+    /// Calls `found` for every colliding (robot shape, obstacle or robot shape) pair until it
+    /// returns `false`.
+    fn for_each_collision(&self, placed: &[(ParryPose, Vector3<f64>)], found: &mut dyn FnMut(Pair) -> bool) {
+        for (i, s) in self.shapes.iter().enumerate() {
+            let (pose, center) = &placed[i];
+            for &o in &self.obstacle_checks[i] {
+                let ob = &self.obstacles[o];
+                if sphere_aabb_distance(center, s.radius, &ob.aabb) > self.margin {
+                    continue;
+                }
+                if self.touching(pose, &s.shape, &ob.pose, &ob.shape) && !found([self.link_names[s.link].clone(), ob.name.clone()]) {
+                    return;
+                }
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
+            let ((pa, ca), (pb, cb)) = (&placed[a], &placed[b]);
+            if (ca - cb).norm() - sa.radius - sb.radius > self.margin {
+                continue;
+            }
+            if self.touching(pa, &sa.shape, pb, &sb.shape) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
+                return;
+            }
+        }
+    }
+
+    /// Within the limits and free of collision (early exit: the fast query).
+    pub fn is_valid(&self, robot: &Robot, q: &[f64]) -> bool {
+        if !robot.within_limits(q) {
+            return false;
+        }
+        let mut free = true;
+        self.for_each_collision(&self.placements(robot, q), &mut |_| {
+            free = false;
+            false
+        });
+        free
+    }
+
+    /// Limits and every colliding pair (each pair of names once).
+    pub fn check(&self, robot: &Robot, q: &[f64]) -> ConfigurationCheck {
+        let mut collisions: Vec<Pair> = Vec::new();
+        self.for_each_collision(&self.placements(robot, q), &mut |pair| {
+            if !collisions.contains(&pair) {
+                collisions.push(pair);
+            }
+            true
+        });
+        ConfigurationCheck { within_limits: robot.within_limits(q), collisions }
+    }
+
+    /// The minimum signed distance over every checked pair and the pair it is between.
+    pub fn clearance(&self, robot: &Robot, q: &[f64]) -> Clearance {
+        let placed = self.placements(robot, q);
+        let mut best = Clearance { distance: f64::INFINITY, pair: None };
+        let signed = |p1: &ParryPose, s1: &SharedShape, p2: &ParryPose, s2: &SharedShape| -> f64 {
+            let d = query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance as f64).unwrap_or(0.0);
+            if d > 0.0 {
+                return d;
+            }
+            match query::contact(p1, &**s1, p2, &**s2, 0.0) {
+                Ok(Some(c)) => (c.dist as f64).min(0.0),
+                _ => 0.0,
+            }
+        };
+        for (i, s) in self.shapes.iter().enumerate() {
+            let (pose, center) = &placed[i];
+            for &o in &self.obstacle_checks[i] {
+                let ob = &self.obstacles[o];
+                if sphere_aabb_distance(center, s.radius, &ob.aabb) >= best.distance {
+                    continue;
+                }
+                let d = signed(pose, &s.shape, &ob.pose, &ob.shape);
+                if d < best.distance {
+                    best = Clearance { distance: d, pair: Some([self.link_names[s.link].clone(), ob.name.clone()]) };
+                }
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
+            let ((pa, ca), (pb, cb)) = (&placed[a], &placed[b]);
+            if (ca - cb).norm() - sa.radius - sb.radius >= best.distance {
+                continue;
+            }
+            let d = signed(pa, &sa.shape, pb, &sb.shape);
+            if d < best.distance {
+                best = Clearance { distance: d, pair: Some([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) };
+            }
+        }
+        best
+    }
+
+    /// Number of equal steps of the straight segment `q0 → q1` such that no point of the robot
+    /// moves more than the motion resolution in one step.
+    pub fn motion_steps(&self, q0: &[f64], q1: &[f64]) -> usize {
+        let sweep: f64 = self.reach.iter().zip(q0.iter().zip(q1)).map(|(r, (a, b))| r * (b - a).abs()).sum();
+        ((sweep / self.resolution).ceil() as usize).max(1)
+    }
+
+    fn interpolate(q0: &[f64], q1: &[f64], t: f64) -> Vec<f64> {
+        q0.iter().zip(q1).map(|(a, b)| a + (b - a) * t).collect()
+    }
+
+    /// Whether every configuration of the segment, at the motion resolution, is valid (the end
+    /// points included). Intermediate points are visited coarse to fine, so that a collision is
+    /// found early.
+    pub fn motion_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
+        let steps = self.motion_steps(q0, q1);
+        if !self.is_valid(robot, q0) || !self.is_valid(robot, q1) {
+            return false;
+        }
+        // Van der Corput order over 1 … steps−1.
+        let mut stride = steps.next_power_of_two();
+        let mut visited = vec![false; steps + 1];
+        visited[0] = true;
+        visited[steps] = true;
+        while stride >= 1 {
+            let mut k = stride;
+            while k < steps {
+                if !visited[k] {
+                    visited[k] = true;
+                    if !self.is_valid(robot, &Self::interpolate(q0, q1, k as f64 / steps as f64)) {
+                        return false;
+                    }
+                }
+                k += stride;
+            }
+            stride /= 2;
+        }
+        true
+    }
+
+    /// The first configuration along the segment (end points included) that is invalid.
+    pub fn first_motion_collision(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> Option<MotionCollision> {
+        let steps = self.motion_steps(q0, q1);
+        (0..=steps).find_map(|k| {
+            let fraction = k as f64 / steps as f64;
+            let q = Self::interpolate(q0, q1, fraction);
+            if self.is_valid(robot, &q) {
+                return None;
+            }
+            let check = self.check(robot, &q);
+            Some(MotionCollision { fraction, q, check })
+        })
+    }
+
+    /// Names of the robot links that carry collision geometry.
+    pub fn links_with_geometry(&self) -> Vec<&str> {
+        let mut names: Vec<&str> = self.shapes.iter().map(|s| self.link_names[s.link].as_str()).collect();
+        names.dedup();
+        names
+    }
+
+    /// Whether a pair of names is ever checked (in either order).
+    pub fn pair_checked(&self, a: &str, b: &str) -> bool {
+        let shape_links = |n: &str| self.shapes.iter().enumerate().filter(|(_, s)| self.link_names[s.link] == n).map(|(i, _)| i).collect::<Vec<_>>();
+        let obstacle = |n: &str| self.obstacles.iter().position(|o| o.name == n);
+        let robot_obstacle = |link: &str, ob: &str| {
+            obstacle(ob).is_some_and(|o| shape_links(link).iter().any(|&i| self.obstacle_checks[i].contains(&o)))
+        };
+        let robot_robot = |x: &str, y: &str| {
+            let (xs, ys) = (shape_links(x), shape_links(y));
+            self.self_pairs.iter().any(|&(i, j)| (xs.contains(&i) && ys.contains(&j)) || (xs.contains(&j) && ys.contains(&i)))
+        };
+        robot_obstacle(a, b) || robot_obstacle(b, a) || robot_robot(a, b)
+    }
+}
+
+/// Per joint, a bound on how far any robot point is from the joint's axis (revolute), or 1
+/// (prismatic): the distances along the chain from the joint to each body, plus the body's
+/// shapes' bounding spheres.
+fn joint_reach(robot: &Robot, shapes: &[RobotShape]) -> Vec<f64> {
+    let n = robot.dof();
+    // hop[k]: the largest distance from body k's origin to body k+1's origin.
+    let hop: Vec<f64> = robot
+        .joints
+        .iter()
+        .map(|j| j.parent_from_joint.translation.norm() + if j.kind == JointKind::Prismatic { j.lower.abs().max(j.upper.abs()) } else { 0.0 })
+        .collect();
+    (0..n)
+        .map(|i| {
+            if robot.joints[i].kind == JointKind::Prismatic {
+                return 1.0;
+            }
+            shapes
+                .iter()
+                .filter(|s| s.body > i)
+                .map(|s| {
+                    // Joint i's origin is body i+1's origin (plus nothing: revolute).
+                    let chain: f64 = hop[i + 1..s.body].iter().sum();
+                    chain + s.center.norm() + s.radius
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}

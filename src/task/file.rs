@@ -1,0 +1,301 @@
+//! The TOML task file.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::holes::load_holes_csv;
+use super::scene::{load_scene_file, panel64, Scene};
+use super::TaskError;
+use crate::collision::CollisionSettings;
+use crate::model::{load_urdf_file, panda, Robot, PANDA_TIP};
+use crate::vibration::{Gains, Metric, VibrationSettings};
+
+/// The embedded default task: the Panda with bar and the 64-hole panel.
+pub const DEFAULT_TASK_TOML: &str = r#"# The default task: the embedded Panda with bucking bar and the embedded 64-hole panel.
+tip = "bar_tip"
+
+[collision]
+# panda_link1 stands on the floor's plane (scenes/README.md: it is exempt).
+ignore_pairs = [["panda_link1", "floor"]]
+"#;
+
+/// A resolved task: everything read, checked and defaulted.
+#[derive(Clone, Debug)]
+pub struct Task {
+    /// The task file, or `embedded:default`.
+    pub source: String,
+    pub robot: Robot,
+    pub scene: Scene,
+    pub vibration: VibrationSettings,
+    /// `[vibration] omegas`, when the task names them (each command has its own default).
+    pub omegas: Option<Vec<f64>>,
+    pub optimize: OptimizeSettings,
+    pub collision: CollisionSettings,
+    pub plan: PlanSettings,
+}
+
+/// `[optimize]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizeSettings {
+    /// M, configurations kept per hole. Default 500.
+    pub configs_per_hole: usize,
+    /// `fast` (default) or `faithful`.
+    pub mode: String,
+    /// Default 0.
+    pub seed: u64,
+    /// Joint-space distance (rad) below which two configurations are the same. Default 0.1.
+    pub distinct: f64,
+}
+
+impl Default for OptimizeSettings {
+    fn default() -> Self {
+        OptimizeSettings { configs_per_hole: 500, mode: "fast".into(), seed: 0, distinct: 0.1 }
+    }
+}
+
+/// `[plan]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanSettings {
+    /// `robotsp` (default) or `min-displacement`.
+    pub selector: String,
+    /// Default 10.
+    pub lambda: f64,
+    /// `task` (default), `tsp`, or hole ids.
+    pub order: Order,
+    /// `paper` (default) or `authors`.
+    pub edge_cost: String,
+    pub seed: u64,
+    pub start: Option<Vec<f64>>,
+    /// s per segment; default 5.
+    pub segment_time_budget: f64,
+    pub iterations: Option<usize>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Order {
+    Task,
+    Tsp,
+    Ids(Vec<String>),
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        PlanSettings {
+            selector: "robotsp".into(),
+            lambda: 10.0,
+            order: Order::Task,
+            edge_cost: "paper".into(),
+            seed: 0,
+            start: None,
+            segment_time_budget: 5.0,
+            iterations: None,
+        }
+    }
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawTask {
+    robot: Option<String>,
+    tip: Option<String>,
+    scene: Option<String>,
+    holes: Option<String>,
+    #[serde(default)]
+    vibration: RawVibration,
+    #[serde(default)]
+    optimize: RawOptimize,
+    #[serde(default)]
+    collision: RawCollision,
+    #[serde(default)]
+    plan: RawPlan,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum NumberOrList {
+    Number(f64),
+    List(Vec<f64>),
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum OrderSpec {
+    Name(String),
+    Ids(Vec<String>),
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawVibration {
+    stiffness: Option<NumberOrList>,
+    damping: Option<NumberOrList>,
+    amplitude: Option<f64>,
+    duty: Option<f64>,
+    harmonics: Option<usize>,
+    rows: Option<usize>,
+    metric: Option<String>,
+    omegas: Option<Vec<f64>>,
+    force_direction: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawOptimize {
+    configs_per_hole: Option<usize>,
+    mode: Option<String>,
+    seed: Option<u64>,
+    distinct: Option<f64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawCollision {
+    tip_allowance: Option<f64>,
+    margin: Option<f64>,
+    ignore_pairs: Option<Vec<[String; 2]>>,
+    motion_resolution: Option<f64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawPlan {
+    selector: Option<String>,
+    lambda: Option<f64>,
+    order: Option<OrderSpec>,
+    edge_cost: Option<String>,
+    seed: Option<u64>,
+    start: Option<Vec<f64>>,
+    segment_time_budget: Option<f64>,
+    iterations: Option<usize>,
+}
+
+/// The embedded default task.
+pub fn default_task() -> Task {
+    parse_task(DEFAULT_TASK_TOML, "embedded:default", Path::new(".")).expect("the embedded task is valid")
+}
+
+pub fn load_task_file(path: &Path) -> Result<Task, TaskError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| TaskError::Read { file: file.clone(), message: e.to_string() })?;
+    parse_task(&text, &file, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// Parses a task; relative paths resolve against `base_dir`.
+pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskError> {
+    let raw: RawTask = toml::from_str(text).map_err(|e| TaskError::Parse { file: file.into(), message: e.to_string().trim_end().to_string() })?;
+    let invalid = |field: &str, message: String| TaskError::Invalid { file: file.into(), field: field.into(), message };
+    let path = |p: &str| -> PathBuf { base_dir.join(p) };
+
+    let tip = raw.tip.clone().unwrap_or_else(|| PANDA_TIP.to_string());
+    let robot = match &raw.robot {
+        None => panda(&tip),
+        Some(p) => load_urdf_file(&path(p), &tip),
+    }
+    .map_err(|source| TaskError::Model { file: file.into(), source })?;
+    let mut scene = match &raw.scene {
+        None => panel64(),
+        Some(p) => load_scene_file(&path(p))?,
+    };
+    if let Some(p) = &raw.holes {
+        scene.holes = load_holes_csv(&path(p))?;
+    }
+
+    let v = raw.vibration;
+    let gains = |g: Option<NumberOrList>, default: f64| match g {
+        None => Gains::Uniform(default),
+        Some(NumberOrList::Number(x)) => Gains::Uniform(x),
+        Some(NumberOrList::List(l)) => Gains::PerJoint(l),
+    };
+    let defaults = VibrationSettings::default();
+    let metric = match v.metric.as_deref() {
+        None | Some("impact") => Metric::Impact,
+        Some("peak") => Metric::Peak,
+        Some(other) => return Err(invalid("vibration.metric", format!("expected \"impact\" or \"peak\", found \"{other}\""))),
+    };
+    let vibration = VibrationSettings {
+        stiffness: gains(v.stiffness, 1e5),
+        damping: gains(v.damping, 0.06),
+        amplitude: v.amplitude.unwrap_or(defaults.amplitude),
+        duty: v.duty.unwrap_or(defaults.duty),
+        harmonics: v.harmonics.unwrap_or(defaults.harmonics),
+        rows: v.rows.unwrap_or(defaults.rows),
+        metric,
+        force_direction: v.force_direction,
+    };
+    vibration.resolve(robot.dof()).map_err(|e| invalid(&format!("vibration.{}", e.field), e.message))?;
+    if let Some(omegas) = &v.omegas {
+        if omegas.is_empty() || omegas.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(invalid("vibration.omegas", format!("expected a non-empty list of positive frequencies in rad/s, found {omegas:?}")));
+        }
+    }
+
+    let o = raw.optimize;
+    let od = OptimizeSettings::default();
+    let optimize = OptimizeSettings {
+        configs_per_hole: o.configs_per_hole.unwrap_or(od.configs_per_hole),
+        mode: o.mode.unwrap_or(od.mode),
+        seed: o.seed.unwrap_or(od.seed),
+        distinct: o.distinct.unwrap_or(od.distinct),
+    };
+    if optimize.configs_per_hole == 0 {
+        return Err(invalid("optimize.configs_per_hole", "expected at least 1, found 0".into()));
+    }
+    if optimize.mode != "fast" && optimize.mode != "faithful" {
+        return Err(invalid("optimize.mode", format!("expected \"fast\" or \"faithful\", found \"{}\"", optimize.mode)));
+    }
+    if !(optimize.distinct.is_finite() && optimize.distinct >= 0.0) {
+        return Err(invalid("optimize.distinct", format!("expected a non-negative distance in rad, found {}", optimize.distinct)));
+    }
+
+    let c = raw.collision;
+    let cd = CollisionSettings::default();
+    let collision = CollisionSettings {
+        tip_allowance: c.tip_allowance.unwrap_or(cd.tip_allowance),
+        margin: c.margin.unwrap_or(cd.margin),
+        ignore_pairs: c.ignore_pairs.unwrap_or_default().into_iter().map(|[a, b]| (a, b)).collect(),
+        motion_resolution: c.motion_resolution.unwrap_or(cd.motion_resolution),
+    };
+    collision.check(&robot, &scene).map_err(|(field, message)| invalid(&format!("collision.{field}"), message))?;
+
+    let p = raw.plan;
+    let pd = PlanSettings::default();
+    let order = match p.order {
+        None => Order::Task,
+        Some(OrderSpec::Name(n)) if n == "task" => Order::Task,
+        Some(OrderSpec::Name(n)) if n == "tsp" => Order::Tsp,
+        Some(OrderSpec::Name(n)) => return Err(invalid("plan.order", format!("expected \"task\", \"tsp\" or a list of hole ids, found \"{n}\""))),
+        Some(OrderSpec::Ids(ids)) => {
+            if let Some(bad) = ids.iter().find(|id| !scene.holes.iter().any(|h| &h.id == *id)) {
+                return Err(invalid("plan.order", format!("unknown hole id \"{bad}\"")));
+            }
+            Order::Ids(ids)
+        }
+    };
+    let plan = PlanSettings {
+        selector: p.selector.unwrap_or(pd.selector),
+        lambda: p.lambda.unwrap_or(pd.lambda),
+        order,
+        edge_cost: p.edge_cost.unwrap_or(pd.edge_cost),
+        seed: p.seed.unwrap_or(pd.seed),
+        start: p.start,
+        segment_time_budget: p.segment_time_budget.unwrap_or(pd.segment_time_budget),
+        iterations: p.iterations,
+    };
+    if plan.selector != "robotsp" && plan.selector != "min-displacement" {
+        return Err(invalid("plan.selector", format!("expected \"robotsp\" or \"min-displacement\", found \"{}\"", plan.selector)));
+    }
+    if plan.edge_cost != "paper" && plan.edge_cost != "authors" {
+        return Err(invalid("plan.edge_cost", format!("expected \"paper\" or \"authors\", found \"{}\"", plan.edge_cost)));
+    }
+    if !(plan.lambda.is_finite() && plan.lambda >= 0.0) {
+        return Err(invalid("plan.lambda", format!("expected a non-negative number, found {}", plan.lambda)));
+    }
+    if !(plan.segment_time_budget.is_finite() && plan.segment_time_budget > 0.0) {
+        return Err(invalid("plan.segment_time_budget", format!("expected a positive time in s, found {}", plan.segment_time_budget)));
+    }
+    if let Some(start) = &plan.start {
+        robot.check_configuration(start).map_err(|e| invalid("plan.start", e.to_string()))?;
+    }
+    Ok(Task { source: file.to_string(), robot, scene, vibration, omegas: v.omegas, optimize, collision, plan })
+}

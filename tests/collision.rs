@@ -1,0 +1,248 @@
+//! Collision checking on the default panel: configurations through a shelf or the rib, free
+//! configurations against an independent mesh distance, the tip allowance, the margin, motions.
+
+mod common;
+
+use common::random_configurations;
+use parry3d_f64::math::Vector as Vec3;
+use parry3d_f64::shape::TriMesh;
+use rivet::collision::{CollisionSettings, CollisionWorld};
+use rivet::ik::{project_to_hole, ProjectSettings};
+use rivet::kinematics::forward_kinematics;
+use rivet::mesh::load_mesh;
+use rivet::model::Geometry;
+use rivet::task::{default_task, Hole, Task};
+
+const READY: [f64; 7] = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398];
+
+fn world(task: &Task) -> CollisionWorld {
+    CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap()
+}
+
+fn hole<'a>(task: &'a Task, id: &str) -> &'a Hole {
+    task.scene.holes.iter().find(|h| h.id == id).unwrap()
+}
+
+/// Seeded configurations on a hole (tip on it, axis along −n), valid or not.
+fn on_hole(task: &Task, h: &Hole, count: usize, seed: u64) -> Vec<Vec<f64>> {
+    random_configurations(&task.robot, count, seed)
+        .into_iter()
+        .filter_map(|q0| project_to_hole(&task.robot, &task.scene.world_from_base, h, &q0, &ProjectSettings::default()))
+        .collect()
+}
+
+/// A hole-like target whose tip sits at `position` with the tool axis along `axis`.
+fn target(position: [f64; 3], axis: [f64; 3]) -> Hole {
+    let a = nalgebra::Vector3::from(axis).normalize();
+    Hole { id: "target".into(), position: position.into(), normal: -a, group: String::new(), cluster: String::new() }
+}
+
+#[test]
+fn a_bar_pushed_through_a_shelf_collides_with_that_shelf() {
+    let task = default_task();
+    let w = world(&task);
+    // Tip 5 cm above the upper shelf (z = 0.70, inner edge r = 0.40) at azimuth −20°, the bar
+    // pointing straight down through it.
+    let (r, az) = (0.5f64, -20f64.to_radians());
+    let t = target([r * az.cos(), r * az.sin(), 0.65], [0.0, 0.0, -1.0]);
+    let configs = on_hole(&task, &t, 60, 31);
+    assert!(!configs.is_empty(), "the target is reachable");
+    for q in &configs {
+        let check = w.check(&task.robot, q);
+        assert!(!check.valid());
+        assert!(check.collisions.iter().any(|[link, ob]| link == "bucking_bar" && ob.starts_with("shelf1_")), "{:?}", check.collisions);
+        assert!(!w.is_valid(&task.robot, q));
+        assert!(w.clearance(&task.robot, q).distance < 0.0);
+    }
+}
+
+#[test]
+fn a_bar_pushed_through_the_rib_collides_with_the_rib() {
+    let task = default_task();
+    let w = world(&task);
+    // The rib is the plane y = 0 for x in 0.40 … 0.60: a tip 3 cm on its left with the bar
+    // pointing right passes through it.
+    let t = target([0.5, -0.03, 0.55], [0.0, -1.0, 0.0]);
+    let configs = on_hole(&task, &t, 60, 32);
+    assert!(!configs.is_empty());
+    for q in &configs {
+        let check = w.check(&task.robot, q);
+        assert!(check.collisions.iter().any(|[link, ob]| link == "bucking_bar" && ob == "rib_az0"), "{:?}", check.collisions);
+    }
+}
+
+/// The distance between the raw triangle meshes of the robot's links and the structure,
+/// computed with parry's exact trimesh queries: the convex hulls must be no farther than the
+/// raw meshes, and within the hull error (the Panda's meshes are hulls already).
+fn raw_mesh_clearance(task: &Task, q: &[f64]) -> f64 {
+    let kin = forward_kinematics(&task.robot, q);
+    let mut best = f64::INFINITY;
+    for link in task.robot.links.iter().filter(|l| l.body > 0) {
+        for s in &link.collision {
+            let Geometry::Mesh { filename, source, .. } = &s.geometry else { continue };
+            let mesh = load_mesh(source, filename).unwrap();
+            let pose = kin.world_from_body[link.body].compose(&link.body_from_link).compose(&s.link_from_shape);
+            let vertices: Vec<Vec3> = mesh
+                .vertices
+                .iter()
+                .map(|v| {
+                    let p = pose.transform_point(&nalgebra::Vector3::from(*v));
+                    Vec3::new(p.x, p.y, p.z)
+                })
+                .collect();
+            let tri = TriMesh::new(vertices, mesh.triangles.clone()).unwrap();
+            for o in &task.scene.obstacles {
+                if link.name == "panda_link1" && o.name == "floor" {
+                    continue;
+                }
+                let rivet::task::ObstacleShape::Box { size } = o.shape else { continue };
+                let cuboid = parry3d_f64::shape::Cuboid::new(Vec3::new(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0));
+                let t = o.world_from_obstacle.translation;
+                let rotation = rivet::collision::parry_rotation(&o.world_from_obstacle);
+                let placed = parry3d_f64::math::Pose::from_parts(Vec3::new(t.x, t.y, t.z), rotation);
+                let d = parry3d_f64::query::distance(&parry3d_f64::math::Pose::identity(), &tri, &placed, &cuboid).unwrap().distance;
+                best = best.min(d as f64);
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn free_configurations_have_the_clearance_of_the_raw_meshes() {
+    let task = default_task();
+    let w = world(&task);
+    let mut compared = 0;
+    for q in std::iter::once(READY.to_vec()).chain(random_configurations(&task.robot, 120, 33)) {
+        if !w.is_valid(&task.robot, &q) {
+            continue;
+        }
+        let c = w.clearance(&task.robot, &q);
+        assert!(c.distance > 0.0);
+        let [link, other] = c.pair.clone().unwrap();
+        if link == "bucking_bar" || !task.scene.obstacles.iter().any(|o| o.name == other) {
+            continue; // the bar (a primitive) or a self pair is closest: no raw mesh pair to compare
+        }
+        let raw = raw_mesh_clearance(&task, &q);
+        // The Panda's collision meshes are convex already: hull and raw mesh coincide.
+        assert!((c.distance - raw).abs() <= 1e-7, "hull clearance {} vs raw mesh {raw} ({:?})", c.distance, c.pair);
+        compared += 1;
+    }
+    assert!(compared >= 5, "only {compared} configurations compared");
+}
+
+#[test]
+fn the_tip_may_press_into_the_skin_by_less_than_the_allowance() {
+    let mut task = default_task();
+    let h = hole(&task, "R-T05").clone();
+    // 2 mm into the skin along −n.
+    let pressed = Hole { position: h.position - h.normal * 0.002, ..h.clone() };
+    let configs = on_hole(&task, &pressed, 200, 34);
+    let w = world(&task);
+    let valid: Vec<_> = configs.iter().filter(|q| w.is_valid(&task.robot, q)).collect();
+    assert!(!valid.is_empty(), "some configuration presses the hole without other contact");
+    task.collision.tip_allowance = 0.0;
+    let strict = world(&task);
+    for q in valid {
+        let check = strict.check(&task.robot, q);
+        assert!(check.collisions.iter().any(|[l, o]| l == "bucking_bar" && o.starts_with("skin_")), "{:?}", check.collisions);
+    }
+}
+
+#[test]
+fn the_margin_inflates_the_check() {
+    let mut task = default_task();
+    let q = READY.to_vec();
+    let c = world(&task).clearance(&task.robot, &q);
+    task.collision.margin = c.distance * 0.9;
+    assert!(world(&task).is_valid(&task.robot, &q));
+    task.collision.margin = c.distance * 1.1;
+    let w = world(&task);
+    assert!(!w.is_valid(&task.robot, &q));
+    assert!(w.check(&task.robot, &q).collisions.contains(&c.pair.unwrap()), "the closest pair is among the collisions");
+}
+
+#[test]
+fn a_motion_through_the_rib_between_free_ends_is_rejected() {
+    let task = default_task();
+    let w = world(&task);
+    // Holes on either side of the rib in the middle bay: every straight motion between a free
+    // configuration at one and a free configuration at the other must cross the rib region.
+    let (a, b) = (hole(&task, "R-M01").clone(), hole(&task, "L-M01").clone());
+    let free = |h: &Hole, seed| on_hole(&task, h, 200, seed).into_iter().filter(|q| w.is_valid(&task.robot, q)).take(3).collect::<Vec<_>>();
+    let (qa, qb) = (free(&a, 35), free(&b, 36));
+    assert!(!qa.is_empty() && !qb.is_empty());
+    let mut rejected = 0;
+    for x in &qa {
+        for y in &qb {
+            let first = w.first_motion_collision(&task.robot, x, y);
+            assert_eq!(first.is_none(), w.motion_valid(&task.robot, x, y), "both motion queries agree");
+            if let Some(c) = first {
+                assert!(c.fraction > 0.0 && c.fraction < 1.0);
+                assert!(!c.check.valid());
+                rejected += 1;
+            }
+        }
+    }
+    assert!(rejected > 0, "no motion across the rib was rejected");
+    // A small motion in free space is accepted.
+    let mut near = READY.to_vec();
+    near[0] += 0.05;
+    assert!(w.motion_valid(&task.robot, &READY, &near));
+}
+
+#[test]
+fn motion_steps_move_no_vertex_more_than_the_resolution() {
+    let task = default_task();
+    let w = world(&task);
+    let vertices: Vec<(usize, rivet::math::Pose, Vec<nalgebra::Vector3<f64>>)> = task
+        .robot
+        .links
+        .iter()
+        .flat_map(|l| l.collision.iter().map(move |s| (l, s)))
+        .filter_map(|(l, s)| match &s.geometry {
+            Geometry::Mesh { filename, source, .. } => {
+                let mesh = load_mesh(source, filename).unwrap();
+                Some((l.body, l.body_from_link.compose(&s.link_from_shape), mesh.vertices.iter().map(|v| nalgebra::Vector3::from(*v)).collect()))
+            }
+            _ => None,
+        })
+        .collect();
+    let configs = random_configurations(&task.robot, 12, 37);
+    for pair in configs.chunks_exact(2) {
+        let steps = w.motion_steps(&pair[0], &pair[1]);
+        let at = |t: f64| -> Vec<f64> { pair[0].iter().zip(&pair[1]).map(|(a, b)| a + (b - a) * t).collect() };
+        for k in 0..steps {
+            let (k0, k1) = (forward_kinematics(&task.robot, &at(k as f64 / steps as f64)), forward_kinematics(&task.robot, &at((k + 1) as f64 / steps as f64)));
+            for (body, pose, vs) in &vertices {
+                let (a, b) = (k0.world_from_body[*body].compose(pose), k1.world_from_body[*body].compose(pose));
+                for v in vs {
+                    let moved = (a.transform_point(v) - b.transform_point(v)).norm();
+                    assert!(moved <= task.collision.motion_resolution + 1e-12, "a vertex moved {moved} m in one step");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn pair_queries_are_symmetric_and_follow_the_defaults() {
+    let task = default_task();
+    let w = world(&task);
+    for (a, b) in [("panda_link2", "panda_link7"), ("bucking_bar", "panda_link3"), ("panda_link7", "skin_03"), ("panda_link1", "floor"), ("panda_link3", "panda_link5"), ("panda_link6", "panda_link7"), ("panda_link0", "floor")] {
+        assert_eq!(w.pair_checked(a, b), w.pair_checked(b, a), "{a}, {b}");
+    }
+    assert!(w.pair_checked("panda_link2", "panda_link7"));
+    assert!(w.pair_checked("bucking_bar", "panda_link3"));
+    assert!(w.pair_checked("panda_link7", "skin_03"));
+    assert!(!w.pair_checked("panda_link1", "floor"), "ignored by the default task");
+    assert!(!w.pair_checked("panda_link0", "floor"), "the root never meets obstacles");
+    assert!(!w.pair_checked("panda_link3", "panda_link5"), "not in the Panda's list");
+    assert!(!w.pair_checked("panda_link6", "panda_link7"), "joined by one joint");
+    assert!(!w.pair_checked("bucking_bar", "panda_link7"), "one rigid body");
+    let mut custom = task.collision.clone();
+    custom.ignore_pairs.push(("panda_link7".into(), "skin_03".into()));
+    let w2 = CollisionWorld::new(&task.robot, &task.scene, &custom).unwrap();
+    assert!(!w2.pair_checked("skin_03", "panda_link7"));
+    let _ = CollisionSettings::default();
+}
