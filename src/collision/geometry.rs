@@ -22,6 +22,9 @@ pub struct RobotShape {
     /// Bounding sphere in the body frame: centre and radius (m).
     pub center: Vector3<f64>,
     pub radius: f64,
+    /// Bounding box along the body's axes: centre (body frame) and half extents (m).
+    pub box_center: Vector3<f64>,
+    pub box_half: Vector3<f64>,
 }
 
 /// The rotation of a pose, as `parry3d-f64` takes it.
@@ -101,9 +104,7 @@ fn clip_points(points: &[Vector3<f64>], tip_from_body: &Pose, allowance: f64) ->
 }
 
 fn bounding_sphere(points: &[Vector3<f64>]) -> (Vector3<f64>, f64) {
-    let (lo, hi) = points.iter().fold((Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)), |(lo, hi), p| {
-        (lo.inf(p), hi.sup(p))
-    });
+    let (lo, hi) = bounds(points);
     let center = (lo + hi) / 2.0;
     let radius = points.iter().map(|p| (p - center).norm()).fold(0.0, f64::max);
     (center, radius)
@@ -182,7 +183,12 @@ fn aligned_cylinder(geometry: &Geometry, body_from_shape: &Pose, tip_from_body: 
 
 fn finish(link: usize, body: usize, body_from_shape: Pose, shape: SharedShape, points_in_body: &[Vector3<f64>]) -> RobotShape {
     let (center, radius) = bounding_sphere(points_in_body);
-    RobotShape { link, body, body_from_shape, shape, center, radius }
+    let (lo, hi) = bounds(points_in_body);
+    RobotShape { link, body, body_from_shape, shape, center, radius, box_center: (lo + hi) / 2.0, box_half: (hi - lo) / 2.0 }
+}
+
+fn bounds(points: &[Vector3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
+    points.iter().fold((Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.inf(p), hi.sup(p)))
 }
 
 /// An obstacle as a `parry3d-f64` shape and its world pose.

@@ -11,6 +11,7 @@
 //! against obstacles; the pairs the task ignores.
 
 mod geometry;
+mod obb;
 mod world;
 
 pub use geometry::{parry_pose, parry_rotation};

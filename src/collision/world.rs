@@ -7,11 +7,12 @@ use parry3d_f64::query;
 use parry3d_f64::shape::SharedShape;
 
 use super::geometry::{obstacle_shape, parry_pose, robot_shapes, RobotShape};
+use super::obb::{obb_overlap, Obb};
 use super::{CollisionError, CollisionSettings};
 use crate::kinematics::forward_kinematics_from;
 use crate::math::Pose;
 use crate::model::{JointKind, Robot};
-use crate::task::Scene;
+use crate::task::{ObstacleShape, Scene};
 
 /// A pair of names: `[robot link, obstacle]` or `[link, link]`.
 pub type Pair = [String; 2];
@@ -21,6 +22,15 @@ struct WorldObstacle {
     pose: ParryPose,
     shape: SharedShape,
     aabb: Aabb,
+    /// Boxes: themselves, for the separating-axis prefilter.
+    obb: Option<Obb>,
+}
+
+/// A robot shape placed in the world: its pose, bounding-sphere centre and bounding box.
+struct Placed {
+    pose: ParryPose,
+    center: Vector3<f64>,
+    obb: Obb,
 }
 
 /// Everything a configuration check needs, built once per robot, scene and settings.
@@ -89,7 +99,15 @@ impl CollisionWorld {
             let (shape, pose) = obstacle_shape(o)?;
             let pose = parry_pose(&pose);
             let aabb = shape.compute_aabb(&pose);
-            obstacles.push(WorldObstacle { name: o.name.clone(), pose, shape, aabb });
+            let obb = match o.shape {
+                ObstacleShape::Box { size } => Some(Obb {
+                    center: o.world_from_obstacle.translation,
+                    rotation: o.world_from_obstacle.rotation,
+                    half: Vector3::from(size) / 2.0,
+                }),
+                _ => None,
+            };
+            obstacles.push(WorldObstacle { name: o.name.clone(), pose, shape, aabb, obb });
         }
         let obstacle_checks = shapes
             .iter()
@@ -131,14 +149,18 @@ impl CollisionWorld {
         })
     }
 
-    /// World placement of every robot shape, and its bounding sphere centre.
-    fn placements(&self, robot: &Robot, q: &[f64]) -> Vec<(ParryPose, Vector3<f64>)> {
+    /// World placement of every robot shape.
+    fn placements(&self, robot: &Robot, q: &[f64]) -> Vec<Placed> {
         let kin = forward_kinematics_from(robot, q, &self.world_from_base);
         self.shapes
             .iter()
             .map(|s| {
                 let world_from_body = &kin.world_from_body[s.body];
-                (parry_pose(&world_from_body.compose(&s.body_from_shape)), world_from_body.transform_point(&s.center))
+                Placed {
+                    pose: parry_pose(&world_from_body.compose(&s.body_from_shape)),
+                    center: world_from_body.transform_point(&s.center),
+                    obb: Obb { center: world_from_body.transform_point(&s.box_center), rotation: world_from_body.rotation, half: s.box_half },
+                }
             })
             .collect()
     }
@@ -153,26 +175,29 @@ impl CollisionWorld {
 
     /// Calls `found` for every colliding (robot shape, obstacle or robot shape) pair until it
     /// returns `false`.
-    fn for_each_collision(&self, placed: &[(ParryPose, Vector3<f64>)], found: &mut dyn FnMut(Pair) -> bool) {
+    fn for_each_collision(&self, placed: &[Placed], found: &mut dyn FnMut(Pair) -> bool) {
         for (i, s) in self.shapes.iter().enumerate() {
-            let (pose, center) = &placed[i];
+            let p = &placed[i];
             for &o in &self.obstacle_checks[i] {
                 let ob = &self.obstacles[o];
-                if sphere_aabb_distance(center, s.radius, &ob.aabb) > self.margin {
+                if sphere_aabb_distance(&p.center, s.radius, &ob.aabb) > self.margin {
                     continue;
                 }
-                if self.touching(pose, &s.shape, &ob.pose, &ob.shape) && !found([self.link_names[s.link].clone(), ob.name.clone()]) {
+                if ob.obb.as_ref().is_some_and(|obb| !obb_overlap(&p.obb, obb, self.margin)) {
+                    continue;
+                }
+                if self.touching(&p.pose, &s.shape, &ob.pose, &ob.shape) && !found([self.link_names[s.link].clone(), ob.name.clone()]) {
                     return;
                 }
             }
         }
         for &(a, b) in &self.self_pairs {
             let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
-            let ((pa, ca), (pb, cb)) = (&placed[a], &placed[b]);
-            if (ca - cb).norm() - sa.radius - sb.radius > self.margin {
+            let (pa, pb) = (&placed[a], &placed[b]);
+            if (pa.center - pb.center).norm() - sa.radius - sb.radius > self.margin || !obb_overlap(&pa.obb, &pb.obb, self.margin) {
                 continue;
             }
-            if self.touching(pa, &sa.shape, pb, &sb.shape) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
+            if self.touching(&pa.pose, &sa.shape, &pb.pose, &sb.shape) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
                 return;
             }
         }
@@ -218,13 +243,13 @@ impl CollisionWorld {
             }
         };
         for (i, s) in self.shapes.iter().enumerate() {
-            let (pose, center) = &placed[i];
+            let p = &placed[i];
             for &o in &self.obstacle_checks[i] {
                 let ob = &self.obstacles[o];
-                if sphere_aabb_distance(center, s.radius, &ob.aabb) >= best.distance {
+                if sphere_aabb_distance(&p.center, s.radius, &ob.aabb) >= best.distance {
                     continue;
                 }
-                let d = signed(pose, &s.shape, &ob.pose, &ob.shape);
+                let d = signed(&p.pose, &s.shape, &ob.pose, &ob.shape);
                 if d < best.distance {
                     best = Clearance { distance: d, pair: Some([self.link_names[s.link].clone(), ob.name.clone()]) };
                 }
@@ -232,11 +257,11 @@ impl CollisionWorld {
         }
         for &(a, b) in &self.self_pairs {
             let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
-            let ((pa, ca), (pb, cb)) = (&placed[a], &placed[b]);
-            if (ca - cb).norm() - sa.radius - sb.radius >= best.distance {
+            let (pa, pb) = (&placed[a], &placed[b]);
+            if (pa.center - pb.center).norm() - sa.radius - sb.radius >= best.distance {
                 continue;
             }
-            let d = signed(pa, &sa.shape, pb, &sb.shape);
+            let d = signed(&pa.pose, &sa.shape, &pb.pose, &sb.shape);
             if d < best.distance {
                 best = Clearance { distance: d, pair: Some([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) };
             }
