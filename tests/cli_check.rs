@@ -1,21 +1,12 @@
 //! `rivet check` end to end.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
+
+
+use common::{rivet, scratch};
 
 use serde_json::Value;
 
-fn rivet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rivet")).args(args).output().expect("run rivet")
-}
-
-fn scratch(name: &str, contents: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rivet-check-tests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, contents).unwrap();
-    path
-}
 
 const READY: &str = "[0,-0.785398,0,-2.356194,0,1.570796,0.785398]";
 const INTO_RIB: &str = "[0,0,0,-1.5,0,1.5,0]";

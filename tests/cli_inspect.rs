@@ -1,22 +1,15 @@
 //! `rivet inspect` end to end: its JSON against the library, and every bad input it must refuse
 //! with a message naming the offending file, element or flag.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
+
+use common::{rivet, scratch};
 
 use serde_json::Value;
 
-fn rivet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rivet")).args(args).output().expect("run rivet")
-}
-
-fn scratch(name: &str, contents: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rivet-inspect-tests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, contents).unwrap();
-    path
-}
 
 /// Asserts exit `code`, no panic, and every one of `needles` in stderr.
 fn assert_refused(out: &Output, code: i32, needles: &[&str]) {

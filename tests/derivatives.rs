@@ -2,11 +2,11 @@
 
 mod common;
 
-use common::{assert_close, central_difference, random_configurations};
+use common::{assert_close, central_difference, libfranka_six_rows, random_configurations};
 use rivet::dynamics::{mass_matrix, mass_matrix_derivatives};
 use rivet::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_derivatives, tip_pose_derivative};
 use rivet::model::{panda, Robot};
-use rivet::vibration::{displacement, displacement_gradient, Gains, Metric, VibrationSettings};
+use rivet::vibration::{displacement, displacement_gradient, Metric, VibrationSettings};
 
 const H: f64 = 1e-6;
 
@@ -96,18 +96,6 @@ fn impact_gradient_matches_finite_differences() {
 #[test]
 fn peak_gradient_matches_finite_differences() {
     check_gradient(VibrationSettings::default(), Metric::Peak, 6);
-}
-
-fn libfranka_six_rows() -> VibrationSettings {
-    VibrationSettings {
-        stiffness: Gains::PerJoint(vec![600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0]),
-        damping: Gains::PerJoint(vec![50.0, 50.0, 50.0, 50.0, 30.0, 25.0, 15.0]),
-        amplitude: 100.0,
-        duty: 0.5,
-        harmonics: 7,
-        rows: 6,
-        ..Default::default()
-    }
 }
 
 #[test]

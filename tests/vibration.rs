@@ -5,7 +5,7 @@ mod common;
 
 use std::f64::consts::PI;
 
-use common::random_configurations;
+use common::{libfranka_six_rows, random_configurations};
 use nalgebra::{Complex, DMatrix, DVector};
 use rivet::dynamics::mass_matrix;
 use rivet::kinematics::{forward_kinematics, tip_jacobian};
@@ -83,16 +83,7 @@ fn proportional_damping_path_matches_the_twin() {
 
 #[test]
 fn general_damping_path_matches_the_twin() {
-    let settings = VibrationSettings {
-        stiffness: Gains::PerJoint(vec![600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0]),
-        damping: Gains::PerJoint(vec![50.0, 50.0, 50.0, 50.0, 30.0, 25.0, 15.0]),
-        amplitude: 100.0,
-        duty: 0.5,
-        harmonics: 7,
-        rows: 6,
-        ..Default::default()
-    };
-    check_against_twin(settings, 22);
+    check_against_twin(libfranka_six_rows(), 22);
     // Light, uneven damping: sharp resonances through the LU path.
     let light = VibrationSettings { damping: Gains::PerJoint(vec![0.06, 0.05, 0.07, 0.06, 0.04, 0.06, 0.08]), ..Default::default() };
     check_against_twin(light, 23);

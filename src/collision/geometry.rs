@@ -144,15 +144,15 @@ pub fn robot_shapes(robot: &Robot, tip_allowance: f64) -> Result<Vec<RobotShape>
                 }
             } else {
                 let shape = match &s.geometry {
-                    Geometry::Box { size } => SharedShape::cuboid((size[0] / 2.0), (size[1] / 2.0), (size[2] / 2.0)),
+                    Geometry::Box { size } => SharedShape::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0),
                     Geometry::Sphere { radius } => SharedShape::ball(*radius),
                     Geometry::Cylinder { radius, length } => {
-                        let shape = SharedShape::cylinder((length / 2.0), *radius);
+                        let shape = SharedShape::cylinder(length / 2.0, *radius);
                         let pose = body_from_shape.compose(&z_axis_to_y());
                         shapes.push(finish(li, link.body, pose, shape, &in_body));
                         continue;
                     }
-                    Geometry::Capsule { radius, length } => SharedShape::capsule_z((length / 2.0), *radius),
+                    Geometry::Capsule { radius, length } => SharedShape::capsule_z(length / 2.0, *radius),
                     Geometry::Mesh { .. } => hull(&local, &link.name)?,
                 };
                 (shape, body_from_shape, in_body.clone())
@@ -178,7 +178,7 @@ fn aligned_cylinder(geometry: &Geometry, body_from_shape: &Pose, tip_from_body: 
     }
     let shift = ((lo + hi) / 2.0 - center) * axis.z; // along the shape's own z
     let pose = body_from_shape.compose(&Pose::new(Matrix3::identity(), Vector3::new(0.0, 0.0, shift))).compose(&z_axis_to_y());
-    Some((SharedShape::cylinder(((hi - lo) / 2.0), *radius), pose))
+    Some((SharedShape::cylinder((hi - lo) / 2.0, *radius), pose))
 }
 
 fn finish(link: usize, body: usize, body_from_shape: Pose, shape: SharedShape, points_in_body: &[Vector3<f64>]) -> RobotShape {
@@ -195,9 +195,9 @@ fn bounds(points: &[Vector3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
 pub fn obstacle_shape(o: &Obstacle) -> Result<(SharedShape, Pose), CollisionError> {
     let pose = o.world_from_obstacle;
     Ok(match &o.shape {
-        ObstacleShape::Box { size } => (SharedShape::cuboid((size[0] / 2.0), (size[1] / 2.0), (size[2] / 2.0)), pose),
+        ObstacleShape::Box { size } => (SharedShape::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0), pose),
         ObstacleShape::Sphere { radius } => (SharedShape::ball(*radius), pose),
-        ObstacleShape::Cylinder { radius, length } => (SharedShape::cylinder((length / 2.0), *radius), pose.compose(&z_axis_to_y())),
+        ObstacleShape::Cylinder { radius, length } => (SharedShape::cylinder(length / 2.0, *radius), pose.compose(&z_axis_to_y())),
         ObstacleShape::Mesh { mesh, file } => {
             let vertices = mesh.vertices.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect();
             let shape = SharedShape::trimesh(vertices, mesh.triangles.clone())

@@ -4,6 +4,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rivet::model::Robot;
+use rivet::vibration::{Gains, VibrationSettings};
 
 /// `count` seeded configurations uniform within the limits (continuous joints in ±π).
 pub fn random_configurations(robot: &Robot, count: usize, seed: u64) -> Vec<Vec<f64>> {
@@ -37,4 +38,32 @@ pub fn assert_close(what: &str, ours: &[f64], reference: &[f64], tol: f64, floor
     let scale = reference.iter().fold(floor, |m, v| m.max(v.abs()));
     let worst = ours.iter().zip(reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(worst <= tol * scale, "{what}: max error {worst:e} > {tol:e} × {scale:e}\nours {ours:?}\nref  {reference:?}");
+}
+
+/// The fixture's `alternative` model: libfranka's joint-impedance gains, a 100 N square wave,
+/// 7 harmonics, all six rows.
+pub fn libfranka_six_rows() -> VibrationSettings {
+    VibrationSettings {
+        stiffness: Gains::PerJoint(vec![600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0]),
+        damping: Gains::PerJoint(vec![50.0, 50.0, 50.0, 50.0, 30.0, 25.0, 15.0]),
+        amplitude: 100.0,
+        duty: 0.5,
+        harmonics: 7,
+        rows: 6,
+        ..Default::default()
+    }
+}
+
+/// Runs the `rivet` binary.
+pub fn rivet(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_rivet")).args(args).output().expect("run rivet")
+}
+
+/// Writes `contents` to a file in this test process's scratch folder.
+pub fn scratch(name: &str, contents: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("rivet-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, contents).unwrap();
+    path
 }
