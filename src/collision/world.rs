@@ -229,41 +229,48 @@ impl CollisionWorld {
     }
 
     /// The minimum signed distance over every checked pair and the pair it is between.
+    ///
+    /// Pairs are taken in the order of a lower bound of their distance (bounding spheres
+    /// against boxes), and exact queries stop once the bound passes the best distance found.
     pub fn clearance(&self, robot: &Robot, q: &[f64]) -> Clearance {
         let placed = self.placements(robot, q);
-        let mut best = Clearance { distance: f64::INFINITY, pair: None };
+        // (lower bound, shape, Some(obstacle) | None with the other shape)
+        let mut candidates: Vec<(f64, usize, Result<usize, usize>)> = Vec::new();
+        for (i, s) in self.shapes.iter().enumerate() {
+            for &o in &self.obstacle_checks[i] {
+                candidates.push((sphere_aabb_distance(&placed[i].center, s.radius, &self.obstacles[o].aabb), i, Ok(o)));
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            let bound = (placed[a].center - placed[b].center).norm() - self.shapes[a].radius - self.shapes[b].radius;
+            candidates.push((bound, a, Err(b)));
+        }
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
         let signed = |p1: &ParryPose, s1: &SharedShape, p2: &ParryPose, s2: &SharedShape| -> f64 {
-            let d = query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance as f64).unwrap_or(0.0);
+            let d = query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance).unwrap_or(0.0);
             if d > 0.0 {
                 return d;
             }
             match query::contact(p1, &**s1, p2, &**s2, 0.0) {
-                Ok(Some(c)) => (c.dist as f64).min(0.0),
+                Ok(Some(c)) => c.dist.min(0.0),
                 _ => 0.0,
             }
         };
-        for (i, s) in self.shapes.iter().enumerate() {
-            let p = &placed[i];
-            for &o in &self.obstacle_checks[i] {
-                let ob = &self.obstacles[o];
-                if sphere_aabb_distance(&p.center, s.radius, &ob.aabb) >= best.distance {
-                    continue;
-                }
-                let d = signed(&p.pose, &s.shape, &ob.pose, &ob.shape);
-                if d < best.distance {
-                    best = Clearance { distance: d, pair: Some([self.link_names[s.link].clone(), ob.name.clone()]) };
-                }
+        let mut best = Clearance { distance: f64::INFINITY, pair: None };
+        for (bound, i, other) in candidates {
+            if bound >= best.distance {
+                break;
             }
-        }
-        for &(a, b) in &self.self_pairs {
-            let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
-            let (pa, pb) = (&placed[a], &placed[b]);
-            if (pa.center - pb.center).norm() - sa.radius - sb.radius >= best.distance {
-                continue;
-            }
-            let d = signed(&pa.pose, &sa.shape, &pb.pose, &sb.shape);
+            let (s, p) = (&self.shapes[i], &placed[i]);
+            let (d, name) = match other {
+                Ok(o) => {
+                    let ob = &self.obstacles[o];
+                    (signed(&p.pose, &s.shape, &ob.pose, &ob.shape), ob.name.clone())
+                }
+                Err(b) => (signed(&p.pose, &s.shape, &placed[b].pose, &self.shapes[b].shape), self.link_names[self.shapes[b].link].clone()),
+            };
             if d < best.distance {
-                best = Clearance { distance: d, pair: Some([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) };
+                best = Clearance { distance: d, pair: Some([self.link_names[s.link].clone(), name]) };
             }
         }
         best
