@@ -11,5 +11,6 @@ pub mod kinematics;
 pub mod math;
 pub mod mesh;
 pub mod model;
+pub mod output;
 pub mod task;
 pub mod vibration;

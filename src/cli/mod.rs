@@ -4,6 +4,7 @@ mod args;
 mod check;
 mod inspect;
 mod json;
+mod optimize;
 
 use std::process::ExitCode;
 
@@ -13,6 +14,8 @@ use clap::Parser;
 pub enum Failure {
     Usage(anyhow::Error),
     Failed(anyhow::Error),
+    /// Stopped by Ctrl-C; what was finished is saved (exit 130).
+    Interrupted,
 }
 
 impl<E: Into<anyhow::Error>> From<E> for Failure {
@@ -34,6 +37,10 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Collision check of configurations or a joint path against the task's structure.
     Check(check::CheckArgs),
+    /// Vibration-optimal configurations for every hole: the library.
+    Optimize(optimize::OptimizeArgs),
+    /// Table I (median reduction per group and ω) of a saved library.
+    Table(optimize::TableArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -41,6 +48,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(args),
         Command::Check(args) => check::run(args),
+        Command::Optimize(args) => optimize::run(args),
+        Command::Table(args) => optimize::table(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -53,6 +62,7 @@ pub fn main() -> ExitCode {
             eprintln!("error: {}", chain(&e));
             ExitCode::from(1)
         }
+        Err(Failure::Interrupted) => ExitCode::from(130),
     }
 }
 

@@ -1,5 +1,20 @@
-//! Reaching a hole: the 5-DoF task (tip on the hole, tool axis along −normal, roll free).
+//! Configurations per hole (SPEC §3): the 5-DoF task, the Before population, the After
+//! optimisation in fast mode (manifold cover + null-space descent) and faithful mode (the
+//! authors' Adam), the library and Table I.
 
+pub mod adam;
+mod fast;
+mod faithful;
+pub mod library;
+mod optimize;
+mod problem;
 mod project;
+mod table;
 
+pub use faithful::{adam_after, cost_gradient};
+pub use fast::{descend, distance};
+pub use library::{omega_key, After, Dropped, HoleResult, OmegaSolutions, Solution};
+pub use optimize::{optimize_hole, optimize_holes, Mode, RunSettings};
+pub use problem::{HoleProblem, Problem, Rejection};
 pub use project::{hole_error, project_to_hole, ProjectSettings};
+pub use table::{median, paper_reduction, table_one, TableCell};

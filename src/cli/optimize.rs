@@ -1,0 +1,226 @@
+//! `rivet optimize` and `rivet table`.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{anyhow, Context};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::{json, Value};
+
+use super::args::{float_list, FloatList};
+use super::check::load_task;
+use super::Failure;
+use rivet::collision::CollisionWorld;
+use rivet::ik::{omega_key, optimize_holes, paper_reduction, table_one, HoleResult, Mode, Problem, RunSettings};
+use rivet::output::{check_writable, write_atomically};
+use rivet::task::Task;
+use rivet::vibration::Metric;
+
+#[derive(Args)]
+pub struct OptimizeArgs {
+    /// Task file (TOML) [default: the embedded Panda with bar and the 64-hole panel].
+    #[arg(long, value_name = "T")]
+    task: Option<PathBuf>,
+    /// M: distinct configurations kept per hole [default: the task's, 500].
+    #[arg(long, value_name = "M")]
+    configs_per_hole: Option<usize>,
+    /// Fundamental frequencies, rad/s [default: the task's, else 70].
+    #[arg(long, value_name = "w,…", value_parser = float_list)]
+    omega: Option<FloatList>,
+    /// `fast` (manifold cover and null-space descent) or `faithful` (the authors' Adam).
+    #[arg(long, value_parser = ["fast", "faithful"])]
+    mode: Option<String>,
+    /// Displacement minimised: `impact` (x at the instant of impact) or `peak` (max over a period).
+    #[arg(long, value_parser = ["impact", "peak"])]
+    metric: Option<String>,
+    /// Random seed [default: the task's, 0].
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads [default: all cores]; the output does not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Output library (JSON).
+    #[arg(long, value_name = "LIBRARY.json")]
+    out: PathBuf,
+    /// Continue an interrupted run: its completed holes are kept.
+    #[arg(long, value_name = "LIBRARY.json")]
+    resume: Option<PathBuf>,
+}
+
+/// The resolved settings a library records (names as on the command line).
+fn settings_json(task: &Task, run: &RunSettings, metric: Metric) -> Value {
+    let v = &task.vibration;
+    let model = v.resolve(task.robot.dof()).expect("validated with the task");
+    json!({
+        "source": task.source,
+        "robot": task.robot.source,
+        "tip": task.robot.tip_frame,
+        "scene": task.scene.source,
+        "hole_ids": task.scene.holes.iter().map(|h| h.id.as_str()).collect::<Vec<_>>(),
+        "vibration": {
+            "stiffness": model.stiffness.as_slice(), "damping": model.damping.as_slice(),
+            "amplitude": v.amplitude, "duty": v.duty, "harmonics": v.harmonics, "rows": v.rows,
+            "metric": metric.name(), "force_direction": v.force_direction,
+        },
+        "optimize": {"configs_per_hole": run.configs_per_hole, "mode": run.mode.name(), "seed": run.seed, "distinct": run.distinct, "omegas": run.omegas},
+        "collision": {"tip_allowance": task.collision.tip_allowance, "margin": task.collision.margin,
+                      "ignore_pairs": task.collision.ignore_pairs, "motion_resolution": task.collision.motion_resolution},
+    })
+}
+
+pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
+    let task = load_task(args.task.as_ref())?;
+    let configs_per_hole = args.configs_per_hole.unwrap_or(task.optimize.configs_per_hole);
+    if configs_per_hole == 0 {
+        return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
+    }
+    let omegas = args.omega.map(|l| l.0).or(task.omegas.clone()).unwrap_or(vec![70.0]);
+    if let Some(w) = omegas.iter().find(|w| !(**w > 0.0)) {
+        return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
+    }
+    let mode = match args.mode.as_deref().unwrap_or(task.optimize.mode.as_str()) {
+        "faithful" => Mode::Faithful,
+        _ => Mode::Fast,
+    };
+    let metric = match args.metric.as_deref() {
+        Some("peak") => Metric::Peak,
+        Some(_) => Metric::Impact,
+        None => task.vibration.metric,
+    };
+    let run = RunSettings {
+        configs_per_hole,
+        mode,
+        seed: args.seed.unwrap_or(task.optimize.seed),
+        distinct: task.optimize.distinct,
+        omegas,
+        starts_per_config: 10,
+    };
+    check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
+    let settings = settings_json(&task, &run, metric);
+    let known: Vec<Option<HoleResult>> = match &args.resume {
+        None => vec![None; task.scene.holes.len()],
+        Some(path) => resume(path, &settings, task.scene.holes.len())?,
+    };
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    if threads == 0 {
+        return Err(Failure::Usage(anyhow!("--threads: expected at least 1, found 0")));
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("thread pool")?;
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
+    let model = task.vibration.resolve(task.robot.dof()).map_err(|e| anyhow!("{}: vibration.{}", task.source, e))?;
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric);
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let bar = ProgressBar::new(task.scene.holes.len() as u64);
+    if std::io::stderr().is_terminal() {
+        bar.set_style(ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} holes, {elapsed} (eta {eta})").unwrap().progress_chars("=> "));
+        bar.set_prefix(format!("optimize ({}, M = {}, ω = {:?})", mode.name(), configs_per_hole, run.omegas));
+    } else {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    let started = Instant::now();
+    let results = pool.install(|| optimize_holes(&problem, &task.scene.holes, &run, &|i| known[i].clone(), &stop, &|_| bar.inc(1)));
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    let completed: Vec<HoleResult> = results.iter().flatten().cloned().collect();
+    let evaluations: u64 = completed.iter().map(|h| h.evaluations).sum();
+    let kept: usize = completed.iter().flat_map(|h| h.solutions.iter().map(|s| s.after.len())).sum();
+    let doc = json!({
+        "software": {"name": "rivet", "version": env!("CARGO_PKG_VERSION")},
+        "task": settings,
+        "seed": run.seed,
+        "mode": mode.name(),
+        "metric": metric.name(),
+        "omegas": run.omegas,
+        "holes": completed.iter().map(HoleResult::to_json).collect::<Vec<_>>(),
+        "timing": {"total_s": seconds, "threads": threads, "evaluations": evaluations,
+                   "evaluations_per_configuration": evaluations as f64 / kept.max(1) as f64},
+    });
+    write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
+    print!("{}", render_table(&completed));
+    let unreachable: Vec<String> = completed.iter().filter(|h| h.status != "ok").map(|h| format!("  {}: {}", h.id, h.status)).collect();
+    if !unreachable.is_empty() {
+        println!("holes without a configuration:\n{}", unreachable.join("\n"));
+    }
+    println!(
+        "{} holes in {seconds:.1} s ({threads} threads), {:.0} evaluations per kept configuration; library: {}",
+        completed.len(),
+        evaluations as f64 / kept.max(1) as f64,
+        args.out.display()
+    );
+    if completed.len() < task.scene.holes.len() {
+        eprintln!(
+            "interrupted: {} of {} holes saved in {}; continue with --resume {}",
+            completed.len(),
+            task.scene.holes.len(),
+            args.out.display(),
+            args.out.display()
+        );
+        return Err(Failure::Interrupted);
+    }
+    Ok(())
+}
+
+/// The completed holes of an earlier run with the same settings.
+fn resume(path: &PathBuf, settings: &Value, count: usize) -> Result<Vec<Option<HoleResult>>, Failure> {
+    let file = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read `{file}`"))?;
+    let doc: Value = serde_json::from_str(&text).with_context(|| format!("{file}: not a library (JSON)"))?;
+    if &doc["task"] != settings {
+        return Err(Failure::Failed(anyhow!("{file}: the library was made with other settings or another task; resume needs the same task, M, mode, metric, seed and ω")));
+    }
+    let ids = settings["hole_ids"].as_array().cloned().unwrap_or_default();
+    let mut known = vec![None; count];
+    for (i, h) in doc["holes"].as_array().cloned().unwrap_or_default().iter().enumerate() {
+        let hole = HoleResult::from_json(h).map_err(|(field, message)| Failure::Failed(anyhow!("{file}: holes[{i}].{field}: {message}")))?;
+        let index = ids.iter().position(|id| id.as_str() == Some(hole.id.as_str())).ok_or_else(|| Failure::Failed(anyhow!("{file}: holes[{i}]: unknown hole id `{}`", hole.id)))?;
+        known[index] = Some(hole);
+    }
+    Ok(known)
+}
+
+pub fn render_table(holes: &[HoleResult]) -> String {
+    let mut out = String::from("Table I: median d (mm) of every configuration per group, Before → After, and the reduction\n");
+    out += &format!("{:>8}  {:<10} {:>12} {:>12} {:>10} {:>8}\n", "ω rad/s", "group", "before [mm]", "after [mm]", "reduction", "paper");
+    for c in table_one(holes) {
+        let paper = paper_reduction(&c.group, c.omega).map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into());
+        out += &format!(
+            "{:>8}  {:<10} {:>12.3} {:>12.3} {:>8.1} % {:>8}\n",
+            omega_key(c.omega),
+            if c.group.is_empty() { "(none)" } else { &c.group },
+            c.before_median * 1e3,
+            c.after_median * 1e3,
+            c.reduction_percent,
+            paper
+        );
+    }
+    out
+}
+
+#[derive(Args)]
+pub struct TableArgs {
+    /// A library written by `rivet optimize`.
+    library: PathBuf,
+}
+
+pub fn table(args: TableArgs) -> Result<(), Failure> {
+    let file = args.library.display();
+    let text = std::fs::read_to_string(&args.library).with_context(|| format!("cannot read `{file}`"))?;
+    let doc: Value = serde_json::from_str(&text).with_context(|| format!("{file}: not a library (JSON)"))?;
+    let holes = doc["holes"].as_array().ok_or_else(|| anyhow!("{file}: holes: expected an array"))?;
+    let holes = holes
+        .iter()
+        .enumerate()
+        .map(|(i, h)| HoleResult::from_json(h).map_err(|(field, message)| anyhow!("{file}: holes[{i}].{field}: {message}")))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    print!("{}", render_table(&holes));
+    Ok(())
+}

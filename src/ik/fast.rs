@@ -1,0 +1,111 @@
+//! Fast mode's After: cover the hole's self-motion manifold, descend in the task's null space
+//! from the best basins, and keep the M lowest-`d` configurations that are pairwise distinct.
+//!
+//! With the authors' light damping `d` along the (2-D, for a 7-axis arm) manifold has sharp
+//! resonance spikes and many basins, so descent from each random start stays in its basin. The
+//! cover (the Before population and as many extra projected starts) finds the low basins;
+//! projected-gradient descent (`Δq = −N ∇d`, re-projected onto the task, accepted only when
+//! valid and lower) reaches their floors; the M lowest distinct points of everything visited
+//! are the After set.
+
+use super::library::Dropped;
+use super::problem::HoleProblem;
+
+/// Seeds descended per hole and ω.
+const DESCENT_SEEDS: usize = 12;
+/// Minimum joint-space distance between descent seeds (rad).
+const SEED_SPACING: f64 = 0.5;
+const DESCENT_ITERATIONS: usize = 40;
+
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+}
+
+/// Projected-gradient descent of `d` in the task's null space from `q0`; the accepted iterates.
+pub fn descend(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64) -> Vec<(Vec<f64>, f64)> {
+    let mut path = Vec::new();
+    let (mut q, mut d) = (q0.to_vec(), d0);
+    let mut step = 0.05;
+    for _ in 0..DESCENT_ITERATIONS {
+        let Some((_, g)) = hp.d_gradient(&q, omega) else { break };
+        let dir = -(hp.null_space(&q) * g);
+        let norm = dir.norm();
+        if !(norm > 1e-12) {
+            break;
+        }
+        let mut accepted = false;
+        for _ in 0..8 {
+            let trial: Vec<f64> = q.iter().zip(dir.iter()).map(|(qi, di)| qi + di * (step / norm)).collect();
+            if let Ok(qn) = hp.accept(&trial) {
+                let dn = hp.d(&qn, omega);
+                if dn < d {
+                    q = qn;
+                    d = dn;
+                    path.push((q.clone(), d));
+                    step = (step * 1.5).min(0.3);
+                    accepted = true;
+                    break;
+                }
+            }
+            step *= 0.5;
+        }
+        if !accepted || step < 1e-4 {
+            break;
+        }
+    }
+    path
+}
+
+/// The After set: `(q, d, before_index)` for up to `m` distinct configurations, each paired
+/// with a Before entry whose `d` is at least its own.
+pub fn after_set(
+    hp: &HoleProblem,
+    before: &[(Vec<f64>, f64)],
+    cover: &[Vec<f64>],
+    omega: f64,
+    m: usize,
+    distinct: f64,
+    dropped: &mut Dropped,
+) -> Vec<(Vec<f64>, f64, usize)> {
+    let mut pool: Vec<(Vec<f64>, f64)> = before.to_vec();
+    pool.extend(cover.iter().map(|q| (q.clone(), hp.d(q, omega))));
+    pool.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut seeds: Vec<(Vec<f64>, f64)> = Vec::new();
+    for (q, d) in &pool {
+        if seeds.len() == DESCENT_SEEDS {
+            break;
+        }
+        if seeds.iter().all(|(s, _)| distance(s, q) >= SEED_SPACING) {
+            seeds.push((q.clone(), *d));
+        }
+    }
+    for (q, d) in &seeds {
+        pool.extend(descend(hp, q, *d, omega));
+    }
+    pool.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut chosen: Vec<(Vec<f64>, f64)> = Vec::with_capacity(m);
+    for (q, d) in pool {
+        if chosen.len() == m {
+            break;
+        }
+        if chosen.iter().all(|(c, _)| distance(c, &q) > distinct) {
+            chosen.push((q, d));
+        }
+    }
+    // Pair the k-th best After with the k-th of the worst `chosen.len()` Befores.
+    let mut order: Vec<usize> = (0..before.len()).collect();
+    order.sort_by(|&a, &b| before[a].1.total_cmp(&before[b].1));
+    let offset = before.len().saturating_sub(chosen.len());
+    let mut out: Vec<(Vec<f64>, f64, usize)> = Vec::with_capacity(chosen.len());
+    for (k, (q, d)) in chosen.into_iter().enumerate() {
+        let Some(&b) = order.get(offset + k) else { break };
+        if d <= before[b].1 {
+            out.push((q, d, b));
+        } else if out.iter().all(|(c, _, _)| distance(c, &before[b].0) > distinct) {
+            out.push((before[b].0.clone(), before[b].1, b));
+        } else {
+            dropped.duplicate += 1;
+        }
+    }
+    out
+}

@@ -1,0 +1,193 @@
+//! The per-hole pipeline (Before population, After by mode) and the run over all holes.
+
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::faithful::adam_after;
+use super::fast::{after_set, distance};
+use super::library::{After, Dropped, HoleResult, OmegaSolutions, Solution};
+use super::problem::{HoleProblem, Problem, Rejection};
+use crate::task::Hole;
+
+/// `fast` (ours) or `faithful` (the authors').
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Fast,
+    Faithful,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Fast => "fast",
+            Mode::Faithful => "faithful",
+        }
+    }
+}
+
+/// Settings of one run of `rivet optimize`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSettings {
+    /// M: distinct configurations kept per hole (Before and After). ≥ 1.
+    pub configs_per_hole: usize,
+    pub mode: Mode,
+    pub seed: u64,
+    /// rad: configurations closer than this are one.
+    pub distinct: f64,
+    /// rad/s, each > 0.
+    pub omegas: Vec<f64>,
+    /// Random starts tried per kept configuration before giving up. Default 10.
+    pub starts_per_config: usize,
+}
+
+/// Uniform in the limits (continuous joints in ±π).
+fn random_start(rng: &mut ChaCha8Rng, problem: &Problem) -> Vec<f64> {
+    problem
+        .robot
+        .joints
+        .iter()
+        .map(|j| {
+            let (lo, hi) = if j.lower.is_finite() { (j.lower, j.upper) } else { (-std::f64::consts::PI, std::f64::consts::PI) };
+            rng.random_range(lo..=hi)
+        })
+        .collect()
+}
+
+fn count(dropped: &mut Dropped, r: Rejection) {
+    match r {
+        Rejection::NotConverged => dropped.not_converged += 1,
+        Rejection::JointLimits => dropped.joint_limits += 1,
+        Rejection::Collision => dropped.collision += 1,
+    }
+}
+
+/// Why a hole has no configuration, from what its starts gave.
+fn reason(dropped: &Dropped, starts: usize) -> String {
+    if dropped.not_converged + dropped.joint_limits == starts {
+        format!("unreachable: none of {starts} starts reached the hole within 0.1 mm and 0.1° inside the joint limits (out of reach?)")
+    } else {
+        format!("in collision: every one of the {} configurations that reach the hole collides with the structure or the robot", dropped.collision)
+    }
+}
+
+/// Optimises one hole. Its random stream depends on the seed and the hole's index only.
+pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSettings) -> HoleResult {
+    let started = Instant::now();
+    let hp = HoleProblem { problem, hole, evaluations: Cell::new(0) };
+    let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
+    rng.set_stream(index as u64);
+    let m = run.configs_per_hole;
+    let mut dropped = Dropped::default();
+    let budget = m * run.starts_per_config.max(1);
+    let mut before_q: Vec<Vec<f64>> = Vec::with_capacity(m);
+    let mut starts = 0;
+    while before_q.len() < m && starts < budget {
+        starts += 1;
+        match hp.accept(&random_start(&mut rng, problem)) {
+            Err(r) => count(&mut dropped, r),
+            Ok(q) if before_q.iter().any(|b| distance(b, &q) <= run.distinct) => dropped.duplicate += 1,
+            Ok(q) => before_q.push(q),
+        }
+    }
+    let mut result = HoleResult {
+        id: hole.id.clone(),
+        group: hole.group.clone(),
+        cluster: hole.cluster.clone(),
+        status: "ok".into(),
+        solutions: Vec::new(),
+        dropped,
+        evaluations: 0,
+        seconds: 0.0,
+    };
+    if before_q.is_empty() {
+        result.status = reason(&result.dropped, starts);
+        result.seconds = started.elapsed().as_secs_f64();
+        return result;
+    }
+    // Fast mode's manifold cover: as many valid configurations again, duplicates allowed.
+    let mut cover = Vec::new();
+    if run.mode == Mode::Fast {
+        let mut tries = 0;
+        while cover.len() < before_q.len() && tries < budget {
+            tries += 1;
+            if let Ok(q) = hp.accept(&random_start(&mut rng, problem)) {
+                cover.push(q);
+            }
+        }
+    }
+    for &omega in &run.omegas {
+        let before: Vec<(Vec<f64>, f64)> = before_q.iter().map(|q| (q.clone(), hp.d(q, omega))).collect();
+        let after: Vec<(Vec<f64>, f64, usize)> = match run.mode {
+            Mode::Fast => after_set(&hp, &before, &cover, omega, m, run.distinct, &mut result.dropped),
+            Mode::Faithful => faithful_after(&hp, &before, omega, run.distinct, &mut result.dropped),
+        };
+        let after = after
+            .into_iter()
+            .map(|(q, d, before_index)| {
+                let (position_error, axis_error) = hp.errors(&q);
+                let clearance = problem.world.clearance(problem.robot, &q).distance;
+                After { q, d, before_index, position_error, axis_error, clearance }
+            })
+            .collect();
+        let before = before.into_iter().map(|(q, d)| Solution { q, d }).collect();
+        result.solutions.push(OmegaSolutions { omega, before, after });
+    }
+    result.evaluations = hp.evaluations.get();
+    result.seconds = started.elapsed().as_secs_f64();
+    result
+}
+
+/// Adam from each Before, projected, kept when valid and no worse; otherwise the Before itself.
+fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, distinct: f64, dropped: &mut Dropped) -> Vec<(Vec<f64>, f64, usize)> {
+    let mut out: Vec<(Vec<f64>, f64, usize)> = Vec::with_capacity(before.len());
+    for (i, (qb, db)) in before.iter().enumerate() {
+        let candidate = hp.accept(&adam_after(hp, qb, omega)).ok().map(|q| {
+            let d = hp.d(&q, omega);
+            (q, d)
+        });
+        let (q, d) = match candidate {
+            Some((q, d)) if d <= *db => (q, d),
+            _ => (qb.clone(), *db),
+        };
+        if out.iter().any(|(c, _, _)| distance(c, &q) <= distinct) {
+            dropped.duplicate += 1;
+            continue;
+        }
+        out.push((q, d, i));
+    }
+    out
+}
+
+/// Optimises every hole in parallel; the result does not depend on the number of threads.
+/// `done(i)` is told when hole `i` ends; `stop` (e.g. Ctrl-C) keeps holes not yet started from
+/// starting (they come back `None`). `known(i)` gives a hole already computed (resume).
+pub fn optimize_holes(
+    problem: &Problem,
+    holes: &[Hole],
+    run: &RunSettings,
+    known: &(dyn Fn(usize) -> Option<HoleResult> + Sync),
+    stop: &AtomicBool,
+    done: &(dyn Fn(usize) + Sync),
+) -> Vec<Option<HoleResult>> {
+    holes
+        .par_iter()
+        .enumerate()
+        .map(|(i, hole)| {
+            if let Some(r) = known(i) {
+                done(i);
+                return Some(r);
+            }
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
+            let r = optimize_hole(problem, i, hole, run);
+            done(i);
+            Some(r)
+        })
+        .collect()
+}
