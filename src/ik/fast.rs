@@ -56,8 +56,43 @@ pub fn descend(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64) -> Vec<(Vec<f6
     path
 }
 
+/// A candidate in the best-first expansion, ordered by `d` (lowest first).
+struct Candidate {
+    d: f64,
+    q: Vec<f64>,
+}
+
+impl PartialEq for Candidate {
+    fn eq(&self, other: &Self) -> bool {
+        self.d.total_cmp(&other.d).is_eq()
+    }
+}
+impl Eq for Candidate {}
+impl PartialOrd for Candidate {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Candidate {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.d.total_cmp(&self.d)
+    }
+}
+
+/// Unit vectors spanning the task's null space at `q` (2 for a 7-axis arm on the 5-DoF task).
+fn null_basis(hp: &HoleProblem, q: &[f64]) -> Vec<nalgebra::DVector<f64>> {
+    let eigen = nalgebra::SymmetricEigen::new(hp.null_space(q));
+    (0..eigen.eigenvalues.len()).filter(|&i| eigen.eigenvalues[i] > 0.5).map(|i| eigen.eigenvectors.column(i).into_owned()).collect()
+}
+
 /// The After set: `(q, d, before_index)` for up to `m` distinct configurations, each paired
 /// with a Before entry whose `d` is at least its own.
+///
+/// Best-first expansion over the manifold: every point of the cover and every basin floor is
+/// a candidate; the lowest candidate not within `distinct` of a chosen one is chosen, and its
+/// neighbours one step (1.2 × `distinct`) away along the null-space directions, projected and
+/// valid, become candidates. The chosen set is the M lowest distinct points reachable from the
+/// basins, which fills the low-`d` regions before it climbs out of them.
 pub fn after_set(
     hp: &HoleProblem,
     before: &[(Vec<f64>, f64)],
@@ -82,15 +117,28 @@ pub fn after_set(
     for (q, d) in &seeds {
         pool.extend(descend(hp, q, *d, omega));
     }
-    pool.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut generated: Vec<Vec<f64>> = pool.iter().map(|(q, _)| q.clone()).collect();
+    let mut queue: std::collections::BinaryHeap<Candidate> = pool.into_iter().map(|(q, d)| Candidate { d, q }).collect();
+    let step = 1.2 * distinct.max(1e-3);
     let mut chosen: Vec<(Vec<f64>, f64)> = Vec::with_capacity(m);
-    for (q, d) in pool {
-        if chosen.len() == m {
-            break;
+    while chosen.len() < m {
+        let Some(Candidate { d, q }) = queue.pop() else { break };
+        if chosen.iter().any(|(c, _)| distance(c, &q) <= distinct) {
+            continue;
         }
-        if chosen.iter().all(|(c, _)| distance(c, &q) > distinct) {
-            chosen.push((q, d));
+        for direction in null_basis(hp, &q) {
+            for sign in [1.0, -1.0] {
+                let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + sign * step * di).collect();
+                if let Ok(qn) = hp.accept(&trial) {
+                    if generated.iter().all(|g| distance(g, &qn) > 0.5 * distinct) {
+                        let dn = hp.d(&qn, omega);
+                        generated.push(qn.clone());
+                        queue.push(Candidate { d: dn, q: qn });
+                    }
+                }
+            }
         }
+        chosen.push((q, d));
     }
     // Pair the k-th best After with the k-th of the worst `chosen.len()` Befores.
     let mut order: Vec<usize> = (0..before.len()).collect();
