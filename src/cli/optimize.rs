@@ -97,7 +97,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         seed: args.seed.unwrap_or(task.optimize.seed),
         distinct: task.optimize.distinct,
         omegas,
-        starts_per_config: 10,
+        starts_per_config: 30,
     };
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
     let settings = settings_json(&task, &run, metric);
