@@ -1,0 +1,201 @@
+//! `rivet optimize` on small problems: constraints, monotonicity, distinctness, determinism
+//! across thread counts, unreachable holes, faithful mode, resume and Table I.
+
+mod common;
+
+use std::sync::atomic::AtomicBool;
+
+use common::{rivet, scratch};
+use rivet::collision::CollisionWorld;
+use rivet::dynamics::mass_matrix;
+use rivet::ik::{distance, median, optimize_holes, table_one, HoleResult, Mode, Problem, RunSettings};
+use rivet::kinematics::{forward_kinematics, tip_jacobian};
+use rivet::task::{default_task, Hole, Task};
+use rivet::vibration::{impact, Metric};
+use serde_json::Value;
+
+fn run(mode: Mode, m: usize, omegas: &[f64]) -> RunSettings {
+    RunSettings { configs_per_hole: m, mode, seed: 5, distinct: 0.1, omegas: omegas.to_vec(), starts_per_config: 30 }
+}
+
+fn solve(task: &Task, holes: &[Hole], settings: &RunSettings, threads: usize) -> Vec<HoleResult> {
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    let model = task.vibration.resolve(7).unwrap();
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| optimize_holes(&problem, holes, settings, &|_| None, &AtomicBool::new(false), &|_| {})).into_iter().map(Option::unwrap).collect()
+}
+
+fn some_holes(task: &Task) -> Vec<Hole> {
+    ["R-T05", "R-M04", "L-B06"].iter().map(|id| task.scene.holes.iter().find(|h| h.id == *id).unwrap().clone()).collect()
+}
+
+fn check_constraints(task: &Task, results: &[HoleResult], m: usize) {
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    let model = task.vibration.resolve(7).unwrap();
+    for r in results {
+        assert_eq!(r.status, "ok", "{}", r.id);
+        let hole = task.scene.holes.iter().find(|h| h.id == r.id).unwrap();
+        for s in &r.solutions {
+            assert!(!s.after.is_empty() && s.after.len() <= m && s.before.len() <= m);
+            for (i, a) in s.after.iter().enumerate() {
+                let kin = forward_kinematics(&task.robot, &a.q);
+                assert!((kin.tip_position() - hole.position).norm() <= 1e-4, "{}: position", r.id);
+                assert!(kin.tool_axis().dot(&-hole.normal).clamp(-1.0, 1.0).acos() <= 0.1f64.to_radians(), "{}: axis", r.id);
+                assert!(task.robot.within_limits(&a.q));
+                assert!(world.is_valid(&task.robot, &a.q), "{}: after {i} collides", r.id);
+                assert!(a.clearance >= 0.0);
+                let d = impact(&model, &kin, &tip_jacobian(&kin), &mass_matrix(&task.robot, &kin), s.omega).unwrap().0;
+                assert!((d - a.d).abs() <= 1e-12 * d, "{}: the reported d is the model's", r.id);
+                assert!(a.d <= s.before[a.before_index].d, "{}: d_after ≤ d_before", r.id);
+                for b in &s.after[..i] {
+                    assert!(distance(&a.q, &b.q) > 0.1, "{}: After entries are distinct", r.id);
+                }
+            }
+            for (i, b) in s.before.iter().enumerate() {
+                assert!(world.is_valid(&task.robot, &b.q));
+                for c in &s.before[..i] {
+                    assert!(distance(&b.q, &c.q) > 0.1, "Before entries are distinct");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn fast_mode_meets_the_constraints_and_never_worsens_a_configuration() {
+    let task = default_task();
+    let holes = some_holes(&task);
+    let results = solve(&task, &holes, &run(Mode::Fast, 12, &[70.0, 100.0]), 2);
+    check_constraints(&task, &results, 12);
+    // The optimisation lowers the group medians.
+    for cell in table_one(&results) {
+        assert!(cell.after_median <= cell.before_median, "{cell:?}");
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_number_of_threads() {
+    let task = default_task();
+    let holes = some_holes(&task);
+    let strip = |mut v: Vec<HoleResult>| {
+        for h in &mut v {
+            h.seconds = 0.0;
+        }
+        v
+    };
+    let one = strip(solve(&task, &holes, &run(Mode::Fast, 6, &[70.0]), 1));
+    let two = strip(solve(&task, &holes, &run(Mode::Fast, 6, &[70.0]), 2));
+    assert_eq!(one, two);
+}
+
+#[test]
+fn faithful_mode_meets_the_constraints() {
+    let task = default_task();
+    let holes = vec![some_holes(&task)[0].clone()];
+    let results = solve(&task, &holes, &run(Mode::Faithful, 2, &[70.0]), 1);
+    check_constraints(&task, &results, 2);
+    assert!(results[0].evaluations >= 1000, "Adam runs its 1000 iterations");
+}
+
+#[test]
+fn an_unreachable_hole_is_reported_and_the_others_succeed() {
+    let task = default_task();
+    let mut holes = some_holes(&task)[..1].to_vec();
+    holes.push(Hole { id: "far".into(), position: nalgebra::Vector3::new(2.5, 0.0, 0.5), normal: -nalgebra::Vector3::x(), group: "top".into(), cluster: String::new() });
+    let results = solve(&task, &holes, &run(Mode::Fast, 3, &[70.0]), 2);
+    assert_eq!(results[0].status, "ok");
+    assert!(results[1].status.starts_with("unreachable"), "{}", results[1].status);
+    assert!(results[1].solutions.is_empty());
+    assert!(results[1].dropped.not_converged > 0);
+}
+
+#[test]
+fn table_one_pools_every_configuration_of_a_group() {
+    let task = default_task();
+    let holes = some_holes(&task);
+    let results = solve(&task, &holes, &run(Mode::Fast, 4, &[70.0]), 2);
+    for cell in table_one(&results) {
+        let mut before: Vec<f64> = results.iter().filter(|h| h.group == cell.group).flat_map(|h| h.solutions[0].before.iter().map(|b| b.d)).collect();
+        let mut after: Vec<f64> = results.iter().filter(|h| h.group == cell.group).flat_map(|h| h.solutions[0].after.iter().map(|a| a.d)).collect();
+        assert_eq!(cell.before_median, median(&mut before));
+        assert_eq!(cell.after_median, median(&mut after));
+        assert!((cell.reduction_percent - 100.0 * (1.0 - cell.after_median / cell.before_median)).abs() < 1e-12);
+    }
+}
+
+/// A task of three of the panel's holes, exported as CAD would.
+fn small_task(name: &str) -> std::path::PathBuf {
+    let mut csv = String::from("id,x,y,z,nx,ny,nz,group,cluster\n");
+    for h in some_holes(&default_task()) {
+        let (p, n) = (h.position, h.normal);
+        csv += &format!("{},{},{},{},{},{},{},{},{}\n", h.id, p.x, p.y, p.z, n.x, n.y, n.z, h.group, h.cluster);
+    }
+    let csv = scratch(&format!("{name}.csv"), &csv);
+    scratch(&format!("{name}.toml"), &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 4\n", csv.display()))
+}
+
+fn without_timing(mut v: Value) -> Value {
+    v.as_object_mut().unwrap().remove("timing");
+    for h in v["holes"].as_array_mut().unwrap() {
+        h.as_object_mut().unwrap().remove("seconds");
+    }
+    v
+}
+
+#[test]
+fn the_command_is_deterministic_resumes_and_reprints_its_table() {
+    let task = small_task("det");
+    let (a, b) = (scratch("lib-a.json", ""), scratch("lib-b.json", ""));
+    let out_a = rivet(&["optimize", "--task", task.to_str().unwrap(), "--threads", "1", "--out", a.to_str().unwrap()]);
+    assert!(out_a.status.success(), "{}", String::from_utf8_lossy(&out_a.stderr));
+    let out_b = rivet(&["optimize", "--task", task.to_str().unwrap(), "--threads", "2", "--out", b.to_str().unwrap()]);
+    assert!(out_b.status.success());
+    let read = |p: &std::path::Path| -> Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+    let (la, lb) = (read(&a), read(&b));
+    assert_eq!(without_timing(la.clone()), without_timing(lb));
+    assert_eq!(la["holes"].as_array().unwrap().len(), 3);
+    assert_eq!(la["mode"], "fast");
+    assert!(la["holes"][0]["solutions"]["70"]["after"][0]["before_index"].is_u64());
+
+    // An interrupted run keeps its finished holes: resuming from them gives the same library.
+    let mut partial = la.clone();
+    partial["holes"].as_array_mut().unwrap().truncate(1);
+    let p = scratch("lib-partial.json", &serde_json::to_string(&partial).unwrap());
+    let resumed = scratch("lib-resumed.json", "");
+    let out = rivet(&["optimize", "--task", task.to_str().unwrap(), "--resume", p.to_str().unwrap(), "--out", resumed.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(without_timing(read(&resumed)), without_timing(la.clone()));
+
+    // A library of other settings is refused for resume.
+    let out = rivet(&["optimize", "--task", task.to_str().unwrap(), "--resume", p.to_str().unwrap(), "--seed", "9", "--out", resumed.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("other settings"));
+
+    // `rivet table` prints the same table as the run did.
+    let table = rivet(&["table", a.to_str().unwrap()]);
+    let printed = String::from_utf8(out_a.stdout).unwrap();
+    let again = String::from_utf8(table.stdout).unwrap();
+    assert!(printed.starts_with(&again), "{printed}\n---\n{again}");
+}
+
+#[test]
+fn bad_optimize_inputs_are_refused() {
+    let out = scratch("never.json", "");
+    let refused = |args: &[&str], code: i32, needle: &str| {
+        let o = rivet(args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {stderr}");
+        assert!(stderr.contains(needle) && !stderr.contains("panicked"), "{args:?}: {stderr}");
+    };
+    let o = out.to_str().unwrap();
+    refused(&["optimize", "--configs-per-hole", "0", "--out", o], 2, "--configs-per-hole");
+    refused(&["optimize", "--omega", "nan", "--out", o], 2, "--omega");
+    refused(&["optimize", "--omega=-70", "--out", o], 2, "--omega");
+    refused(&["optimize", "--task", "/nonexistent/task.toml", "--out", o], 1, "/nonexistent/task.toml");
+    refused(&["optimize", "--out", "/nonexistent/dir/lib.json"], 1, "/nonexistent/dir/lib.json");
+    refused(&["optimize", "--mode", "slow", "--out", o], 2, "--mode");
+    refused(&["table", "/nonexistent/lib.json"], 1, "/nonexistent/lib.json");
+    let bad = scratch("badlib.json", "{\"holes\": [{\"id\": 3}]}");
+    refused(&["table", bad.to_str().unwrap()], 1, "holes[0].id");
+}
