@@ -90,7 +90,7 @@ fn null_basis(hp: &HoleProblem, q: &[f64]) -> Vec<nalgebra::DVector<f64>> {
 ///
 /// Best-first expansion over the manifold: every point of the cover and every basin floor is
 /// a candidate; the lowest candidate not within `distinct` of a chosen one is chosen, and its
-/// neighbours one step (1.2 × `distinct`) away along the null-space directions, projected and
+/// neighbours one step (1.02 × `distinct`) away in six directions of the null space's plane, projected and
 /// valid, become candidates. The chosen set is the M lowest distinct points reachable from the
 /// basins, which fills the low-`d` regions before it climbs out of them.
 pub fn after_set(
@@ -119,16 +119,27 @@ pub fn after_set(
     }
     let mut generated: Vec<Vec<f64>> = pool.iter().map(|(q, _)| q.clone()).collect();
     let mut queue: std::collections::BinaryHeap<Candidate> = pool.into_iter().map(|(q, d)| Candidate { d, q }).collect();
-    let step = 1.2 * distinct.max(1e-3);
+    let step = 1.02 * distinct.max(1e-3);
     let mut chosen: Vec<(Vec<f64>, f64)> = Vec::with_capacity(m);
     while chosen.len() < m {
         let Some(Candidate { d, q }) = queue.pop() else { break };
         if chosen.iter().any(|(c, _)| distance(c, &q) <= distinct) {
             continue;
         }
-        for direction in null_basis(hp, &q) {
-            for sign in [1.0, -1.0] {
-                let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + sign * step * di).collect();
+        let basis = null_basis(hp, &q);
+        // Six neighbours at 60° in the null space's plane (hexagonal packing), or ± each basis
+        // vector when the null space is not two-dimensional.
+        let directions: Vec<nalgebra::DVector<f64>> = if basis.len() == 2 {
+            (0..6).map(|k| {
+                let a = std::f64::consts::FRAC_PI_3 * k as f64;
+                &basis[0] * a.cos() + &basis[1] * a.sin()
+            }).collect()
+        } else {
+            basis.iter().flat_map(|b| [b.clone(), -b]).collect()
+        };
+        for direction in directions {
+            {
+                let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
                 if let Ok(qn) = hp.accept(&trial) {
                     if generated.iter().all(|g| distance(g, &qn) > 0.5 * distinct) {
                         let dn = hp.d(&qn, omega);
