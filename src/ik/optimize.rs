@@ -143,6 +143,7 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
 }
 
 /// Adam from each Before, projected, kept when valid and no worse; otherwise the Before itself.
+/// As the authors ran it, near-duplicates are kept (their number is counted in `dropped`).
 fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, distinct: f64, dropped: &mut Dropped) -> Vec<(Vec<f64>, f64, usize)> {
     let mut out: Vec<(Vec<f64>, f64, usize)> = Vec::with_capacity(before.len());
     for (i, (qb, db)) in before.iter().enumerate() {
@@ -156,7 +157,6 @@ fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, dist
         };
         if out.iter().any(|(c, _, _)| distance(c, &q) <= distinct) {
             dropped.duplicate += 1;
-            continue;
         }
         out.push((q, d, i));
     }
