@@ -6,6 +6,7 @@
 //! `cargo run --release --example manifold_scan -- LIBRARY.json [omega]`
 
 use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use rivet::collision::CollisionWorld;
 use rivet::dynamics::mass_matrix;
@@ -71,17 +72,9 @@ fn main() {
         .par_iter()
         .map(|hole| {
             let (mut best, mut valid) = (f64::INFINITY, 0);
-            let mut seeds: Vec<Vec<f64>> = Vec::new();
-            // Branch seeds: a coarse set of starts for the five solved joints.
-            for a in [-1.5, 0.0, 1.5] {
-                for b in [-1.2, 0.0, 1.2] {
-                    for c in [-2.5, -1.2] {
-                        for e in [0.5, 1.8, 3.0] {
-                            seeds.push(vec![a, b, 0.0, c, 0.0, e, 0.0]);
-                        }
-                    }
-                }
-            }
+            // Branch seeds for the five solved joints: 54 seeded draws uniform in the limits.
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+            let seeds: Vec<Vec<f64>> = (0..54).map(|_| robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()).collect();
             for i3 in 0..=116 {
                 let q3 = -2.8973 + i3 as f64 * 0.05;
                 for i7 in 0..=28 {
