@@ -45,10 +45,9 @@ pub struct RunSettings {
     pub starts_per_config: usize,
 }
 
-/// Uniform in the limits (continuous joints in ±π).
-fn random_start(rng: &mut ChaCha8Rng, problem: &Problem) -> Vec<f64> {
-    problem
-        .robot
+/// A configuration uniform in the joint limits (continuous joints in ±π).
+pub fn random_configuration(robot: &crate::model::Robot, rng: &mut impl Rng) -> Vec<f64> {
+    robot
         .joints
         .iter()
         .map(|j| {
@@ -88,7 +87,7 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
     let mut starts = 0;
     while before_q.len() < m && starts < budget {
         starts += 1;
-        match hp.accept(&random_start(&mut rng, problem)) {
+        match hp.accept(&random_configuration(problem.robot, &mut rng)) {
             Err(r) => count(&mut dropped, r),
             Ok(q) if before_q.iter().any(|b| distance(b, &q) <= run.distinct) => dropped.duplicate += 1,
             Ok(q) => before_q.push(q),
@@ -115,7 +114,7 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
         let mut tries = 0;
         while cover.len() < before_q.len() && tries < budget {
             tries += 1;
-            if let Ok(q) = hp.accept(&random_start(&mut rng, problem)) {
+            if let Ok(q) = hp.accept(&random_configuration(problem.robot, &mut rng)) {
                 cover.push(q);
             }
         }

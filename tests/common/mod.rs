@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rivet::model::Robot;
 use rivet::vibration::{Gains, VibrationSettings};
@@ -9,18 +9,7 @@ use rivet::vibration::{Gains, VibrationSettings};
 /// `count` seeded configurations uniform within the limits (continuous joints in ±π).
 pub fn random_configurations(robot: &Robot, count: usize, seed: u64) -> Vec<Vec<f64>> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..count)
-        .map(|_| {
-            robot
-                .joints
-                .iter()
-                .map(|j| {
-                    let (lo, hi) = if j.lower.is_finite() { (j.lower, j.upper) } else { (-std::f64::consts::PI, std::f64::consts::PI) };
-                    rng.random_range(lo..=hi)
-                })
-                .collect()
-        })
-        .collect()
+    (0..count).map(|_| rivet::ik::random_configuration(robot, &mut rng)).collect()
 }
 
 /// Central difference of a vector-valued `f` along joint `m`.
