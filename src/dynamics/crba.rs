@@ -31,8 +31,8 @@ pub fn world_inertias(robot: &Robot, kin: &Kinematics) -> Vec<SpatialInertia> {
         .collect()
 }
 
-/// Composite inertias `C_j` of the bodies moved by joint `j` (`j = 0 … n−1`).
-fn composites(robot: &Robot, kin: &Kinematics) -> Vec<SpatialInertia> {
+/// Composite inertias `C_j` of the bodies moved by joint `j` (`j = 0 … n−1`), world axes.
+pub fn composite_inertias(robot: &Robot, kin: &Kinematics) -> Vec<SpatialInertia> {
     let bodies = world_inertias(robot, kin);
     let n = robot.dof();
     let mut composite = vec![SpatialInertia::ZERO; n];
@@ -46,8 +46,12 @@ fn composites(robot: &Robot, kin: &Kinematics) -> Vec<SpatialInertia> {
 
 /// The joint-space mass matrix `M(q)` (n×n, symmetric).
 pub fn mass_matrix(robot: &Robot, kin: &Kinematics) -> DMatrix<f64> {
-    let n = robot.dof();
-    let composite = composites(robot, kin);
+    mass_matrix_from_composites(kin, &composite_inertias(robot, kin))
+}
+
+/// `M(q)` from the composite inertias of [`composite_inertias`] at the same configuration.
+pub fn mass_matrix_from_composites(kin: &Kinematics, composite: &[SpatialInertia]) -> DMatrix<f64> {
+    let n = composite.len();
     let s = &kin.joint_motion;
     let mut m = DMatrix::zeros(n, n);
     for j in 0..n {
@@ -64,7 +68,7 @@ pub fn mass_matrix(robot: &Robot, kin: &Kinematics) -> DMatrix<f64> {
 /// `∂M/∂q_m` for `m = 0 … n−1`.
 pub fn mass_matrix_derivatives(robot: &Robot, kin: &Kinematics) -> Vec<DMatrix<f64>> {
     let n = robot.dof();
-    let composite = composites(robot, kin);
+    let composite = composite_inertias(robot, kin);
     let s = &kin.joint_motion;
     // f[j] = C_j S_j; g[m][i] = C_m S_i for i < m.
     let f: Vec<Force> = (0..n).map(|j| composite[j].apply(&s[j])).collect();
@@ -94,8 +98,12 @@ pub fn mass_matrix_derivatives(robot: &Robot, kin: &Kinematics) -> Vec<DMatrix<f
 /// `⟨∂M/∂q_m, W⟩ = −Σ_{i<m} Y_i · (G_i + C_m T_i)`, where `G_i = Σ_{j≥m} W̃_ij C_j S_j` and
 /// `T_i = Σ_{j<m} W̃_ij S_j` are kept as running sums over `m`.
 pub fn mass_matrix_derivative_contraction(robot: &Robot, kin: &Kinematics, w: &DMatrix<f64>) -> Vec<f64> {
-    let n = robot.dof();
-    let composite = composites(robot, kin);
+    mass_matrix_derivative_contraction_from(kin, &composite_inertias(robot, kin), w)
+}
+
+/// [`mass_matrix_derivative_contraction`] from the composite inertias at the same configuration.
+pub fn mass_matrix_derivative_contraction_from(kin: &Kinematics, composite: &[SpatialInertia], w: &DMatrix<f64>) -> Vec<f64> {
+    let n = composite.len();
     let s = &kin.joint_motion;
     let f: Vec<Force> = (0..n).map(|j| composite[j].apply(&s[j])).collect();
     let wt = |i: usize, j: usize| w[(i, j)] + w[(j, i)];

@@ -2,4 +2,7 @@
 
 mod crba;
 
-pub use crba::{mass_matrix, mass_matrix_derivative_contraction, mass_matrix_derivatives, world_inertias};
+pub use crba::{
+    composite_inertias, mass_matrix, mass_matrix_derivative_contraction, mass_matrix_derivative_contraction_from, mass_matrix_derivatives,
+    mass_matrix_from_composites, world_inertias,
+};

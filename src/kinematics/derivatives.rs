@@ -3,7 +3,9 @@
 //! Analytic, from `∂S_i/∂q_m = S_m × S_i` (`m < i`, zero otherwise) and `∂p_tip/∂q_m = J_v,m`.
 //! Chosen over forward-mode dual numbers by cost: the whole set `∂J/∂q_m`, `m = 1…n`, is
 //! `n(n−1)/2` twist cross products, while a dual-number pass carries `n + 1` lanes through every
-//! operation of the forward pass (the benchmark `kinematics/jacobian_derivatives` measures it).
+//! operation of the forward pass. Measured (BENCHMARKS.md): the displacement's value costs
+//! 2.8 µs and value with its analytic adjoint gradient 5.5 µs, where 8-lane duals would cost at
+//! least 7 more value passes' arithmetic (≥ 20 µs).
 
 use nalgebra::{Matrix3, Matrix6xX, Vector3};
 

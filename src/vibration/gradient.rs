@@ -14,7 +14,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use super::linalg::C64;
 use super::response::{force_direction, impact_vector, peak, solve_harmonics, Basis};
 use super::{Metric, VibrationError, VibrationModel};
-use crate::dynamics::{mass_matrix, mass_matrix_derivative_contraction};
+use crate::dynamics::{composite_inertias, mass_matrix_derivative_contraction_from, mass_matrix_from_composites};
 use crate::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_contraction};
 use crate::model::Robot;
 
@@ -43,7 +43,8 @@ pub fn displacement_gradient(
     let rows = model.rows;
     let kin = forward_kinematics(robot, q);
     let jac = tip_jacobian(&kin);
-    let mass = mass_matrix(robot, &kin);
+    let composite = composite_inertias(robot, &kin);
+    let mass = mass_matrix_from_composites(&kin, &composite);
     let u = force_direction(model, &kin);
     let harmonics = solve_harmonics(model, &jac, &mass, &u, omega)?;
 
@@ -79,7 +80,7 @@ pub fn displacement_gradient(
     let a: Vec<Vector3<f64>> = (0..n).map(|j| r_v * z[j] + u * rho[j]).collect();
     let b: Vec<Vector3<f64>> = (0..n).map(|j| r_w * z[j]).collect();
     let jacobian_part = tip_jacobian_contraction(&kin, &a, &b);
-    let mass_part = mass_matrix_derivative_contraction(robot, &kin, &w);
+    let mass_part = mass_matrix_derivative_contraction_from(&kin, &composite, &w);
     // ∂u/∂q_m = ω_m × u when u is the tool axis: ρ·(J_vᵀ ∂u) = (J_v ρ)·(ω_m × u).
     let jv_rho: Vector3<f64> = (0..n).map(|j| jac.fixed_view::<3, 1>(0, j) * rho[j]).sum();
     let gradient = DVector::from_fn(n, |m, _| {
@@ -104,22 +105,25 @@ fn weighted_real_sum(v: &[C64], weights: &[C64], n: usize) -> Vec<f64> {
 fn weighted_sum(basis: &Basis, weights: &[C64], n: usize) -> Vec<f64> {
     match basis {
         Basis::Direct { y, .. } => weighted_real_sum(y, weights, n),
-        Basis::Reduced { p, y_hat, .. } => (p * DVector::from_vec(weighted_real_sum(y_hat, weights, n))).as_slice().to_vec(),
+        Basis::Reduced { p, y_hat, .. } => mul_vector(p, &weighted_real_sum(y_hat, weights, n)),
     }
 }
 
 /// `W += Σ_k (kω)² Re(w_k λ_k y_kᵀ)` over harmonic-major `λ`, `y`.
 fn accumulate_w(w: &mut DMatrix<f64>, lambda: &[C64], y: &[C64], weights: &[C64], omega: f64, n: usize) {
-    let mut mu = vec![C64::new(0.0, 0.0); n];
+    // μ split into real and imaginary parts so that the column updates vectorise.
+    let (mut mu_re, mut mu_im) = (vec![0.0; n], vec![0.0; n]);
     for (idx, ((lk, yk), wk)) in lambda.chunks_exact(n).zip(y.chunks_exact(n)).zip(weights).enumerate() {
         let scale = wk * ((idx + 1) as f64 * omega).powi(2);
-        for (m, l) in mu.iter_mut().zip(lk) {
-            *m = l * scale;
+        for ((re, im), l) in mu_re.iter_mut().zip(mu_im.iter_mut()).zip(lk) {
+            let m = l * scale;
+            *re = m.re;
+            *im = m.im;
         }
         // Column-major: column j is W[.., j].
         for (column, yj) in w.as_mut_slice().chunks_exact_mut(n).zip(yk) {
-            for (x, m) in column.iter_mut().zip(&mu) {
-                *x += m.re * yj.re - m.im * yj.im;
+            for ((x, re), im) in column.iter_mut().zip(&mu_re).zip(&mu_im) {
+                *x += re * yj.re - im * yj.im;
             }
         }
     }
@@ -145,8 +149,45 @@ fn adjoint(basis: &Basis, weights: &[C64], s: &[f64], omega: f64) -> (Vec<f64>, 
             let sigma: Vec<C64> = (0..n).map(|i| C64::new((0..n).map(|j| p[(j, i)] * s[j]).sum(), 0.0)).collect();
             let lambda = factors.solve_shared(&sigma);
             accumulate_w(&mut w, &lambda, y_hat, weights, omega, n);
-            let rho = p * DVector::from_vec(weighted_real_sum(&lambda, weights, n));
-            (rho.as_slice().to_vec(), p * w * p.transpose())
+            let rho = mul_vector(p, &weighted_real_sum(&lambda, weights, n));
+            (rho, congruence(p, &w))
         }
     }
+}
+
+/// `P v` for a small square `P`.
+fn mul_vector(p: &DMatrix<f64>, v: &[f64]) -> Vec<f64> {
+    let n = v.len();
+    let mut out = vec![0.0; n];
+    for (j, &vj) in v.iter().enumerate() {
+        for (o, pij) in out.iter_mut().zip(p.column(j).iter()) {
+            *o += pij * vj;
+        }
+    }
+    out
+}
+
+/// `P W Pᵀ` for small square matrices, without a general matrix product's set-up.
+fn congruence(p: &DMatrix<f64>, w: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = p.nrows();
+    // T = W Pᵀ (column j of T = W × row j of P).
+    let mut t = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        for k in 0..n {
+            let pjk = p[(j, k)];
+            for i in 0..n {
+                t[(i, j)] += w[(i, k)] * pjk;
+            }
+        }
+    }
+    let mut out = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        for k in 0..n {
+            let tkj = t[(k, j)];
+            for i in 0..n {
+                out[(i, j)] += p[(i, k)] * tkj;
+            }
+        }
+    }
+    out
 }

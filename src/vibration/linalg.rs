@@ -37,7 +37,7 @@ impl ComplexLu {
                 let (top, bottom) = lu.split_at_mut(p * n);
                 top[k * n..k * n + n].swap_with_slice(&mut bottom[..n]);
             }
-            let inv = lu[k * n + k].inv();
+            let inv = recip(lu[k * n + k]);
             let (upper, lower) = lu.split_at_mut((k + 1) * n);
             let pivot_row = &upper[k * n + k + 1..k * n + n];
             for row in lower.chunks_exact_mut(n) {
@@ -66,6 +66,13 @@ impl ComplexLu {
             b[i] = s / row[i];
         }
     }
+}
+
+/// `1/z` with one real division (`num_complex`'s `inv` and `/` take two).
+#[inline]
+fn recip(z: C64) -> C64 {
+    let r = 1.0 / z.norm_sqr();
+    C64::new(z.re * r, -z.im * r)
 }
 
 /// `|re| + |im|`, LAPACK's pivoting measure for complex numbers.
@@ -156,12 +163,12 @@ impl TridiagonalFamily {
                 let (a, b) = (i * count + m, (i + 1) * count + m);
                 if abs1(d[a]) >= abs1(lower[a]) {
                     if d[a] != zero {
-                        let fact = lower[a] / d[a];
+                        let fact = lower[a] * recip(d[a]);
                         lower[a] = fact;
                         d[b] -= fact * upper[a];
                     }
                 } else {
-                    let fact = d[a] / lower[a];
+                    let fact = d[a] * recip(lower[a]);
                     d[a] = lower[a];
                     lower[a] = fact;
                     let temp = upper[a];
@@ -178,7 +185,7 @@ impl TridiagonalFamily {
         if let Some(e) = d.iter().position(|x| *x == zero || !x.re.is_finite() || !x.im.is_finite()) {
             return Err(e % count);
         }
-        let diagonal_inv = d.iter().map(|x| x.inv()).collect();
+        let diagonal_inv = d.iter().map(|&x| recip(x)).collect();
         Ok(TridiagonalFamily { n, count, lower, diagonal_inv, upper, upper2, swapped })
     }
 
@@ -225,11 +232,16 @@ impl TridiagonalFamily {
     /// come back member-major (`x[m * n + i]`).
     pub fn solve_shared(&self, rhs: &[C64]) -> Vec<C64> {
         let (n, c) = (self.n, self.count);
-        let mut b: Vec<C64> = rhs.iter().flat_map(|&v| std::iter::repeat_n(v, c)).collect();
+        let mut b: Vec<C64> = Vec::with_capacity(n * c);
+        for &v in rhs {
+            b.extend(std::iter::repeat_n(v, c));
+        }
         self.solve(&mut b);
-        let mut out = Vec::with_capacity(c * n);
-        for m in 0..c {
-            out.extend(b.iter().skip(m).step_by(c).take(n));
+        let mut out = vec![C64::new(0.0, 0.0); c * n];
+        for (i, row) in b.chunks_exact(c).enumerate() {
+            for (m, &v) in row.iter().enumerate() {
+                out[m * n + i] = v;
+            }
         }
         out
     }

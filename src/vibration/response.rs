@@ -67,20 +67,24 @@ fn reduced_basis(model: &VibrationModel, mass: &DMatrix<f64>, g: &[f64], omega: 
     let n = mass.nrows();
     let scale: Vec<f64> = model.stiffness.iter().map(|k| 1.0 / k.sqrt()).collect();
     // S M S, row-major (symmetric).
-    let scaled: Vec<f64> = mass
-        .as_slice()
-        .chunks_exact(n)
-        .zip(&scale)
-        .flat_map(|(column, &sj)| column.iter().zip(&scale).map(move |(m, si)| si * m * sj))
-        .collect();
+    let mut scaled: Vec<f64> = Vec::with_capacity(n * n);
+    for (column, &sj) in mass.as_slice().chunks_exact(n).zip(&scale) {
+        scaled.extend(column.iter().zip(&scale).map(|(m, si)| si * m * sj));
+    }
     let (q, t_diagonal, t_sub) = tridiagonalize(n, scaled);
     let p = DMatrix::from_fn(n, n, |i, j| scale[i] * q[i * n + j]);
     let gamma: Vec<C64> = (0..n).map(|i| C64::new((0..n).map(|j| p[(j, i)] * g[j]).sum(), 0.0)).collect();
     let h = model.coefficients.len();
     // T_k = (1 + j kω c) I − (kω)² T for k = 1 … h, element-major.
     let w: Vec<f64> = (1..=h).map(|k| k as f64 * omega).collect();
-    let off: Vec<C64> = t_sub.iter().flat_map(|&t| w.iter().map(move |&wk| C64::new(-wk * wk * t, 0.0))).collect();
-    let diagonal: Vec<C64> = t_diagonal.iter().flat_map(|&t| w.iter().map(move |&wk| C64::new(1.0 - wk * wk * t, wk * ratio))).collect();
+    let mut off: Vec<C64> = Vec::with_capacity(n * h);
+    for &t in &t_sub {
+        off.extend(w.iter().map(|&wk| C64::new(-wk * wk * t, 0.0)));
+    }
+    let mut diagonal: Vec<C64> = Vec::with_capacity(n * h);
+    for &t in &t_diagonal {
+        diagonal.extend(w.iter().map(|&wk| C64::new(1.0 - wk * wk * t, wk * ratio)));
+    }
     let factors = TridiagonalFamily::new(n, h, off.clone(), diagonal, off).map_err(|m| VibrationError::Singular { harmonic: m + 1, omega })?;
     let y_hat = factors.solve_shared(&gamma);
     Ok(Basis::Reduced { p, factors, y_hat })
@@ -133,10 +137,16 @@ pub(super) fn solve_harmonics(
         }
         Basis::Reduced { p, y_hat, .. } => {
             // B = J_r P, then c_k = a_k B ŷ_k.
-            let b = jac.rows(0, rows) * p;
+            // B = J_r P, rows × n, row-major.
+            let mut b = vec![0.0; rows * n];
+            for r in 0..rows {
+                for i in 0..n {
+                    b[r * n + i] = (0..n).map(|j| jac[(r, j)] * p[(j, i)]).sum();
+                }
+            }
             for (yk, &a) in y_hat.chunks_exact(n).zip(&model.coefficients) {
-                for r in 0..rows {
-                    tip.push((0..n).fold(C64::new(0.0, 0.0), |s, i| s + yk[i] * b[(r, i)]) * a);
+                for row in b.chunks_exact(n) {
+                    tip.push(row.iter().zip(yk).fold(C64::new(0.0, 0.0), |s, (bi, yi)| s + yi * *bi) * a);
                 }
             }
         }
@@ -146,8 +156,13 @@ pub(super) fn solve_harmonics(
 
 /// `x(0) = Σ_k Re c_k`.
 pub(super) fn impact_vector(harmonics: &Harmonics) -> DVector<f64> {
-    let rows = harmonics.rows;
-    DVector::from_fn(rows, |r, _| harmonics.tip.iter().skip(r).step_by(rows).map(|c| c.re).sum())
+    let mut x = DVector::zeros(harmonics.rows);
+    for c in harmonics.tip.chunks_exact(harmonics.rows) {
+        for (xr, cr) in x.iter_mut().zip(c) {
+            *xr += cr.re;
+        }
+    }
+    x
 }
 
 /// `‖x(θ)‖²` and its first two derivatives in θ, with `cos kθ`, `sin kθ` evaluated directly.
