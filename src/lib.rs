@@ -12,5 +12,7 @@ pub mod math;
 pub mod mesh;
 pub mod model;
 pub mod output;
+pub mod plan;
+pub mod sequence;
 pub mod task;
 pub mod vibration;

@@ -5,6 +5,7 @@ mod check;
 mod inspect;
 mod json;
 mod optimize;
+mod plan;
 
 use std::process::ExitCode;
 
@@ -16,6 +17,8 @@ pub enum Failure {
     Failed(anyhow::Error),
     /// Stopped by Ctrl-C; what was finished is saved (exit 130).
     Interrupted,
+    /// A plan with failed segments, written with the rest (exit 3).
+    Partial,
 }
 
 impl<E: Into<anyhow::Error>> From<E> for Failure {
@@ -41,6 +44,10 @@ enum Command {
     Optimize(optimize::OptimizeArgs),
     /// Table I (median reduction per group and ω) of a saved library.
     Table(optimize::TableArgs),
+    /// Order, configuration per hole (RoboTSP) and collision-free motion through them.
+    Plan(plan::PlanArgs),
+    /// Re-select and replan the remaining holes from the hole the robot is at.
+    Replan(plan::ReplanArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -50,6 +57,8 @@ pub fn main() -> ExitCode {
         Command::Check(args) => check::run(args),
         Command::Optimize(args) => optimize::run(args),
         Command::Table(args) => optimize::table(args),
+        Command::Plan(args) => plan::run(args),
+        Command::Replan(args) => plan::replan(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -63,6 +72,7 @@ pub fn main() -> ExitCode {
             ExitCode::from(1)
         }
         Err(Failure::Interrupted) => ExitCode::from(130),
+        Err(Failure::Partial) => ExitCode::from(3),
     }
 }
 

@@ -1,0 +1,8 @@
+//! The order of the holes and the configuration chosen at each (SPEC §4): an open TSP through
+//! the hole positions, and the exact minimum of the layered graph (RoboTSP's selection).
+
+mod select;
+mod tsp;
+
+pub use select::{select, select_min_displacement, EdgeCost, Selection};
+pub use tsp::{open_tour, tour_length};
