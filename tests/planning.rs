@@ -1,0 +1,263 @@
+//! Selection against brute force and a Dijkstra twin, the TSP against brute force, RRT-Connect
+//! and shortcutting on the panel, and `rivet plan` / `rivet replan` end to end.
+
+mod common;
+
+use std::collections::BinaryHeap;
+
+use common::{random_configurations, rivet, scratch};
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rivet::collision::CollisionWorld;
+use rivet::plan::{path_length, plan_segment, shortcut, PlannerSettings, SegmentOutcome};
+use rivet::sequence::{open_tour, select, tour_length, EdgeCost};
+use rivet::task::default_task;
+use serde_json::Value;
+
+type Layers = Vec<Vec<(Vec<f64>, f64)>>;
+
+fn random_layers(rng: &mut ChaCha8Rng, layers: usize, width: usize) -> Layers {
+    (0..layers).map(|_| (0..width).map(|_| ((0..3).map(|_| rng.random_range(-1.0..1.0)).collect(), rng.random_range(0.0..3.0))).collect()).collect()
+}
+
+fn path_cost(layers: &Layers, start: Option<&[f64]>, pick: &[usize], cost: EdgeCost) -> f64 {
+    let mut total = start.map_or(0.0, |s| cost.weight(s, 0.0, &layers[0][pick[0]].0, layers[0][pick[0]].1));
+    for l in 1..layers.len() {
+        let (a, b) = (&layers[l - 1][pick[l - 1]], &layers[l][pick[l]]);
+        total += cost.weight(&a.0, a.1, &b.0, b.1);
+    }
+    total
+}
+
+#[test]
+fn selection_equals_brute_force_on_small_graphs() {
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    for case in 0..30 {
+        let layers = random_layers(&mut rng, 4, 4);
+        let start: Vec<f64> = vec![0.2, -0.1, 0.3];
+        let cost = if case % 2 == 0 { EdgeCost::Paper { lambda: 10.0 } } else { EdgeCost::Authors { lambda: 2.0 } };
+        let with_start = case % 3 == 0;
+        let s = select(&layers, with_start.then_some(&start[..]), cost);
+        let mut best = f64::INFINITY;
+        for code in 0..4usize.pow(4) {
+            let pick: Vec<usize> = (0..4).map(|l| (code / 4usize.pow(l as u32)) % 4).collect();
+            best = best.min(path_cost(&layers, with_start.then_some(&start[..]), &pick, cost));
+        }
+        assert!((s.cost - best).abs() < 1e-12, "case {case}: {} vs {best}", s.cost);
+        assert!((path_cost(&layers, with_start.then_some(&start[..]), &s.indices, cost) - s.cost).abs() < 1e-12);
+    }
+}
+
+/// Dijkstra on the explicit layered graph (nodes numbered layer by layer, a source before
+/// layer 0 and a sink after the last), sharing nothing with the dynamic programme.
+fn dijkstra(layers: &Layers, cost: EdgeCost) -> f64 {
+    #[derive(PartialEq)]
+    struct Item(f64, usize);
+    impl Eq for Item {}
+    impl PartialOrd for Item {
+        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Item {
+        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+            o.0.total_cmp(&self.0)
+        }
+    }
+    let offsets: Vec<usize> = layers.iter().scan(1, |acc, l| {
+        let o = *acc;
+        *acc += l.len();
+        Some(o)
+    }).collect();
+    let sink = offsets.last().unwrap() + layers.last().unwrap().len();
+    let mut dist = vec![f64::INFINITY; sink + 1];
+    dist[0] = 0.0;
+    let mut heap = BinaryHeap::from([Item(0.0, 0)]);
+    while let Some(Item(d, u)) = heap.pop() {
+        if d > dist[u] {
+            continue;
+        }
+        if u == sink {
+            return d;
+        }
+        let edges: Vec<(usize, f64)> = if u == 0 {
+            (0..layers[0].len()).map(|j| (offsets[0] + j, 0.0)).collect()
+        } else {
+            let l = offsets.iter().rposition(|&o| o <= u).unwrap();
+            let (q, dq) = &layers[l][u - offsets[l]];
+            if l + 1 == layers.len() {
+                vec![(sink, 0.0)]
+            } else {
+                layers[l + 1].iter().enumerate().map(|(j, (r, dr))| (offsets[l + 1] + j, cost.weight(q, *dq, r, *dr))).collect()
+            }
+        };
+        for (v, w) in edges {
+            if d + w < dist[v] {
+                dist[v] = d + w;
+                heap.push(Item(d + w, v));
+            }
+        }
+    }
+    f64::INFINITY
+}
+
+#[test]
+fn selection_equals_dijkstra_on_medium_graphs() {
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    for _ in 0..5 {
+        let layers = random_layers(&mut rng, 12, 30);
+        let cost = EdgeCost::Paper { lambda: 10.0 };
+        let s = select(&layers, None, cost);
+        let d = dijkstra(&layers, cost);
+        assert!((s.cost - d).abs() <= 1e-9 * d.max(1.0), "{} vs {d}", s.cost);
+    }
+}
+
+fn brute_force_open(points: &[Vector3<f64>], first: Option<usize>) -> f64 {
+    fn permute(rest: &mut Vec<usize>, k: usize, points: &[Vector3<f64>], best: &mut f64) {
+        if k == rest.len() {
+            *best = best.min(tour_length(points, rest));
+            return;
+        }
+        for i in k..rest.len() {
+            rest.swap(k, i);
+            permute(rest, k + 1, points, best);
+            rest.swap(k, i);
+        }
+    }
+    let mut best = f64::INFINITY;
+    match first {
+        None => permute(&mut (0..points.len()).collect(), 0, points, &mut best),
+        Some(f) => {
+            let mut order: Vec<usize> = std::iter::once(f).chain((0..points.len()).filter(|&i| i != f)).collect();
+            permute(&mut order, 1, points, &mut best);
+        }
+    }
+    best
+}
+
+#[test]
+fn tsp_equals_brute_force_on_up_to_nine_points() {
+    let mut rng = ChaCha8Rng::seed_from_u64(43);
+    for n in 3..=9 {
+        for case in 0..4 {
+            let points: Vec<Vector3<f64>> = (0..n).map(|_| Vector3::new(rng.random(), rng.random(), rng.random())).collect();
+            let first = (case % 2 == 1).then_some(case % n);
+            let order = open_tour(&points, first, 50, 1);
+            let mut sorted = order.clone();
+            sorted.sort();
+            assert_eq!(sorted, (0..n).collect::<Vec<_>>(), "a permutation");
+            if let Some(f) = first {
+                assert_eq!(order[0], f);
+            }
+            let best = brute_force_open(&points, first);
+            assert!((tour_length(&points, &order) - best).abs() <= 1e-9, "n = {n}: {} vs optimum {best}", tour_length(&points, &order));
+        }
+    }
+}
+
+#[test]
+fn rrt_connect_and_shortcut_give_valid_paths_on_the_panel() {
+    let task = default_task();
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    let robot = &task.robot;
+    let valid: Vec<Vec<f64>> = random_configurations(robot, 200, 44).into_iter().filter(|q| world.is_valid(robot, q)).take(8).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(45);
+    let settings = PlannerSettings::default();
+    for pair in valid.chunks_exact(2) {
+        match plan_segment(robot, &world, &pair[0], &pair[1], &settings, &mut rng) {
+            SegmentOutcome::Solved { path, .. } => {
+                assert_eq!(path.first().unwrap(), &pair[0]);
+                assert_eq!(path.last().unwrap(), &pair[1]);
+                for w in path.windows(2) {
+                    assert!(world.motion_valid(robot, &w[0], &w[1]), "every edge valid at the checker's resolution");
+                }
+                // Shortcutting again never lengthens it or makes it invalid.
+                let again = shortcut(robot, &world, path.clone(), 50, &mut rng);
+                assert!(path_length(&again) <= path_length(&path) + 1e-12);
+                for w in again.windows(2) {
+                    assert!(world.motion_valid(robot, &w[0], &w[1]));
+                }
+            }
+            SegmentOutcome::Failed { reason, .. } => panic!("no path between free configurations: {reason}"),
+        }
+    }
+    // A start in collision is refused, not planned.
+    let bad = vec![0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0];
+    assert!(matches!(plan_segment(robot, &world, &bad, &valid[0], &settings, &mut rng), SegmentOutcome::Failed { .. }));
+}
+
+#[test]
+fn plan_and_replan_end_to_end() {
+    let holes = "R-T05,R-T06,R-T07,R-M04";
+    let csv_rows: String = default_task()
+        .scene
+        .holes
+        .iter()
+        .filter(|h| holes.split(',').any(|id| id == h.id))
+        .map(|h| format!("{},{},{},{},{},{},{},{},{}\n", h.id, h.position.x, h.position.y, h.position.z, h.normal.x, h.normal.y, h.normal.z, h.group, h.cluster))
+        .collect();
+    let csv = scratch("plan-holes.csv", &format!("id,x,y,z,nx,ny,nz,group,cluster\n{csv_rows}"));
+    let task = scratch("plan-task.toml", &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 6\n", csv.display()));
+    let library = scratch("plan-lib.json", "");
+    assert!(rivet(&["optimize", "--task", task.to_str().unwrap(), "--out", library.to_str().unwrap()]).status.success());
+    let plan = scratch("plan.json", "");
+    let start = "0,-0.785398,0,-2.356194,0,1.570796,0.785398";
+    let out = rivet(&["plan", "--task", task.to_str().unwrap(), "--library", library.to_str().unwrap(), "--start", start, "--compare", "--out", plan.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Fig. 6"));
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    assert_eq!(doc["selector"], "robotsp");
+    assert_eq!(doc["order"].as_array().unwrap().len(), 4);
+    assert_eq!(doc["segments"].as_array().unwrap().len(), 4, "start → 4 holes");
+    let path = doc["path"].as_array().unwrap();
+    let first: Vec<f64> = path[0].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(first, start.split(',').map(|s| s.parse::<f64>().unwrap()).collect::<Vec<_>>());
+    let m = &doc["metrics"];
+    assert_eq!(m["valid"], true);
+    for k in ["trajectory_length", "mean_displacement", "selection_s", "planning_s", "shortcut_s", "selection_length"] {
+        assert!(m[k].is_number(), "{k}");
+    }
+    // The trajectory length is the length of the path it reports.
+    let q: Vec<Vec<f64>> = path.iter().map(|w| w.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()).collect();
+    assert!((path_length(&q) - m["trajectory_length"].as_f64().unwrap()).abs() < 1e-9);
+    // The selected configurations are the library's.
+    let lib: Value = serde_json::from_str(&std::fs::read_to_string(&library).unwrap()).unwrap();
+    for s in doc["selected"].as_array().unwrap() {
+        let h = lib["holes"].as_array().unwrap().iter().find(|h| h["id"] == s["hole"]).unwrap();
+        assert_eq!(h["solutions"]["70"]["after"][s["index"].as_u64().unwrap() as usize]["q"], s["q"]);
+    }
+    let replanned = scratch("replan.json", "");
+    let out = rivet(&["replan", "--task", task.to_str().unwrap(), "--plan", plan.to_str().unwrap(), "--library", library.to_str().unwrap(), "--at", "R-T06", "--order", "R-M04,R-T07,R-T05", "--out", replanned.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let re: Value = serde_json::from_str(&std::fs::read_to_string(&replanned).unwrap()).unwrap();
+    assert_eq!(re["order"], serde_json::json!(["R-M04", "R-T07", "R-T05"]));
+    assert!(re["replan"]["replan_s"].is_number());
+    let at = doc["selected"].as_array().unwrap().iter().find(|s| s["hole"] == "R-T06").unwrap();
+    assert_eq!(re["path"][0], at["q"], "replanning starts where the robot is");
+
+    // Bad input.
+    let refused = |args: &[&str], code: i32, needle: &str| {
+        let o = rivet(args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {stderr}");
+        assert!(stderr.contains(needle) && !stderr.contains("panicked"), "{args:?}: {stderr}");
+    };
+    let t = task.to_str().unwrap();
+    let l = library.to_str().unwrap();
+    let o = scratch("never-plan.json", "");
+    let o = o.to_str().unwrap();
+    refused(&["plan", "--task", t, "--library", l, "--order", "R-T05,nope", "--out", o], 2, "nope");
+    refused(&["plan", "--task", t, "--library", l, "--start", "0,0,0,-1.5,0,1.5,0", "--out", o], 2, "--start");
+
+}
+
+#[test]
+fn a_library_from_another_task_is_refused() {
+    let lib = scratch("foreign-lib.json", r#"{"holes": [{"id": "X-99", "group": "", "cluster": "", "status": "ok", "solutions": {}, "dropped": {}}]}"#);
+    let o = rivet(&["plan", "--library", lib.to_str().unwrap(), "--out", scratch("foreign-plan.json", "").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("X-99") && stderr.contains("another task"), "{stderr}");
+}
