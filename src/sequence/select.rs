@@ -45,19 +45,42 @@ pub fn select(layers: &[Vec<(Vec<f64>, f64)>], start: Option<&[f64]>, cost: Edge
     parents.push(Vec::new());
     for l in 1..layers.len() {
         let (prev, next) = (&layers[l - 1], &layers[l]);
-        let chosen: Vec<(f64, usize)> = next
-            .par_iter()
-            .map(|(qj, dj)| {
-                let mut arg = (f64::INFINITY, 0);
-                for (i, ((qi, di), b)) in prev.iter().zip(&best).enumerate() {
-                    let c = b + cost.weight(qi, *di, qj, *dj);
-                    if c < arg.0 {
-                        arg = (c, i);
+        let chosen: Vec<(f64, usize)> = match cost {
+            // ‖q_i − q_j‖² = |q_i|² − 2 q_i·q_j + |q_j|²: the terms of i are folded into one
+            // number, leaving a dot product per edge.
+            EdgeCost::Paper { lambda } => {
+                let folded: Vec<f64> = prev.iter().zip(&best).map(|((qi, di), b)| b + 0.5 * lambda * di + qi.iter().map(|x| x * x).sum::<f64>()).collect();
+                // The previous layer by joint (one column per joint), so that the sweep over its
+                // nodes is a run of independent multiply-adds.
+                let n = prev.first().map_or(0, |p| p.0.len());
+                let columns: Vec<Vec<f64>> = (0..n).map(|k| prev.iter().map(|(q, _)| -2.0 * q[k]).collect()).collect();
+                next.par_iter()
+                    .map(|(qj, dj)| {
+                        let mut c = folded.clone();
+                        for (column, &x) in columns.iter().zip(qj) {
+                            for (ci, v) in c.iter_mut().zip(column) {
+                                *ci += v * x;
+                            }
+                        }
+                        let arg = c.iter().enumerate().fold((f64::INFINITY, 0), |acc, (i, &v)| if v < acc.0 { (v, i) } else { acc });
+                        (arg.0 + qj.iter().map(|x| x * x).sum::<f64>() + 0.5 * lambda * dj, arg.1)
+                    })
+                    .collect()
+            }
+            EdgeCost::Authors { .. } => next
+                .par_iter()
+                .map(|(qj, dj)| {
+                    let mut arg = (f64::INFINITY, 0);
+                    for (i, ((qi, di), b)) in prev.iter().zip(&best).enumerate() {
+                        let c = b + cost.weight(qi, *di, qj, *dj);
+                        if c < arg.0 {
+                            arg = (c, i);
+                        }
                     }
-                }
-                arg
-            })
-            .collect();
+                    arg
+                })
+                .collect(),
+        };
         best = chosen.iter().map(|c| c.0).collect();
         parents.push(chosen.iter().map(|c| c.1).collect());
     }
