@@ -15,9 +15,11 @@ fn benches(c: &mut Criterion) {
     let points: Vec<Vector3<f64>> = (0..2000).map(|_| Vector3::new(rng.random(), rng.random(), rng.random())).collect();
     let mut group = c.benchmark_group("sequence");
     group.sample_size(10);
-    group.bench_function("tsp_2000_random_points", |b| b.iter(|| open_tour(black_box(&points), None, 0, 1)));
+    group.bench_function("tsp_2000_random_points", |b| b.iter(|| open_tour(black_box(&points), None, 2000, 1)));
     group.finish();
-    let order = open_tour(&points, None, 0, 1);
+    let order = open_tour(&points, None, 2000, 1);
+    let long = open_tour(&points, None, 100_000, 2);
+    eprintln!("tsp 2000 with 100 000 kicks: {:.4}", tour_length(&points, &long));
     eprintln!("tsp 2000: length {:.4} (BHH estimate 0.7124·n^(2/3) = {:.4})", tour_length(&points, &order), 0.7124 * 2000f64.powf(2.0 / 3.0));
 }
 
