@@ -146,8 +146,19 @@ fn setup(task: Option<&PathBuf>) -> Result<Setup, Failure> {
     Ok(Setup { task, world })
 }
 
-fn planner(task: &Task) -> PlannerSettings {
-    PlannerSettings { time_budget: task.plan.segment_time_budget, iterations: task.plan.iterations.unwrap_or(PlannerSettings::default().iterations), ..Default::default() }
+/// Planner settings of the task; hubs: the start configuration, and for the embedded Panda its
+/// ready pose (retracted, clear of the panel).
+fn planner(task: &Task, start: Option<&Vec<f64>>) -> PlannerSettings {
+    let mut hubs: Vec<Vec<f64>> = start.into_iter().cloned().collect();
+    if task.robot.source.starts_with("embedded:") && task.robot.dof() == 7 {
+        hubs.push(vec![0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398]);
+    }
+    PlannerSettings {
+        time_budget: task.plan.segment_time_budget,
+        iterations: task.plan.iterations.unwrap_or(PlannerSettings::default().iterations),
+        hubs,
+        ..Default::default()
+    }
 }
 
 fn edge_cost(task: &Task, lambda: f64) -> EdgeCost {
@@ -210,7 +221,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     let selector_name = args.selector.unwrap_or(task.plan.selector.clone());
     let selector = if selector_name == "min-displacement" { Selector::MinDisplacement } else { Selector::RoboTsp(edge_cost(&task, lambda)) };
     let seed = args.seed.unwrap_or(task.plan.seed);
-    let request = TourRequest { holes: visit.clone(), omega_key: key.clone(), selector, start: start.clone(), planner: planner(&task), seed };
+    let request = TourRequest { holes: visit.clone(), omega_key: key.clone(), selector, start: start.clone(), planner: planner(&task, start.as_ref()), seed };
     let tour = plan_tour(&task.robot, &world, &request);
     let doc = tour_json(&tour, &selector_name, lambda, omega, &skipped);
     write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
@@ -256,7 +267,8 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     let key = omega_key(omega);
     let (visit, skipped) = ordered(&holes, &ids, &key)?;
     let selector = if selector_name == "min-displacement" { Selector::MinDisplacement } else { Selector::RoboTsp(edge_cost(&task, lambda)) };
-    let request = TourRequest { holes: visit, omega_key: key, selector, start: Some(q), planner: planner(&task), seed: task.plan.seed };
+    let planner = planner(&task, Some(&q));
+    let request = TourRequest { holes: visit, omega_key: key, selector, start: Some(q), planner, seed: task.plan.seed };
     let tour = plan_tour(&task.robot, &world, &request);
     let mut doc = tour_json(&tour, &selector_name, lambda, omega, &skipped);
     doc["replan"] = json!({"at": args.at, "replan_s": started.elapsed().as_secs_f64()});

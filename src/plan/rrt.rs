@@ -21,11 +21,15 @@ pub struct PlannerSettings {
     pub time_budget: f64,
     /// Random shortcut attempts per path. Default 100.
     pub shortcut_rounds: usize,
+    /// Configurations to route through when the direct search fails (e.g. a retracted posture
+    /// clear of the structure): the segment is then planned as two, through the first hub that
+    /// works. Default none.
+    pub hubs: Vec<Vec<f64>>,
 }
 
 impl Default for PlannerSettings {
     fn default() -> Self {
-        PlannerSettings { step: 0.5, iterations: 20_000, time_budget: 5.0, shortcut_rounds: 100 }
+        PlannerSettings { step: 0.5, iterations: 20_000, time_budget: 5.0, shortcut_rounds: 100, hubs: Vec::new() }
     }
 }
 
@@ -87,8 +91,41 @@ fn extend(tree: &mut Tree, target: &[f64], robot: &Robot, world: &CollisionWorld
     if reached { Extend::Reached(i) } else { Extend::Advanced(i) }
 }
 
-/// Plans from `q0` to `q1` (both valid) and shortcuts the result.
+/// Plans from `q0` to `q1` (both valid) and shortcuts the result; through a hub when the
+/// direct search fails.
 pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64], settings: &PlannerSettings, rng: &mut ChaCha8Rng) -> SegmentOutcome {
+    let started = Instant::now();
+    // A quarter of the iterations direct; then through each hub (a quarter per leg); then the
+    // full budget direct again.
+    let direct = PlannerSettings { hubs: Vec::new(), iterations: (settings.iterations / 4).max(1), ..settings.clone() };
+    let outcome = plan_direct(robot, world, q0, q1, &direct, rng);
+    let SegmentOutcome::Failed { .. } = &outcome else { return outcome };
+    for hub in settings.hubs.iter().filter(|h| world.is_valid(robot, h)) {
+        let remaining = settings.time_budget - started.elapsed().as_secs_f64();
+        if remaining <= 0.0 {
+            break;
+        }
+        let leg = PlannerSettings { time_budget: remaining / 2.0, ..direct.clone() };
+        let first = plan_direct(robot, world, q0, hub, &leg, rng);
+        let SegmentOutcome::Solved { path: mut a, .. } = first else { continue };
+        let leg = PlannerSettings { time_budget: (settings.time_budget - started.elapsed().as_secs_f64()).max(0.0), ..direct.clone() };
+        if let SegmentOutcome::Solved { path: b, .. } = plan_direct(robot, world, hub, q1, &leg, rng) {
+            let planning_s = started.elapsed().as_secs_f64();
+            a.extend(b.into_iter().skip(1));
+            let shortcut_started = Instant::now();
+            let path = shortcut(robot, world, a, settings.shortcut_rounds, rng);
+            return SegmentOutcome::Solved { path, planning_s, shortcut_s: shortcut_started.elapsed().as_secs_f64() };
+        }
+    }
+    let remaining = (settings.time_budget - started.elapsed().as_secs_f64()).max(0.0);
+    let last = PlannerSettings { hubs: Vec::new(), time_budget: remaining, ..settings.clone() };
+    match plan_direct(robot, world, q0, q1, &last, rng) {
+        SegmentOutcome::Solved { path, shortcut_s, .. } => SegmentOutcome::Solved { path, planning_s: started.elapsed().as_secs_f64() - shortcut_s, shortcut_s },
+        SegmentOutcome::Failed { reason, .. } => SegmentOutcome::Failed { reason, planning_s: started.elapsed().as_secs_f64() },
+    }
+}
+
+fn plan_direct(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64], settings: &PlannerSettings, rng: &mut ChaCha8Rng) -> SegmentOutcome {
     let started = Instant::now();
     if !world.is_valid(robot, q0) || !world.is_valid(robot, q1) {
         let which = if world.is_valid(robot, q0) { "goal" } else { "start" };
