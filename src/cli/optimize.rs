@@ -211,9 +211,10 @@ pub struct TableArgs {
     library: PathBuf,
 }
 
-pub fn table(args: TableArgs) -> Result<(), Failure> {
-    let file = args.library.display();
-    let text = std::fs::read_to_string(&args.library).with_context(|| format!("cannot read `{file}`"))?;
+/// Reads a library file: the document and its holes, each error naming the file and field.
+pub fn read_library_file(path: &PathBuf) -> anyhow::Result<(Value, Vec<HoleResult>)> {
+    let file = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read library `{file}`"))?;
     let doc: Value = serde_json::from_str(&text).with_context(|| format!("{file}: not a library (JSON)"))?;
     let holes = doc["holes"].as_array().ok_or_else(|| anyhow!("{file}: holes: expected an array"))?;
     let holes = holes
@@ -221,6 +222,11 @@ pub fn table(args: TableArgs) -> Result<(), Failure> {
         .enumerate()
         .map(|(i, h)| HoleResult::from_json(h).map_err(|(field, message)| anyhow!("{file}: holes[{i}].{field}: {message}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok((doc, holes))
+}
+
+pub fn table(args: TableArgs) -> Result<(), Failure> {
+    let (_, holes) = read_library_file(&args.library)?;
     print!("{}", render_table(&holes));
     Ok(())
 }

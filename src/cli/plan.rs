@@ -75,14 +75,7 @@ pub struct ReplanArgs {
 /// the task.
 pub fn read_library(path: &PathBuf, task: &Task) -> anyhow::Result<(Value, Vec<HoleResult>)> {
     let file = path.display();
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read library `{file}`"))?;
-    let doc: Value = serde_json::from_str(&text).with_context(|| format!("{file}: not a library (JSON)"))?;
-    let holes = doc["holes"].as_array().ok_or_else(|| anyhow!("{file}: holes: expected an array"))?;
-    let holes = holes
-        .iter()
-        .enumerate()
-        .map(|(i, h)| HoleResult::from_json(h).map_err(|(field, message)| anyhow!("{file}: holes[{i}].{field}: {message}")))
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    let (doc, holes) = super::optimize::read_library_file(path)?;
     for h in &holes {
         if !task.scene.holes.iter().any(|t| t.id == h.id) {
             return Err(anyhow!("{file}: hole `{}` is not a hole of the task ({}): the library comes from another task", h.id, task.source));
