@@ -54,3 +54,7 @@ fn benches(c: &mut Criterion) {
 
 criterion_group!(collision, benches);
 criterion_main!(collision);
+
+// The same allocator as the `rivet` binary.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -53,3 +53,7 @@ fn displacement_gradient_free_impact(robot: &rivet::model::Robot, model: &rivet:
 criterion_group!(model, benches);
 criterion_main!(model);
 
+
+// The same allocator as the `rivet` binary.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -25,3 +25,7 @@ fn benches(c: &mut Criterion) {
 
 criterion_group!(planning, benches);
 criterion_main!(planning);
+
+// The same allocator as the `rivet` binary.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

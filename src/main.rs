@@ -3,6 +3,11 @@
 
 mod cli;
 
+/// mimalloc: the model's hot paths make many small short-lived allocations, which it serves
+/// faster than the system allocator (BENCHMARKS.md).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> std::process::ExitCode {
     cli::main()
 }

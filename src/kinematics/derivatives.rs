@@ -4,7 +4,7 @@
 //! Chosen over forward-mode dual numbers by cost: the whole set `∂J/∂q_m`, `m = 1…n`, is
 //! `n(n−1)/2` twist cross products, while a dual-number pass carries `n + 1` lanes through every
 //! operation of the forward pass. Measured (BENCHMARKS.md): the displacement's value costs
-//! 2.8 µs and value with its analytic adjoint gradient 5.5 µs, where 8-lane duals would cost at
+//! 2.5 µs and value with its analytic adjoint gradient 4.6 µs, where 8-lane duals would cost at
 //! least 7 more value passes' arithmetic (≥ 20 µs).
 
 use nalgebra::{Matrix3, Matrix6xX, Vector3};
