@@ -10,6 +10,7 @@
 //! Never checked: shapes on the same rigid body; bodies joined by one joint; the root body
 //! against obstacles; the pairs the task ignores.
 
+mod bvh;
 mod geometry;
 mod obb;
 mod world;

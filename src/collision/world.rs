@@ -7,6 +7,7 @@ use parry3d_f64::query;
 use parry3d_f64::shape::SharedShape;
 
 use super::geometry::{obstacle_shape, parry_pose, robot_shapes, RobotShape};
+use super::bvh::ObstacleTree;
 use super::obb::{obb_overlap, Obb};
 use super::{CollisionError, CollisionSettings};
 use crate::kinematics::forward_kinematics_from;
@@ -26,11 +27,18 @@ struct WorldObstacle {
     obb: Option<Obb>,
 }
 
-/// A robot shape placed in the world: its pose, bounding-sphere centre and bounding box.
+/// A robot shape placed in the world: its pose, bounding-sphere centre and bounding box. The
+/// `parry3d` pose is made only for the exact queries (most shapes never reach one).
 struct Placed {
-    pose: ParryPose,
+    world_from_shape: Pose,
     center: Vector3<f64>,
     obb: Obb,
+}
+
+impl Placed {
+    fn pose(&self) -> ParryPose {
+        parry_pose(&self.world_from_shape)
+    }
 }
 
 /// Everything a configuration check needs, built once per robot, scene and settings.
@@ -40,6 +48,9 @@ pub struct CollisionWorld {
     obstacles: Vec<WorldObstacle>,
     /// Per robot shape, the obstacles it is checked against.
     obstacle_checks: Vec<Vec<usize>>,
+    /// The same as flags: `checked[shape][obstacle]`.
+    checked: Vec<Vec<bool>>,
+    tree: ObstacleTree,
     /// Pairs of robot shapes checked against each other.
     self_pairs: Vec<(usize, usize)>,
     world_from_base: Pose,
@@ -109,7 +120,7 @@ impl CollisionWorld {
             };
             obstacles.push(WorldObstacle { name: o.name.clone(), pose, shape, aabb, obb });
         }
-        let obstacle_checks = shapes
+        let obstacle_checks: Vec<Vec<usize>> = shapes
             .iter()
             .map(|s| {
                 if s.body == 0 {
@@ -118,6 +129,17 @@ impl CollisionWorld {
                 (0..obstacles.len()).filter(|&o| !ignored(&link_names[s.link], &obstacles[o].name)).collect()
             })
             .collect();
+        let checked: Vec<Vec<bool>> = obstacle_checks
+            .iter()
+            .map(|list: &Vec<usize>| {
+                let mut flags = vec![false; obstacles.len()];
+                for &o in list {
+                    flags[o] = true;
+                }
+                flags
+            })
+            .collect();
+        let tree = ObstacleTree::new(&obstacles.iter().map(|o| o.aabb).collect::<Vec<_>>());
         let mut self_pairs = Vec::new();
         for a in 0..shapes.len() {
             for b in a + 1..shapes.len() {
@@ -141,6 +163,8 @@ impl CollisionWorld {
             link_names,
             obstacles,
             obstacle_checks,
+            checked,
+            tree,
             self_pairs,
             world_from_base: scene.world_from_base,
             margin: settings.margin,
@@ -157,7 +181,7 @@ impl CollisionWorld {
             .map(|s| {
                 let world_from_body = &kin.world_from_body[s.body];
                 Placed {
-                    pose: parry_pose(&world_from_body.compose(&s.body_from_shape)),
+                    world_from_shape: world_from_body.compose(&s.body_from_shape),
                     center: world_from_body.transform_point(&s.center),
                     obb: Obb { center: world_from_body.transform_point(&s.box_center), rotation: world_from_body.rotation, half: s.box_half },
                 }
@@ -178,26 +202,28 @@ impl CollisionWorld {
     fn for_each_collision(&self, placed: &[Placed], found: &mut dyn FnMut(Pair) -> bool) {
         for (i, s) in self.shapes.iter().enumerate() {
             let p = &placed[i];
-            for &o in &self.obstacle_checks[i] {
+            let finished = self.tree.near(&p.center, s.radius + self.margin, &mut |o| {
+                if !self.checked[i][o] {
+                    return true;
+                }
                 let ob = &self.obstacles[o];
-                if sphere_aabb_distance(&p.center, s.radius, &ob.aabb) > self.margin {
-                    continue;
-                }
                 if ob.obb.as_ref().is_some_and(|obb| !obb_overlap(&p.obb, obb, self.margin)) {
-                    continue;
+                    return true;
                 }
-                if self.touching(&p.pose, &s.shape, &ob.pose, &ob.shape) && !found([self.link_names[s.link].clone(), ob.name.clone()]) {
-                    return;
-                }
+                !(self.touching(&p.pose(), &s.shape, &ob.pose, &ob.shape) && !found([self.link_names[s.link].clone(), ob.name.clone()]))
+            });
+            if !finished {
+                return;
             }
         }
         for &(a, b) in &self.self_pairs {
             let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
             let (pa, pb) = (&placed[a], &placed[b]);
-            if (pa.center - pb.center).norm() - sa.radius - sb.radius > self.margin || !obb_overlap(&pa.obb, &pb.obb, self.margin) {
+            let reach = sa.radius + sb.radius + self.margin;
+            if (pa.center - pb.center).norm_squared() > reach * reach || !obb_overlap(&pa.obb, &pb.obb, self.margin) {
                 continue;
             }
-            if self.touching(&pa.pose, &sa.shape, &pb.pose, &sb.shape) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
+            if self.touching(&pa.pose(), &sa.shape, &pb.pose(), &sb.shape) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
                 return;
             }
         }
@@ -265,9 +291,9 @@ impl CollisionWorld {
             let (d, name) = match other {
                 Ok(o) => {
                     let ob = &self.obstacles[o];
-                    (signed(&p.pose, &s.shape, &ob.pose, &ob.shape), ob.name.clone())
+                    (signed(&p.pose(), &s.shape, &ob.pose, &ob.shape), ob.name.clone())
                 }
-                Err(b) => (signed(&p.pose, &s.shape, &placed[b].pose, &self.shapes[b].shape), self.link_names[self.shapes[b].link].clone()),
+                Err(b) => (signed(&p.pose(), &s.shape, &placed[b].pose(), &self.shapes[b].shape), self.link_names[self.shapes[b].link].clone()),
             };
             if d < best.distance {
                 best = Clearance { distance: d, pair: Some([self.link_names[s.link].clone(), name]) };
