@@ -79,7 +79,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
     }
     let omegas = args.omega.map(|l| l.0).or(task.omegas.clone()).unwrap_or(vec![70.0]);
-    if let Some(w) = omegas.iter().find(|w| !(**w > 0.0)) {
+    if let Some(w) = omegas.iter().find(|w| w.is_nan() || **w <= 0.0) {
         return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
     }
     let mode = match args.mode.as_deref().unwrap_or(task.optimize.mode.as_str()) {

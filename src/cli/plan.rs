@@ -144,7 +144,9 @@ fn setup(task: Option<&PathBuf>) -> Result<Setup, Failure> {
 fn planner(task: &Task, start: Option<&Vec<f64>>) -> PlannerSettings {
     let mut hubs: Vec<Vec<f64>> = start.into_iter().cloned().collect();
     if task.robot.source.starts_with("embedded:") && task.robot.dof() == 7 {
-        hubs.push(vec![0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398]);
+        use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+        // Franka's ready pose: (0, −π/4, 0, −3π/4, 0, π/2, π/4).
+        hubs.push(vec![0.0, -FRAC_PI_4, 0.0, -3.0 * FRAC_PI_4, 0.0, FRAC_PI_2, FRAC_PI_4]);
     }
     PlannerSettings {
         time_budget: task.plan.segment_time_budget,

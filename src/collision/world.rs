@@ -93,7 +93,7 @@ pub struct MotionCollision {
 fn sphere_aabb_distance(c: &Vector3<f64>, r: f64, aabb: &Aabb) -> f64 {
     let mut d2 = 0.0;
     for k in 0..3 {
-        let (lo, hi) = (aabb.mins[k] as f64, aabb.maxs[k] as f64);
+        let (lo, hi) = (aabb.mins[k], aabb.maxs[k]);
         let e = if c[k] < lo { lo - c[k] } else if c[k] > hi { c[k] - hi } else { 0.0 };
         d2 += e * e;
     }
@@ -193,7 +193,7 @@ impl CollisionWorld {
         if self.margin == 0.0 {
             query::intersection_test(p1, &**s1, p2, &**s2).map(|r| r.intersecting).unwrap_or(true)
         } else {
-            query::distance(p1, &**s1, p2, &**s2).map(|d| (d.distance as f64) < self.margin).unwrap_or(true)
+            query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance < self.margin).unwrap_or(true)
         }
     }
 
@@ -210,7 +210,8 @@ impl CollisionWorld {
                 if ob.obb.as_ref().is_some_and(|obb| !obb_overlap(&p.obb, obb, self.margin)) {
                     return true;
                 }
-                !(self.touching(&p.pose(), &s.shape, &ob.pose, &ob.shape) && !found([self.link_names[s.link].clone(), ob.name.clone()]))
+                // Go on unless a collision was found and `found` asks to stop.
+                !self.touching(&p.pose(), &s.shape, &ob.pose, &ob.shape) || found([self.link_names[s.link].clone(), ob.name.clone()])
             });
             if !finished {
                 return;

@@ -30,7 +30,7 @@ pub fn descend(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64) -> Vec<(Vec<f6
         let Some((_, g)) = hp.d_gradient(&q, omega) else { break };
         let dir = -(hp.null_space(&q) * g);
         let norm = dir.norm();
-        if !(norm > 1e-12) {
+        if norm.is_nan() || norm <= 1e-12 {
             break;
         }
         let mut accepted = false;
@@ -140,13 +140,12 @@ pub fn after_set(
         for direction in directions {
             {
                 let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
-                if let Ok(qn) = hp.accept(&trial) {
-                    if generated.iter().all(|g| distance(g, &qn) > 0.5 * distinct) {
+                if let Ok(qn) = hp.accept(&trial)
+                    && generated.iter().all(|g| distance(g, &qn) > 0.5 * distinct) {
                         let dn = hp.d(&qn, omega);
                         generated.push(qn.clone());
                         queue.push(Candidate { d: dn, q: qn });
                     }
-                }
             }
         }
         chosen.push((q, d));

@@ -82,7 +82,7 @@ impl Search<'_> {
                 let (a, b) = (self.order[lo as usize], self.order[hi as usize]);
                 let (sa, sb) = (self.at(lo + 1), self.at(hi + 1));
                 let delta = self.dist(a, b) + self.edge(sa, sb) - self.edge(Some(a), sa) - self.edge(Some(b), sb);
-                if delta < -1e-12 && lo + 1 <= hi {
+                if delta < -1e-12 && lo < hi {
                     self.reverse((lo + 1) as usize, hi as usize);
                     return true;
                 }
@@ -92,7 +92,7 @@ impl Search<'_> {
                 let (a, b) = (self.order[lo as usize], self.order[hi as usize]);
                 let (pa, pb) = (self.at(lo - 1), self.at(hi - 1));
                 let delta = self.dist(a, b) + self.edge(pa, pb) - self.edge(pa, Some(a)) - self.edge(pb, Some(b));
-                if delta < -1e-12 && lo <= hi - 1 {
+                if delta < -1e-12 && lo < hi {
                     self.reverse(lo as usize, (hi - 1) as usize);
                     return true;
                 }

@@ -224,11 +224,10 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
         force_direction: v.force_direction,
     };
     vibration.resolve(robot.dof()).map_err(|e| invalid(&format!("vibration.{}", e.field), e.message))?;
-    if let Some(omegas) = &v.omegas {
-        if omegas.is_empty() || omegas.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+    if let Some(omegas) = &v.omegas
+        && (omegas.is_empty() || omegas.iter().any(|w| !(w.is_finite() && *w > 0.0))) {
             return Err(invalid("vibration.omegas", format!("expected a non-empty list of positive frequencies in rad/s, found {omegas:?}")));
         }
-    }
 
     let o = raw.optimize;
     let od = OptimizeSettings::default();

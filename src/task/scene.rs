@@ -182,7 +182,7 @@ fn obstacle_shape(o: &RawObstacle, at: &str, base_dir: &Path) -> Result<Obstacle
         "mesh" => {
             let name = o.file.as_ref().ok_or((format!("{at}.file"), "missing; expected a mesh file path (STL or OBJ)".to_string()))?;
             let scale = finite(o.scale.unwrap_or([1.0; 3]), &format!("{at}.scale"))?;
-            if scale.iter().any(|s| *s == 0.0) {
+            if scale.contains(&0.0) {
                 return Err((format!("{at}.scale"), "expected non-zero scale factors".into()));
             }
             let file = base_dir.join(name);
