@@ -228,6 +228,13 @@ fn plan_and_replan_end_to_end() {
         let h = lib["holes"].as_array().unwrap().iter().find(|h| h["id"] == s["hole"]).unwrap();
         assert_eq!(h["solutions"]["70"]["after"][s["index"].as_u64().unwrap() as usize]["q"], s["q"]);
     }
+    // A sub-library of the first 2 After entries per hole.
+    let small = scratch("plan-small.json", "");
+    let out = rivet(&["plan", "--task", task.to_str().unwrap(), "--library", library.to_str().unwrap(), "--configs-per-hole", "2", "--out", small.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let sub: Value = serde_json::from_str(&std::fs::read_to_string(&small).unwrap()).unwrap();
+    assert!(sub["selected"].as_array().unwrap().iter().all(|s| s["index"].as_u64().unwrap() < 2));
+
     let replanned = scratch("replan.json", "");
     let out = rivet(&["replan", "--task", task.to_str().unwrap(), "--plan", plan.to_str().unwrap(), "--library", library.to_str().unwrap(), "--at", "R-T06", "--order", "R-M04,R-T07,R-T05", "--out", replanned.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -47,6 +47,9 @@ pub struct PlanArgs {
     /// Also plan the baseline and print the paper's Fig. 6 comparison.
     #[arg(long)]
     compare: bool,
+    /// Use the sub-library of the first M After entries of each hole (SPEC §7).
+    #[arg(long, value_name = "M")]
+    configs_per_hole: Option<usize>,
     /// Output plan (JSON).
     #[arg(long, value_name = "PLAN.json")]
     out: PathBuf,
@@ -176,7 +179,15 @@ fn summary(name: &str, tour: &Tour) -> String {
 pub fn run(args: PlanArgs) -> Result<(), Failure> {
     let Setup { task, world } = setup(args.task.as_ref())?;
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
-    let (_, holes) = read_library(&args.library, &task)?;
+    let (_, mut holes) = read_library(&args.library, &task)?;
+    if let Some(m) = args.configs_per_hole {
+        if m == 0 {
+            return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
+        }
+        for s in holes.iter_mut().flat_map(|h| h.solutions.iter_mut()) {
+            s.after.truncate(m);
+        }
+    }
     let omega = args.omega.or(task.omegas.as_ref().map(|w| w[0])).unwrap_or(70.0);
     let key = omega_key(omega);
     if !holes.iter().any(|h| h.solutions.iter().any(|s| omega_key(s.omega) == key)) {
