@@ -18,7 +18,7 @@ use rivet::collision::CollisionWorld;
 use rivet::ik::{omega_key, optimize_holes, paper_reduction, table_one, HoleResult, Mode, Problem, RunSettings};
 use rivet::output::{check_writable, write_atomically};
 use rivet::task::Task;
-use rivet::vibration::Metric;
+use rivet::vibration::{Metric, VibrationModel};
 
 #[derive(Args)]
 pub struct OptimizeArgs {
@@ -52,9 +52,8 @@ pub struct OptimizeArgs {
 }
 
 /// The resolved settings a library records (names as on the command line).
-fn settings_json(task: &Task, run: &RunSettings, metric: Metric) -> Value {
+fn settings_json(task: &Task, model: &VibrationModel, run: &RunSettings, metric: Metric) -> Value {
     let v = &task.vibration;
-    let model = v.resolve(task.robot.dof()).expect("validated with the task");
     json!({
         "source": task.source,
         "robot": task.robot.source,
@@ -100,7 +99,8 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         starts_per_config: 30,
     };
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
-    let settings = settings_json(&task, &run, metric);
+    let model = task.vibration.resolve(task.robot.dof()).map_err(|e| anyhow!("{}: vibration.{}", task.source, e))?;
+    let settings = settings_json(&task, &model, &run, metric);
     let known: Vec<Option<HoleResult>> = match &args.resume {
         None => vec![None; task.scene.holes.len()],
         Some(path) => resume(path, &settings, task.scene.holes.len())?,
@@ -111,7 +111,6 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("thread pool")?;
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
-    let model = task.vibration.resolve(task.robot.dof()).map_err(|e| anyhow!("{}: vibration.{}", task.source, e))?;
     let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric);
 
     let stop = Arc::new(AtomicBool::new(false));
@@ -172,15 +171,13 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
 /// The completed holes of an earlier run with the same settings.
 fn resume(path: &PathBuf, settings: &Value, count: usize) -> Result<Vec<Option<HoleResult>>, Failure> {
     let file = path.display();
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read `{file}`"))?;
-    let doc: Value = serde_json::from_str(&text).with_context(|| format!("{file}: not a library (JSON)"))?;
+    let (doc, holes) = read_library_file(path)?;
     if &doc["task"] != settings {
         return Err(Failure::Failed(anyhow!("{file}: the library was made with other settings or another task; resume needs the same task, M, mode, metric, seed and ω")));
     }
     let ids = settings["hole_ids"].as_array().cloned().unwrap_or_default();
     let mut known = vec![None; count];
-    for (i, h) in doc["holes"].as_array().cloned().unwrap_or_default().iter().enumerate() {
-        let hole = HoleResult::from_json(h).map_err(|(field, message)| Failure::Failed(anyhow!("{file}: holes[{i}].{field}: {message}")))?;
+    for (i, hole) in holes.into_iter().enumerate() {
         let index = ids.iter().position(|id| id.as_str() == Some(hole.id.as_str())).ok_or_else(|| Failure::Failed(anyhow!("{file}: holes[{i}]: unknown hole id `{}`", hole.id)))?;
         known[index] = Some(hole);
     }
