@@ -46,9 +46,7 @@ pub struct CollisionWorld {
     shapes: Vec<RobotShape>,
     link_names: Vec<String>,
     obstacles: Vec<WorldObstacle>,
-    /// Per robot shape, the obstacles it is checked against.
-    obstacle_checks: Vec<Vec<usize>>,
-    /// The same as flags: `checked[shape][obstacle]`.
+    /// `checked[shape][obstacle]`: whether the pair is checked.
     checked: Vec<Vec<bool>>,
     tree: ObstacleTree,
     /// Pairs of robot shapes checked against each other.
@@ -120,24 +118,10 @@ impl CollisionWorld {
             };
             obstacles.push(WorldObstacle { name: o.name.clone(), pose, shape, aabb, obb });
         }
-        let obstacle_checks: Vec<Vec<usize>> = shapes
+        // The root never moves and stands on the structure: never checked against it.
+        let checked: Vec<Vec<bool>> = shapes
             .iter()
-            .map(|s| {
-                if s.body == 0 {
-                    return Vec::new(); // the root never moves and stands on the structure
-                }
-                (0..obstacles.len()).filter(|&o| !ignored(&link_names[s.link], &obstacles[o].name)).collect()
-            })
-            .collect();
-        let checked: Vec<Vec<bool>> = obstacle_checks
-            .iter()
-            .map(|list: &Vec<usize>| {
-                let mut flags = vec![false; obstacles.len()];
-                for &o in list {
-                    flags[o] = true;
-                }
-                flags
-            })
+            .map(|s| obstacles.iter().map(|o| s.body != 0 && !ignored(&link_names[s.link], &o.name)).collect())
             .collect();
         let tree = ObstacleTree::new(&obstacles.iter().map(|o| o.aabb).collect::<Vec<_>>());
         let mut self_pairs = Vec::new();
@@ -162,7 +146,6 @@ impl CollisionWorld {
             shapes,
             link_names,
             obstacles,
-            obstacle_checks,
             checked,
             tree,
             self_pairs,
@@ -264,7 +247,7 @@ impl CollisionWorld {
         // (lower bound, shape, Some(obstacle) | None with the other shape)
         let mut candidates: Vec<(f64, usize, Result<usize, usize>)> = Vec::new();
         for (i, s) in self.shapes.iter().enumerate() {
-            for &o in &self.obstacle_checks[i] {
+            for o in (0..self.obstacles.len()).filter(|&o| self.checked[i][o]) {
                 candidates.push((sphere_aabb_distance(&placed[i].center, s.radius, &self.obstacles[o].aabb), i, Ok(o)));
             }
         }
@@ -369,7 +352,7 @@ impl CollisionWorld {
         let shape_links = |n: &str| self.shapes.iter().enumerate().filter(|(_, s)| self.link_names[s.link] == n).map(|(i, _)| i).collect::<Vec<_>>();
         let obstacle = |n: &str| self.obstacles.iter().position(|o| o.name == n);
         let robot_obstacle = |link: &str, ob: &str| {
-            obstacle(ob).is_some_and(|o| shape_links(link).iter().any(|&i| self.obstacle_checks[i].contains(&o)))
+            obstacle(ob).is_some_and(|o| shape_links(link).iter().any(|&i| self.checked[i][o]))
         };
         let robot_robot = |x: &str, y: &str| {
             let (xs, ys) = (shape_links(x), shape_links(y));
