@@ -13,6 +13,7 @@ pub mod mesh;
 pub mod model;
 pub mod output;
 pub mod plan;
+pub mod report;
 pub mod sequence;
 pub mod task;
 pub mod vibration;

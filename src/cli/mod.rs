@@ -6,6 +6,7 @@ mod inspect;
 mod json;
 mod optimize;
 mod plan;
+mod run;
 
 use std::process::ExitCode;
 
@@ -36,6 +37,9 @@ struct Cli {
 
 #[derive(clap::Subcommand)]
 enum Command {
+    /// The paper end to end: libraries at three ω, Table I, RoboTSP against the baseline, the
+    /// sweep over M, one replanning, and report.html.
+    Run(run::RunArgs),
     /// Kinematics, mass matrix, natural frequencies and tip displacement of configurations.
     Inspect(inspect::InspectArgs),
     /// Collision check of configurations or a joint path against the task's structure.
@@ -53,6 +57,7 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(args) => run::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Check(args) => check::run(args),
         Command::Optimize(args) => optimize::run(args),

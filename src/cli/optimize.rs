@@ -52,7 +52,7 @@ pub struct OptimizeArgs {
 }
 
 /// The resolved settings a library records (names as on the command line).
-fn settings_json(task: &Task, model: &VibrationModel, run: &RunSettings, metric: Metric) -> Value {
+pub fn settings_json(task: &Task, model: &VibrationModel, run: &RunSettings, metric: Metric) -> Value {
     let v = &task.vibration;
     json!({
         "source": task.source,
@@ -118,31 +118,15 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     }
-    let bar = ProgressBar::new(task.scene.holes.len() as u64);
-    if std::io::stderr().is_terminal() {
-        bar.set_style(ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} holes, {elapsed} (eta {eta})").unwrap().progress_chars("=> "));
-        bar.set_prefix(format!("optimize ({}, M = {}, ω = {:?})", mode.name(), configs_per_hole, run.omegas));
-    } else {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
+    let bar = progress_bar(task.scene.holes.len(), format!("optimize ({}, M = {}, ω = {:?})", mode.name(), configs_per_hole, run.omegas));
     let started = Instant::now();
     let results = pool.install(|| optimize_holes(&problem, &task.scene.holes, &run, &|i| known[i].clone(), &stop, &|_| bar.inc(1)));
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
     let completed: Vec<HoleResult> = results.iter().flatten().cloned().collect();
+    let doc = library_doc(settings, &run, metric, &completed, seconds, threads);
     let evaluations: u64 = completed.iter().map(|h| h.evaluations).sum();
     let kept: usize = completed.iter().flat_map(|h| h.solutions.iter().map(|s| s.after.len())).sum();
-    let doc = json!({
-        "software": {"name": "rivet", "version": env!("CARGO_PKG_VERSION")},
-        "task": settings,
-        "seed": run.seed,
-        "mode": mode.name(),
-        "metric": metric.name(),
-        "omegas": run.omegas,
-        "holes": completed.iter().map(HoleResult::to_json).collect::<Vec<_>>(),
-        "timing": {"total_s": seconds, "threads": threads, "evaluations": evaluations,
-                   "evaluations_per_configuration": evaluations as f64 / kept.max(1) as f64},
-    });
     write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
     print!("{}", render_table(&completed));
     let unreachable: Vec<String> = completed.iter().filter(|h| h.status != "ok").map(|h| format!("  {}: {}", h.id, h.status)).collect();
@@ -166,6 +150,35 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         return Err(Failure::Interrupted);
     }
     Ok(())
+}
+
+/// A progress bar on stderr, hidden when stderr is not a terminal.
+pub fn progress_bar(len: usize, prefix: String) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64);
+    if std::io::stderr().is_terminal() {
+        bar.set_style(ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len}, {elapsed} (eta {eta})").unwrap().progress_chars("=> "));
+        bar.set_prefix(prefix);
+    } else {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar
+}
+
+/// The library document (`LIBRARY.json`) of `holes`.
+pub fn library_doc(settings: Value, run: &RunSettings, metric: Metric, holes: &[HoleResult], seconds: f64, threads: usize) -> Value {
+    let evaluations: u64 = holes.iter().map(|h| h.evaluations).sum();
+    let kept: usize = holes.iter().flat_map(|h| h.solutions.iter().map(|s| s.after.len())).sum();
+    json!({
+        "software": {"name": "rivet", "version": env!("CARGO_PKG_VERSION")},
+        "task": settings,
+        "seed": run.seed,
+        "mode": run.mode.name(),
+        "metric": metric.name(),
+        "omegas": run.omegas,
+        "holes": holes.iter().map(HoleResult::to_json).collect::<Vec<_>>(),
+        "timing": {"total_s": seconds, "threads": threads, "evaluations": evaluations,
+                   "evaluations_per_configuration": evaluations as f64 / kept.max(1) as f64},
+    })
 }
 
 /// The completed holes of an earlier run with the same settings.

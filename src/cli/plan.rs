@@ -108,7 +108,7 @@ fn ordered<'a>(holes: &'a [HoleResult], ids: &[String], key: &str) -> Result<(Ve
     Ok((out, skipped))
 }
 
-fn tour_json(tour: &Tour, selector: &str, lambda: f64, omega: f64, skipped: &[String]) -> Value {
+pub(super) fn tour_json(tour: &Tour, selector: &str, lambda: f64, omega: f64, skipped: &[String]) -> Value {
     json!({
         "selector": selector,
         "lambda": lambda,
@@ -144,7 +144,7 @@ fn setup(task: Option<&PathBuf>) -> Result<Setup, Failure> {
 
 /// Planner settings of the task; hubs: the start configuration, and for the embedded Panda its
 /// ready pose (retracted, clear of the panel).
-fn planner(task: &Task, start: Option<&Vec<f64>>) -> PlannerSettings {
+pub(super) fn planner(task: &Task, start: Option<&Vec<f64>>) -> PlannerSettings {
     let mut hubs: Vec<Vec<f64>> = start.into_iter().cloned().collect();
     if task.robot.source.starts_with("embedded:") && task.robot.dof() == 7 {
         use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
@@ -159,11 +159,11 @@ fn planner(task: &Task, start: Option<&Vec<f64>>) -> PlannerSettings {
     }
 }
 
-fn edge_cost(task: &Task, lambda: f64) -> EdgeCost {
+pub(super) fn edge_cost(task: &Task, lambda: f64) -> EdgeCost {
     if task.plan.edge_cost == "authors" { EdgeCost::Authors { lambda } } else { EdgeCost::Paper { lambda } }
 }
 
-fn summary(name: &str, tour: &Tour) -> String {
+pub(super) fn summary(name: &str, tour: &Tour) -> String {
     format!(
         "{name:<18} trajectory {:>8.2} rad  selection {:>7.2} rad  mean d {:>7.4} mm  selection {:.3} s  planning {:.2} s  shortcut {:.2} s{}",
         tour.trajectory_length,
@@ -227,7 +227,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     let selector_name = args.selector.unwrap_or(task.plan.selector.clone());
     let selector = if selector_name == "min-displacement" { Selector::MinDisplacement } else { Selector::RoboTsp(edge_cost(&task, lambda)) };
     let seed = args.seed.unwrap_or(task.plan.seed);
-    let request = TourRequest { holes: visit.clone(), omega_key: key.clone(), selector, start: start.clone(), planner: planner(&task, start.as_ref()), seed };
+    let request = TourRequest { holes: visit.clone(), omega_key: key.clone(), selector, start: start.clone(), planner: planner(&task, start.as_ref()), seed, cache: None };
     let tour = plan_tour(&task.robot, &world, &request);
     let doc = tour_json(&tour, &selector_name, lambda, omega, &skipped);
     write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
@@ -274,7 +274,7 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     let (visit, skipped) = ordered(&holes, &ids, &key)?;
     let selector = if selector_name == "min-displacement" { Selector::MinDisplacement } else { Selector::RoboTsp(edge_cost(&task, lambda)) };
     let planner = planner(&task, Some(&q));
-    let request = TourRequest { holes: visit, omega_key: key, selector, start: Some(q), planner, seed: task.plan.seed };
+    let request = TourRequest { holes: visit, omega_key: key, selector, start: Some(q), planner, seed: task.plan.seed, cache: None };
     let tour = plan_tour(&task.robot, &world, &request);
     let mut doc = tour_json(&tour, &selector_name, lambda, omega, &skipped);
     doc["replan"] = json!({"at": args.at, "replan_s": started.elapsed().as_secs_f64()});

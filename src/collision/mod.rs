@@ -15,7 +15,7 @@ mod geometry;
 mod obb;
 mod world;
 
-pub use geometry::{parry_pose, parry_rotation};
+pub use geometry::{obstacle_shape, parry_pose, parry_rotation, robot_shapes, RobotShape};
 pub use world::{Clearance, CollisionWorld, ConfigurationCheck, MotionCollision, Pair};
 
 use crate::model::Robot;

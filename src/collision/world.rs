@@ -341,6 +341,11 @@ impl CollisionWorld {
     }
 
     /// Names of the robot links that carry collision geometry.
+    /// Where the robot's root sits in the world.
+    pub fn world_from_base(&self) -> &Pose {
+        &self.world_from_base
+    }
+
     pub fn links_with_geometry(&self) -> Vec<&str> {
         let mut names: Vec<&str> = self.shapes.iter().map(|s| self.link_names[s.link].as_str()).collect();
         names.dedup();

@@ -6,6 +6,7 @@ use std::time::Instant;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::retreat::{retreat, RetreatSettings};
 use crate::collision::CollisionWorld;
 use crate::ik::random_configuration;
 use crate::model::Robot;
@@ -91,99 +92,108 @@ fn extend(tree: &mut Tree, target: &[f64], robot: &Robot, world: &CollisionWorld
     if reached { Extend::Reached(i) } else { Extend::Advanced(i) }
 }
 
-/// Plans from `q0` to `q1` (both valid) and shortcuts the result; through a hub when the
-/// direct search fails.
+/// Plans from `q0` to `q1` and shortcuts the result. In turn, each only when the one before
+/// failed: a short direct search (a twentieth of the iterations); the tool backed out of both
+/// holes along its axis and the retreated ends joined, then the same through each hub, first
+/// with a twentieth of the iterations per search, then with a quarter; the full budget direct.
 pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64], settings: &PlannerSettings, rng: &mut ChaCha8Rng) -> SegmentOutcome {
     let started = Instant::now();
-    // A quarter of the iterations direct; then through each hub (a quarter per leg); then the
-    // full budget direct again.
-    let direct = PlannerSettings { hubs: Vec::new(), iterations: (settings.iterations / 4).max(1), ..settings.clone() };
-    let outcome = plan_direct(robot, world, q0, q1, &direct, rng);
-    let SegmentOutcome::Failed { .. } = &outcome else { return outcome };
-    for hub in settings.hubs.iter().filter(|h| world.is_valid(robot, h)) {
-        let remaining = settings.time_budget - started.elapsed().as_secs_f64();
-        if remaining <= 0.0 {
-            break;
-        }
-        let leg = PlannerSettings { time_budget: remaining / 2.0, ..direct.clone() };
-        let first = plan_direct(robot, world, q0, hub, &leg, rng);
-        let SegmentOutcome::Solved { path: mut a, .. } = first else { continue };
-        let leg = PlannerSettings { time_budget: (settings.time_budget - started.elapsed().as_secs_f64()).max(0.0), ..direct.clone() };
-        if let SegmentOutcome::Solved { path: b, .. } = plan_direct(robot, world, hub, q1, &leg, rng) {
-            let planning_s = started.elapsed().as_secs_f64();
-            a.extend(b.into_iter().skip(1));
-            let shortcut_started = Instant::now();
-            let path = shortcut(robot, world, a, settings.shortcut_rounds, rng);
-            return SegmentOutcome::Solved { path, planning_s, shortcut_s: shortcut_started.elapsed().as_secs_f64() };
+    for (q, which) in [(q0, "start"), (q1, "goal")] {
+        if !world.is_valid(robot, q) {
+            return SegmentOutcome::Failed { reason: format!("the {which} configuration is in collision or outside the limits"), planning_s: 0.0 };
         }
     }
-    let remaining = (settings.time_budget - started.elapsed().as_secs_f64()).max(0.0);
-    let last = PlannerSettings { hubs: Vec::new(), time_budget: remaining, ..settings.clone() };
-    match plan_direct(robot, world, q0, q1, &last, rng) {
-        SegmentOutcome::Solved { path, shortcut_s, .. } => SegmentOutcome::Solved { path, planning_s: started.elapsed().as_secs_f64() - shortcut_s, shortcut_s },
-        SegmentOutcome::Failed { reason, .. } => SegmentOutcome::Failed { reason, planning_s: started.elapsed().as_secs_f64() },
+    let search = Search { robot, world, step: settings.step, started, budget: settings.time_budget };
+    let finish = |path: Vec<Vec<f64>>, rng: &mut ChaCha8Rng| {
+        let planning_s = started.elapsed().as_secs_f64();
+        let shortcut_started = Instant::now();
+        let path = shortcut(robot, world, path, settings.shortcut_rounds, rng);
+        SegmentOutcome::Solved { path, planning_s, shortcut_s: shortcut_started.elapsed().as_secs_f64() }
+    };
+    let (short, quarter) = ((settings.iterations / 20).max(1), (settings.iterations / 4).max(1));
+    if let Ok(path) = search.connect(q0, q1, short, rng) {
+        return finish(path, rng);
+    }
+    let out0 = retreat(robot, world, q0, &RetreatSettings::default());
+    let out1 = retreat(robot, world, q1, &RetreatSettings::default());
+    let (end0, end1) = (out0.last().map(Vec::as_slice).unwrap_or(q0), out1.last().map(Vec::as_slice).unwrap_or(q1));
+    // q0, out of the first hole, `middle` (end0 to end1, both included), into the second, q1.
+    let through = |middle: Vec<Vec<f64>>| -> Vec<Vec<f64>> {
+        let mut path = vec![q0.to_vec()];
+        path.extend(out0.iter().cloned());
+        path.extend(middle.into_iter().skip(1));
+        path.pop();
+        path.extend(out1.iter().rev().cloned());
+        path.push(q1.to_vec());
+        path
+    };
+    for budget in [short, quarter] {
+        if !out0.is_empty() || !out1.is_empty() {
+            if let Ok(middle) = search.connect(end0, end1, budget, rng) {
+                return finish(through(middle), rng);
+            }
+        }
+        for hub in settings.hubs.iter().filter(|h| world.is_valid(robot, h)) {
+            let Ok(mut middle) = search.connect(end0, hub, budget, rng) else { continue };
+            if let Ok(rest) = search.connect(hub, end1, budget, rng) {
+                middle.extend(rest.into_iter().skip(1));
+                return finish(through(middle), rng);
+            }
+        }
+    }
+    match search.connect(q0, q1, settings.iterations, rng) {
+        Ok(path) => finish(path, rng),
+        Err(reason) => SegmentOutcome::Failed { reason, planning_s: started.elapsed().as_secs_f64() },
     }
 }
 
-fn plan_direct(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64], settings: &PlannerSettings, rng: &mut ChaCha8Rng) -> SegmentOutcome {
-    let started = Instant::now();
-    if !world.is_valid(robot, q0) || !world.is_valid(robot, q1) {
-        let which = if world.is_valid(robot, q0) { "goal" } else { "start" };
-        return SegmentOutcome::Failed { reason: format!("the {which} configuration is in collision or outside the limits"), planning_s: 0.0 };
-    }
-    let mut path = if world.motion_valid(robot, q0, q1) {
-        Some(vec![q0.to_vec(), q1.to_vec()])
-    } else {
-        None
-    };
-    let mut a = Tree { nodes: vec![q0.to_vec()], parent: vec![0] };
-    let mut b = Tree { nodes: vec![q1.to_vec()], parent: vec![0] };
-    let mut a_is_start = true;
-    let mut iteration = 0;
-    while path.is_none() && iteration < settings.iterations {
-        iteration += 1;
-        if started.elapsed().as_secs_f64() > settings.time_budget {
-            return SegmentOutcome::Failed {
-                reason: format!("time budget of {} s spent after {iteration} iterations", settings.time_budget),
-                planning_s: started.elapsed().as_secs_f64(),
-            };
+/// One segment's searches, sharing its time budget.
+struct Search<'a> {
+    robot: &'a Robot,
+    world: &'a CollisionWorld,
+    step: f64,
+    started: Instant,
+    budget: f64,
+}
+
+impl Search<'_> {
+    /// The straight motion if valid, else RRT-Connect for at most `iterations`.
+    fn connect(&self, q0: &[f64], q1: &[f64], iterations: usize, rng: &mut ChaCha8Rng) -> Result<Vec<Vec<f64>>, String> {
+        let (robot, world) = (self.robot, self.world);
+        if world.motion_valid(robot, q0, q1) {
+            return Ok(vec![q0.to_vec(), q1.to_vec()]);
         }
-        let sample = random_configuration(robot, rng);
-        let new = match extend(&mut a, &sample, robot, world, settings.step) {
-            Extend::Trapped => None,
-            Extend::Reached(i) | Extend::Advanced(i) => Some(i),
-        };
-        if let Some(i) = new {
-            let target = a.nodes[i].clone();
-            loop {
-                match extend(&mut b, &target, robot, world, settings.step) {
-                    Extend::Advanced(_) => continue,
-                    Extend::Trapped => break,
-                    Extend::Reached(j) => {
-                        let mut from_a = a.path_to_root(i);
-                        from_a.reverse();
-                        let from_b = b.path_to_root(j);
-                        let mut joined = from_a;
-                        joined.extend(from_b.into_iter().skip(1));
-                        if !a_is_start {
+        let mut a = Tree { nodes: vec![q0.to_vec()], parent: vec![0] };
+        let mut b = Tree { nodes: vec![q1.to_vec()], parent: vec![0] };
+        let mut a_is_start = true;
+        for iteration in 1..=iterations {
+            if self.started.elapsed().as_secs_f64() > self.budget {
+                return Err(format!("time budget of {} s spent ({iteration} iterations into the last search)", self.budget));
+            }
+            let sample = random_configuration(robot, rng);
+            if let Extend::Reached(i) | Extend::Advanced(i) = extend(&mut a, &sample, robot, world, self.step) {
+                let target = a.nodes[i].clone();
+                loop {
+                    match extend(&mut b, &target, robot, world, self.step) {
+                        Extend::Advanced(_) => continue,
+                        Extend::Trapped => break,
+                        Extend::Reached(j) => {
+                            let mut joined = a.path_to_root(i);
                             joined.reverse();
+                            joined.extend(b.path_to_root(j).into_iter().skip(1));
+                            if !a_is_start {
+                                joined.reverse();
+                            }
+                            return Ok(joined);
                         }
-                        path = Some(joined);
-                        break;
                     }
                 }
             }
+            std::mem::swap(&mut a, &mut b);
+            a_is_start = !a_is_start;
         }
-        std::mem::swap(&mut a, &mut b);
-        a_is_start = !a_is_start;
+        Err(format!("no path found within {iterations} iterations"))
     }
-    let planning_s = started.elapsed().as_secs_f64();
-    let Some(path) = path else {
-        return SegmentOutcome::Failed { reason: format!("no path found within {} iterations", settings.iterations), planning_s };
-    };
-    let shortcut_started = Instant::now();
-    let path = shortcut(robot, world, path, settings.shortcut_rounds, rng);
-    SegmentOutcome::Solved { path, planning_s, shortcut_s: shortcut_started.elapsed().as_secs_f64() }
 }
 
 /// Random shortcuts: a straight motion between two waypoints replaces what lies between

@@ -1,6 +1,8 @@
 //! A whole tour: selection over the library, then RRT-Connect and shortcutting per segment
 //! (in parallel, each with its own seeded stream), then validation of the final path.
 
+use std::collections::HashMap;
+use std::sync::Mutex;
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -29,6 +31,37 @@ pub struct TourRequest<'a> {
     pub start: Option<Vec<f64>>,
     pub planner: PlannerSettings,
     pub seed: u64,
+    /// Segments planned before with the same planner settings and seed, reused (sweeps over M
+    /// revisit many of the same pairs of configurations).
+    pub cache: Option<&'a SegmentCache>,
+}
+
+/// Planned segments by their end configurations and seed. A segment's random stream is drawn
+/// from its ends and the seed alone, so a reused segment is the one that would be planned
+/// again (bar its timings, which are those of its first planning).
+#[derive(Default)]
+pub struct SegmentCache {
+    segments: Mutex<HashMap<Vec<u64>, SegmentOutcome>>,
+}
+
+impl SegmentCache {
+    fn key(seed: u64, q0: &[f64], q1: &[f64]) -> Vec<u64> {
+        std::iter::once(seed).chain(q0.iter().chain(q1).map(|x| x.to_bits())).collect()
+    }
+}
+
+/// SplitMix64 over the seed and the bits of both ends: the segment's random stream.
+fn segment_stream(key: &[u64]) -> u64 {
+    let mut h: u64 = 0x9E37_79B9_7F4A_7C15;
+    for &x in key {
+        h ^= x;
+        h = h.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = h;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        h = z ^ (z >> 31);
+    }
+    h
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -52,6 +85,8 @@ pub struct Segment {
     pub shortcut_s: f64,
     /// Why it failed, when it did.
     pub failure: Option<String>,
+    /// Taken from the request's cache (its timings are those of its first planning).
+    pub reused: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -108,17 +143,25 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
     stops.extend(selected.iter().map(|s| (s.hole.clone(), s.q.clone())));
     let segments: Vec<Segment> = stops
         .par_windows(2)
-        .enumerate()
-        .map(|(k, w)| {
-            let mut rng = ChaCha8Rng::seed_from_u64(request.seed);
-            rng.set_stream(k as u64);
+        .map(|w| {
             let (from, to) = (&w[0], &w[1]);
-            let outcome = plan_segment(robot, world, &from.1, &to.1, &request.planner, &mut rng);
+            let key = SegmentCache::key(request.seed, &from.1, &to.1);
+            let cached = request.cache.and_then(|c| c.segments.lock().unwrap().get(&key).cloned());
+            let reused = cached.is_some();
+            let outcome = cached.unwrap_or_else(|| {
+                let mut rng = ChaCha8Rng::seed_from_u64(request.seed);
+                rng.set_stream(segment_stream(&key));
+                let outcome = plan_segment(robot, world, &from.1, &to.1, &request.planner, &mut rng);
+                if let Some(c) = request.cache {
+                    c.segments.lock().unwrap().insert(key, outcome.clone());
+                }
+                outcome
+            });
             let (path, planning_s, shortcut_s, failure) = match outcome {
                 SegmentOutcome::Solved { path, planning_s, shortcut_s } => (path, planning_s, shortcut_s, None),
                 SegmentOutcome::Failed { reason, planning_s } => (Vec::new(), planning_s, 0.0, Some(reason)),
             };
-            Segment { from: from.0.clone(), to: to.0.clone(), from_q: from.1.clone(), to_q: to.1.clone(), length: path_length(&path), path, planning_s, shortcut_s, failure }
+            Segment { from: from.0.clone(), to: to.0.clone(), from_q: from.1.clone(), to_q: to.1.clone(), length: path_length(&path), path, planning_s, shortcut_s, failure, reused }
         })
         .collect();
     let mut path: Vec<Vec<f64>> = Vec::new();

@@ -1,0 +1,413 @@
+//! `rivet run`: the paper end to end — libraries at three ω, Table I, RoboTSP against the
+//! baseline, the sweep over M, one replanning — and the report.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{anyhow, Context};
+use clap::Args;
+use serde_json::{json, Value};
+
+use super::check::load_task;
+use super::optimize::{library_doc, progress_bar, render_table, settings_json};
+use super::plan::{edge_cost, planner, summary, tour_json};
+use super::Failure;
+use rivet::collision::CollisionWorld;
+use rivet::ik::{omega_key, optimize_holes, paper_reduction, table_one, HoleResult, Mode, OmegaSolutions, Problem, RunSettings};
+use rivet::output::{check_writable, write_atomically};
+use rivet::plan::{plan_tour, PlannerSettings, SegmentCache, Selector, Tour, TourRequest};
+use rivet::report::{self, Animation, Picture, Report, SweepRow};
+use rivet::task::Task;
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// Task file (TOML) [default: the embedded Panda with bar and the 64-hole panel].
+    #[arg(long, value_name = "T")]
+    task: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "rivet-out")]
+    out: PathBuf,
+    /// M, configurations per hole [default: the task's, 500; 50 with --quick].
+    #[arg(long, value_name = "M")]
+    configs_per_hole: Option<usize>,
+    /// M = 50 and the sweep over M ∈ {1, 10, 50}: a demonstration in seconds.
+    #[arg(long)]
+    quick: bool,
+    /// Write into an existing output folder.
+    #[arg(long)]
+    force: bool,
+    /// Random seed of optimisation and planning [default: the task's].
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads [default: all cores]; the outputs do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
+/// The sweep of the paper's Fig. 7.
+const SWEEP: [usize; 6] = [1, 10, 50, 100, 200, 500];
+const QUICK_SWEEP: [usize; 3] = [1, 10, 50];
+
+/// Stage headers and elapsed times on stderr.
+struct Stages {
+    count: usize,
+    done: Vec<(String, f64)>,
+    started: Instant,
+}
+
+impl Stages {
+    fn begin(&mut self, name: &str) {
+        self.started = Instant::now();
+        eprintln!("[{}/{}] {name} …", self.done.len() + 1, self.count);
+        self.done.push((name.to_string(), 0.0));
+    }
+
+    fn end(&mut self) {
+        let s = self.started.elapsed().as_secs_f64();
+        if let Some(last) = self.done.last_mut() {
+            last.1 = s;
+            eprintln!("      {} done in {s:.1} s", last.0);
+        }
+    }
+}
+
+fn prepare_folder(out: &Path, force: bool) -> Result<(), Failure> {
+    let shown = out.display();
+    if out.exists() {
+        if !out.is_dir() {
+            return Err(Failure::Usage(anyhow!("--out: `{shown}` exists and is not a folder")));
+        }
+        let empty = std::fs::read_dir(out).map(|mut d| d.next().is_none()).unwrap_or(false);
+        if !empty && !force {
+            return Err(Failure::Usage(anyhow!("--out: `{shown}` exists; pass --force to write into it, or choose another folder")));
+        }
+    } else {
+        std::fs::create_dir_all(out).map_err(|e| Failure::Failed(anyhow!("cannot create the output folder `{shown}`: {e}")))?;
+    }
+    check_writable(&out.join("results.json")).map_err(|e| Failure::Failed(anyhow!("cannot write into the output folder `{shown}`: {e}")))
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    write_atomically(path, bytes).with_context(|| format!("cannot write `{}`", path.display())).map_err(Failure::Failed)
+}
+
+fn write_json(path: &Path, doc: &Value) -> Result<(), Failure> {
+    write(path, serde_json::to_string_pretty(doc).map_err(anyhow::Error::from)?.as_bytes())
+}
+
+/// The holes' solutions at one ω only, the first `m` After entries of each (SPEC §7).
+fn at_omega(holes: &[HoleResult], omega: f64, m: usize) -> Vec<HoleResult> {
+    holes
+        .iter()
+        .map(|h| {
+            let solutions: Vec<OmegaSolutions> = h
+                .solutions
+                .iter()
+                .filter(|s| s.omega == omega)
+                .map(|s| OmegaSolutions { after: s.after.iter().take(m).cloned().collect(), ..s.clone() })
+                .collect();
+            HoleResult { solutions, ..h.clone() }
+        })
+        .collect()
+}
+
+fn plannable(holes: &[HoleResult]) -> Vec<&HoleResult> {
+    holes.iter().filter(|h| h.solutions.first().is_some_and(|s| !s.after.is_empty())).collect()
+}
+
+/// What every tour of the run shares.
+struct Requests {
+    omega_key: String,
+    planner: PlannerSettings,
+    seed: u64,
+}
+
+impl Requests {
+    fn make<'a>(&self, holes: Vec<&'a HoleResult>, selector: Selector, cache: Option<&'a SegmentCache>, start: Option<Vec<f64>>) -> TourRequest<'a> {
+        TourRequest { holes, omega_key: self.omega_key.clone(), selector, start, planner: self.planner.clone(), seed: self.seed, cache }
+    }
+}
+
+fn sweep_row(m: usize, selector: &str, tour: &Tour) -> SweepRow {
+    SweepRow {
+        configs_per_hole: m,
+        selector: selector.to_string(),
+        selection_s: tour.selection_s,
+        planning_s: tour.planning_s,
+        shortcut_s: tour.shortcut_s,
+        trajectory_length: tour.trajectory_length,
+        selection_length: tour.selection_length,
+        mean_displacement: tour.mean_displacement,
+        valid: tour.valid,
+        reused_segments: tour.segments.iter().filter(|s| s.reused).count(),
+        segments: tour.segments.len(),
+    }
+}
+
+fn metrics_json(tour: &Tour) -> Value {
+    json!({
+        "trajectory_length": tour.trajectory_length, "selection_length": tour.selection_length,
+        "mean_displacement": tour.mean_displacement, "selection_s": tour.selection_s,
+        "planning_s": tour.planning_s, "shortcut_s": tour.shortcut_s, "valid": tour.valid,
+        "failed_segments": tour.segments.iter().filter(|s| s.failure.is_some()).count(),
+    })
+}
+
+pub fn run(args: RunArgs) -> Result<(), Failure> {
+    let total = Instant::now();
+    let task: Task = load_task(args.task.as_ref())?;
+    let configs_per_hole = args.configs_per_hole.unwrap_or(if args.quick { 50 } else { task.optimize.configs_per_hole });
+    if configs_per_hole == 0 {
+        return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
+    }
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    if threads == 0 {
+        return Err(Failure::Usage(anyhow!("--threads: expected at least 1, found 0")));
+    }
+    prepare_folder(&args.out, args.force)?;
+    let omegas = task.omegas.clone().unwrap_or(vec![70.0, 100.0, 150.0]);
+    let plan_omega = omegas[0];
+    let seed = args.seed.unwrap_or(task.optimize.seed);
+    let model = task.vibration.resolve(task.robot.dof()).map_err(|e| anyhow!("{}: vibration.{}", task.source, e))?;
+    let metric = task.vibration.metric;
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("thread pool")?;
+    let mut stages = Stages { count: 6, done: Vec::new(), started: Instant::now() };
+
+    // 1. The libraries.
+    stages.begin(&format!("optimize {} holes, M = {configs_per_hole}, ω = {}", task.scene.holes.len(), omegas.iter().map(|w| omega_key(*w)).collect::<Vec<_>>().join(", ")));
+    let run = RunSettings { configs_per_hole, mode: Mode::Fast, seed, distinct: task.optimize.distinct, omegas: omegas.clone(), starts_per_config: 30 };
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric);
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let bar = progress_bar(task.scene.holes.len(), "optimize".into());
+    let started = Instant::now();
+    let results = pool.install(|| optimize_holes(&problem, &task.scene.holes, &run, &|_| None, &stop, &|_| bar.inc(1)));
+    bar.finish_and_clear();
+    let optimize_s = started.elapsed().as_secs_f64();
+    let holes: Vec<HoleResult> = results.into_iter().flatten().collect();
+    let mut library_files = Vec::new();
+    for &omega in &omegas {
+        let one = RunSettings { omegas: vec![omega], ..run.clone() };
+        let doc = library_doc(settings_json(&task, &model, &one, metric), &one, metric, &at_omega(&holes, omega, usize::MAX), optimize_s, threads);
+        let name = format!("library_{}.json", omega_key(omega));
+        write_json(&args.out.join(&name), &doc)?;
+        library_files.push(name);
+    }
+    stages.end();
+    if holes.len() < task.scene.holes.len() {
+        eprintln!("interrupted: {} of {} holes saved in {}", holes.len(), task.scene.holes.len(), args.out.display());
+        return Err(Failure::Interrupted);
+    }
+
+    // 2. Table I.
+    stages.begin("Table I");
+    let table = render_table(&holes);
+    print!("{table}");
+    let cells = table_one(&holes);
+    stages.end();
+
+    // 3. RoboTSP against the baseline (Fig. 6), on the task's order.
+    stages.begin(&format!("plan at ω = {}, λ = {}: robotsp and the min-displacement baseline", omega_key(plan_omega), task.plan.lambda));
+    let library = at_omega(&holes, plan_omega, usize::MAX);
+    let key = omega_key(plan_omega);
+    let lambda = task.plan.lambda;
+    let robotsp = Selector::RoboTsp(edge_cost(&task, lambda));
+    let cache = SegmentCache::default();
+    let requests = Requests { omega_key: key.clone(), planner: planner(&task, task.plan.start.as_ref()), seed: task.plan.seed };
+    let plan_tsp = pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&library), robotsp, Some(&cache), task.plan.start.clone())));
+    let plan_base = pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&library), Selector::MinDisplacement, Some(&cache), task.plan.start.clone())));
+    eprintln!("      {}", summary("robotsp", &plan_tsp));
+    eprintln!("      {}", summary("min-displacement", &plan_base));
+    let skipped: Vec<String> = library.iter().filter(|h| plannable(std::slice::from_ref(*h)).is_empty()).map(|h| h.id.clone()).collect();
+    write_json(&args.out.join("plan_robotsp.json"), &tour_json(&plan_tsp, "robotsp", lambda, plan_omega, &skipped))?;
+    write_json(&args.out.join("plan_baseline.json"), &tour_json(&plan_base, "min-displacement", lambda, plan_omega, &skipped))?;
+    let names = task.robot.joint_names();
+    let mut csv = names.join(",") + "\n";
+    for q in &plan_tsp.path {
+        csv += &q.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        csv += "\n";
+    }
+    write(&args.out.join("trajectory.csv"), csv.as_bytes())?;
+    stages.end();
+
+    // 4. The sweep over M (Fig. 7); segments already planned are reused, with their timings.
+    let sweep: Vec<usize> = {
+        let base: &[usize] = if args.quick { &QUICK_SWEEP } else { &SWEEP };
+        let mut m: Vec<usize> = base.iter().copied().filter(|m| *m < configs_per_hole).collect();
+        m.push(configs_per_hole);
+        m
+    };
+    stages.begin(&format!("sweep over M = {}", sweep.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")));
+    let mut rows = Vec::new();
+    for &m in &sweep {
+        let sub = at_omega(&holes, plan_omega, m);
+        for (name, selector) in [("robotsp", robotsp), ("min-displacement", Selector::MinDisplacement)] {
+            let tour = if m == configs_per_hole {
+                if name == "robotsp" { plan_tsp.clone() } else { plan_base.clone() }
+            } else {
+                pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&sub), selector, Some(&cache), task.plan.start.clone())))
+            };
+            rows.push(sweep_row(m, name, &tour));
+        }
+        let last = &rows[rows.len() - 2..];
+        eprintln!("      M = {m:>3}: robotsp {:.1} rad, baseline {:.1} rad", last[0].trajectory_length, last[1].trajectory_length);
+    }
+    stages.end();
+
+    // 5. Replanning: halfway through the tour, the operator reverses the remaining holes.
+    stages.begin("replan halfway, remaining holes reversed");
+    let half = plan_tsp.selected.len() / 2;
+    let replan = plan_tsp.selected.get(half).map(|at| {
+        let remaining: Vec<&HoleResult> = plan_tsp.selected[half + 1..].iter().rev().map(|s| library.iter().find(|h| h.id == s.hole).unwrap()).collect();
+        let started = Instant::now();
+        let tour = pool.install(|| plan_tour(&task.robot, &world, &requests.make(remaining, robotsp, None, Some(at.q.clone()))));
+        (at.hole.clone(), tour, started.elapsed().as_secs_f64())
+    });
+    if let Some((at, tour, seconds)) = &replan {
+        let mut doc = tour_json(tour, "robotsp", lambda, plan_omega, &[]);
+        doc["replan"] = json!({"at": at, "replan_s": seconds});
+        write_json(&args.out.join("plan_replan.json"), &doc)?;
+        eprintln!("      at {at}, {} holes: {seconds:.3} s", tour.selected.len());
+    }
+    stages.end();
+
+    // 6. results.json and the report.
+    stages.begin("report");
+    let fig6_ratio = (plan_tsp.trajectory_length / plan_base.trajectory_length, plan_tsp.mean_displacement / plan_base.mean_displacement);
+    let stage_times: Vec<(String, f64)> = stages.done.iter().filter(|s| s.0 != "report").cloned().collect();
+    let mut results = json!({
+        "software": {"name": "rivet", "version": env!("CARGO_PKG_VERSION")},
+        "task": settings_json(&task, &model, &run, metric),
+        "seed": seed,
+        "quick": args.quick,
+        "configs_per_hole": configs_per_hole,
+        "threads": threads,
+        "table_one": cells.iter().map(|c| json!({
+            "omega": c.omega, "group": c.group, "before_median": c.before_median, "after_median": c.after_median,
+            "reduction_percent": c.reduction_percent, "paper_percent": paper_reduction(&c.group, c.omega),
+            "before_count": c.before_count, "after_count": c.after_count,
+        })).collect::<Vec<_>>(),
+        "fig6": {
+            "omega": plan_omega, "lambda": lambda,
+            "robotsp": metrics_json(&plan_tsp), "baseline": metrics_json(&plan_base),
+            "trajectory_ratio": fig6_ratio.0, "displacement_ratio": fig6_ratio.1,
+        },
+        "fig7": rows.iter().map(|r| json!({
+            "configs_per_hole": r.configs_per_hole, "selector": r.selector, "selection_s": r.selection_s,
+            "planning_s": r.planning_s, "shortcut_s": r.shortcut_s, "trajectory_length": r.trajectory_length,
+            "selection_length": r.selection_length, "mean_displacement": r.mean_displacement, "valid": r.valid,
+            "segments": r.segments, "reused_segments": r.reused_segments,
+        })).collect::<Vec<_>>(),
+        "replan": replan.as_ref().map(|(at, tour, seconds)| json!({
+            "at": at, "remaining": tour.selected.len(), "replan_s": seconds, "metrics": metrics_json(tour),
+        })),
+        "outputs": {
+            "libraries": library_files, "plans": ["plan_robotsp.json", "plan_baseline.json", "plan_replan.json"],
+            "trajectory": "trajectory.csv", "report": "report.html",
+        },
+    });
+    let report = Report {
+        title: format!("rivet run — {} with {}", task.scene.name, task.robot.name),
+        settings: vec![
+            ("task".into(), task.source.clone()),
+            ("robot".into(), format!("{} ({})", task.robot.name, task.robot.source)),
+            ("scene".into(), format!("{} ({} holes)", task.scene.name, task.scene.holes.len())),
+            ("M (configurations per hole)".into(), configs_per_hole.to_string()),
+            ("ω (rad/s)".into(), omegas.iter().map(|w| omega_key(*w)).collect::<Vec<_>>().join(", ")),
+            ("metric".into(), metric.name().into()),
+            ("seed".into(), seed.to_string()),
+            ("threads".into(), threads.to_string()),
+            ("version".into(), env!("CARGO_PKG_VERSION").into()),
+        ],
+        holes: &holes,
+        cells: &cells,
+        robotsp: &plan_tsp,
+        baseline: &plan_base,
+        sweep: &rows,
+        replan: replan.as_ref().map(|(at, tour, s)| (at.as_str(), tour.selected.len(), *s)),
+        stages: &stage_times,
+    };
+    let stage = report::draw::Stage::new(&task.robot, &task.scene).with_context(|| format!("{}: geometry for the pictures", task.source))?;
+    let pictures = pictures(&stage, &task, &plan_tsp);
+    let animation = animation(&stage, &plan_tsp);
+    write(&args.out.join("report.html"), report::html(&report, &pictures, animation.as_ref()).as_bytes())?;
+    stages.end();
+    results["stages"] = json!(stages.done.iter().map(|(name, s)| json!({"name": name, "seconds": s})).collect::<Vec<_>>());
+    results["total_s"] = json!(total.elapsed().as_secs_f64());
+    write_json(&args.out.join("results.json"), &results)?;
+
+    eprintln!(
+        "\nrobotsp trajectory {:.1} rad = {:.3} × the baseline's {:.1} rad; mean d {:.3} × the baseline's",
+        plan_tsp.trajectory_length, fig6_ratio.0, plan_base.trajectory_length, fig6_ratio.1
+    );
+    eprintln!("finished in {:.1} s; outputs in {}/: results.json, {}, plan_robotsp.json, plan_baseline.json, plan_replan.json, trajectory.csv, report.html", total.elapsed().as_secs_f64(), args.out.display(), library_files.join(", "));
+    if plan_tsp.partial() || plan_base.partial() {
+        eprintln!("some segments failed: see the plans' `segments`");
+        return Err(Failure::Partial);
+    }
+    Ok(())
+}
+
+/// Views of the robot at the first hole of each group on the planned tour.
+fn pictures(stage: &report::draw::Stage, task: &Task, tour: &Tour) -> Vec<Picture> {
+    let configurations: Vec<Vec<f64>> = tour.selected.iter().map(|s| s.q.clone()).collect();
+    let camera = view(stage, &configurations);
+    let mut seen: Vec<&str> = Vec::new();
+    let mut out = Vec::new();
+    for s in &tour.selected {
+        let Some(index) = task.scene.holes.iter().position(|h| h.id == s.hole) else { continue };
+        let group = task.scene.holes[index].group.as_str();
+        if seen.contains(&group) {
+            continue;
+        }
+        seen.push(group);
+        out.push(Picture {
+            caption: format!("hole {} ({}), d = {:.3} mm", s.hole, if group.is_empty() { "no group" } else { group }, s.d * 1e3),
+            svg: stage.picture(&camera, Some(&s.q), Some(index)),
+            width: camera.width,
+            height: camera.height,
+        });
+    }
+    out
+}
+
+fn view(stage: &report::draw::Stage, configurations: &[Vec<f64>]) -> report::draw::Camera {
+    report::draw::Camera::framing(nalgebra::Vector3::new(-1.0, -0.35, 0.7), &stage.frame_points(configurations), 560.0, 420.0)
+}
+
+/// Frames of the animation, evenly spaced along the planned path in joint space.
+const FRAMES: usize = 90;
+
+/// The planned path, resampled at `FRAMES + 1` evenly spaced points of its joint-space length.
+fn animation(stage: &report::draw::Stage, tour: &Tour) -> Option<Animation> {
+    if tour.path.len() < 2 {
+        return None;
+    }
+    let lengths: Vec<f64> = tour.path.windows(2).map(|w| rivet::ik::distance(&w[0], &w[1])).collect();
+    let total: f64 = lengths.iter().sum();
+    let (mut edge, mut before) = (0, 0.0);
+    let mut frames = Vec::with_capacity(FRAMES + 1);
+    for k in 0..=FRAMES {
+        let s = total * k as f64 / FRAMES as f64;
+        while edge + 1 < lengths.len() && before + lengths[edge] < s {
+            before += lengths[edge];
+            edge += 1;
+        }
+        let t = if lengths[edge] > 0.0 { ((s - before) / lengths[edge]).clamp(0.0, 1.0) } else { 0.0 };
+        let (a, b) = (&tour.path[edge], &tour.path[edge + 1]);
+        frames.push(a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect::<Vec<f64>>());
+    }
+    let camera = view(stage, &tour.selected.iter().map(|s| s.q.clone()).collect::<Vec<_>>());
+    Some(Animation {
+        background: stage.background(&camera),
+        frames: frames.iter().map(|q| stage.robot_layer(&camera, q)).collect(),
+        width: camera.width,
+        height: camera.height,
+    })
+}

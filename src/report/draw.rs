@@ -1,0 +1,300 @@
+//! Pictures of the robot in the structure, as SVG: the collision geometry (the URDF's meshes as
+//! the checker sees them, the scene's obstacles) as shaded triangles, seen through an
+//! orthographic camera and drawn far to near (painter's algorithm, large faces subdivided so
+//! that the order holds).
+
+use std::fmt::Write;
+
+use nalgebra::Vector3;
+use parry3d_f64::shape::SharedShape;
+
+use crate::collision::{obstacle_shape, robot_shapes, RobotShape};
+use crate::kinematics::forward_kinematics_from;
+use crate::math::Pose;
+use crate::model::Robot;
+use crate::task::Scene;
+
+/// Faces longer than this (m) are split before sorting.
+const LONGEST_EDGE: f64 = 0.12;
+
+/// A robot's convex hulls are drawn through at most this many of their vertices.
+const HULL_POINTS: usize = 32;
+
+#[derive(Clone, Copy)]
+struct Triangle {
+    points: [Vector3<f64>; 3],
+    color: [f64; 3],
+    /// Closed surfaces are seen from outside only: their back faces are left out.
+    closed: bool,
+}
+
+/// A colour for each hole group, in order of first appearance (top, middle, bottom in the
+/// default scene: red, green, blue).
+pub const GROUP_COLORS: [&str; 6] = ["#d62728", "#2ca02c", "#1f77b4", "#9467bd", "#ff7f0e", "#8c564b"];
+
+/// A hole drawn as a dot in its group's colour.
+pub struct Dot {
+    pub position: Vector3<f64>,
+    pub normal: Vector3<f64>,
+    pub color: &'static str,
+}
+
+/// An orthographic view: `toward_eye` points from the scene to the viewer; world z is up.
+pub struct Camera {
+    toward_eye: Vector3<f64>,
+    right: Vector3<f64>,
+    up: Vector3<f64>,
+    /// World point at the picture's centre, and the picture's half extent (m) along its width.
+    center: Vector3<f64>,
+    half_width: f64,
+    pub width: f64,
+    pub height: f64,
+}
+
+impl Camera {
+    /// A camera looking along `-toward_eye` that frames every point of `frame`.
+    pub fn framing(toward_eye: Vector3<f64>, frame: &[Vector3<f64>], width: f64, height: f64) -> Camera {
+        let toward_eye = toward_eye.normalize();
+        let right = Vector3::z().cross(&toward_eye).normalize();
+        let up = toward_eye.cross(&right);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in frame {
+            let (x, y) = (p.dot(&right), p.dot(&up));
+            lo = [lo[0].min(x), lo[1].min(y)];
+            hi = [hi[0].max(x), hi[1].max(y)];
+        }
+        let (cx, cy) = ((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0);
+        let half_width = ((hi[0] - lo[0]) / 2.0).max((hi[1] - lo[1]) / 2.0 * width / height).max(1e-3) * 1.05;
+        Camera { toward_eye, right, up, center: right * cx + up * cy, half_width, width, height }
+    }
+
+    /// Picture coordinates (px) and depth (larger is nearer the viewer).
+    fn project(&self, p: &Vector3<f64>) -> (f64, f64, f64) {
+        let s = self.width / 2.0 / self.half_width;
+        let d = p - self.center;
+        (self.width / 2.0 + d.dot(&self.right) * s, self.height / 2.0 - d.dot(&self.up) * s, p.dot(&self.toward_eye))
+    }
+}
+
+/// Triangles of a `parry3d` shape in its own frame, and whether the surface is closed.
+fn shape_triangles(shape: &SharedShape) -> (Vec<[Vector3<f64>; 3]>, bool) {
+    let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+    let (vertices, indices, closed): (Vec<Vector3<f64>>, Vec<[u32; 3]>, bool) = if let Some(c) = shape.as_cuboid() {
+        let (p, i) = c.to_trimesh();
+        (p.iter().map(|p| v(p.x, p.y, p.z)).collect(), i, true)
+    } else if let Some(b) = shape.as_ball() {
+        let (p, i) = b.to_trimesh(16, 8);
+        (p.iter().map(|p| v(p.x.into(), p.y.into(), p.z.into())).collect(), i, true)
+    } else if let Some(c) = shape.as_cylinder() {
+        let (p, i) = c.to_trimesh(24);
+        (p.iter().map(|p| v(p.x, p.y, p.z)).collect(), i, true)
+    } else if let Some(c) = shape.as_capsule() {
+        let (p, i) = c.to_trimesh(16, 8);
+        (p.iter().map(|p| v(p.x.into(), p.y.into(), p.z.into())).collect(), i, true)
+    } else if let Some(c) = shape.as_convex_polyhedron() {
+        let (p, i) = c.to_trimesh();
+        (p.iter().map(|p| v(p.x.into(), p.y.into(), p.z.into())).collect(), i, true)
+    } else if let Some(m) = shape.as_trimesh() {
+        (m.vertices().iter().map(|p| v(p.x, p.y, p.z)).collect(), m.indices().to_vec(), false)
+    } else {
+        (Vec::new(), Vec::new(), true)
+    };
+    (indices.iter().map(|t| t.map(|i| vertices[i as usize])).collect(), closed)
+}
+
+/// A convex hull through at most `HULL_POINTS` of the shape's vertices, spread by farthest-point
+/// sampling (the look of the link at a fraction of its faces); other shapes as they are.
+fn for_drawing(shape: &SharedShape) -> SharedShape {
+    let Some(c) = shape.as_convex_polyhedron() else { return shape.clone() };
+    let points = c.points();
+    if points.len() <= HULL_POINTS {
+        return shape.clone();
+    }
+    let mut chosen = vec![0usize];
+    let mut nearest: Vec<f64> = points.iter().map(|p| (*p - points[0]).length()).collect();
+    while chosen.len() < HULL_POINTS {
+        let far = (0..points.len()).max_by(|&a, &b| nearest[a].total_cmp(&nearest[b])).unwrap();
+        chosen.push(far);
+        for (d, p) in nearest.iter_mut().zip(points) {
+            *d = d.min((*p - points[far]).length());
+        }
+    }
+    let subset: Vec<_> = chosen.iter().map(|&i| points[i]).collect();
+    SharedShape::convex_hull(&subset).unwrap_or_else(|| shape.clone())
+}
+
+/// Splits `t` at the middle of its longest edge until no edge is longer than `LONGEST_EDGE`.
+fn subdivide(t: Triangle, out: &mut Vec<Triangle>) {
+    let [a, b, c] = t.points;
+    let edges = [(b - c).norm(), (c - a).norm(), (a - b).norm()];
+    let longest = (0..3).max_by(|&i, &j| edges[i].total_cmp(&edges[j])).unwrap();
+    if edges[longest] <= LONGEST_EDGE {
+        out.push(t);
+        return;
+    }
+    // Rotate so that the longest edge is b–c, then split it at its middle.
+    let [a, b, c] = [[a, b, c], [b, c, a], [c, a, b]][longest];
+    let m = (b + c) / 2.0;
+    subdivide(Triangle { points: [a, b, m], ..t }, out);
+    subdivide(Triangle { points: [a, m, c], ..t }, out);
+}
+
+fn placed(shape: &SharedShape, world_from_shape: &Pose, color: [f64; 3], out: &mut Vec<Triangle>) {
+    let (triangles, closed) = shape_triangles(shape);
+    for t in triangles {
+        subdivide(Triangle { points: t.map(|p| world_from_shape.transform_point(&p)), color, closed }, out);
+    }
+}
+
+/// The structure and the robot's geometry, ready to draw at any configuration.
+pub struct Stage<'a> {
+    robot: &'a Robot,
+    world_from_base: Pose,
+    shapes: Vec<RobotShape>,
+    structure: Vec<Triangle>,
+    pub dots: Vec<Dot>,
+}
+
+impl<'a> Stage<'a> {
+    pub fn new(robot: &'a Robot, scene: &Scene) -> Result<Stage<'a>, crate::collision::CollisionError> {
+        let shapes = robot_shapes(robot, 0.0)?.into_iter().map(|s| RobotShape { shape: for_drawing(&s.shape), ..s }).collect();
+        let mut structure = Vec::new();
+        for o in &scene.obstacles {
+            let (shape, pose) = obstacle_shape(o)?;
+            placed(&shape, &pose, [0.72, 0.74, 0.78], &mut structure);
+        }
+        let mut groups: Vec<&str> = Vec::new();
+        let dots = scene
+            .holes
+            .iter()
+            .map(|h| {
+                let g = groups.iter().position(|g| *g == h.group).unwrap_or_else(|| {
+                    groups.push(&h.group);
+                    groups.len() - 1
+                });
+                Dot { position: h.position, normal: h.normal, color: GROUP_COLORS[g % GROUP_COLORS.len()] }
+            })
+            .collect();
+        Ok(Stage { robot, world_from_base: scene.world_from_base, shapes, structure, dots })
+    }
+
+    fn robot_triangles(&self, q: &[f64]) -> Vec<Triangle> {
+        let kin = forward_kinematics_from(self.robot, q, &self.world_from_base);
+        let tip_body = self.robot.dof();
+        let mut out = Vec::new();
+        for s in &self.shapes {
+            let color = if s.body == tip_body && s.link != tip_link(self.robot) { [0.25, 0.25, 0.28] } else { [0.93, 0.93, 0.95] };
+            placed(&s.shape, &kin.world_from_body[s.body].compose(&s.body_from_shape), color, &mut out);
+        }
+        out
+    }
+
+    /// Points a picture of the robot at `configurations` should hold: the holes, the robot's
+    /// base and every body origin.
+    pub fn frame_points(&self, configurations: &[Vec<f64>]) -> Vec<Vector3<f64>> {
+        let mut points: Vec<Vector3<f64>> = self.dots.iter().map(|d| d.position).collect();
+        for q in configurations {
+            let kin = forward_kinematics_from(self.robot, q, &self.world_from_base);
+            points.extend(kin.world_from_body.iter().map(|p| p.translation));
+            points.push(kin.tip_position());
+        }
+        points
+    }
+
+    /// The structure, the holes and the robot at `q` (if given), far to near.
+    pub fn picture(&self, camera: &Camera, q: Option<&[f64]>, highlight: Option<usize>) -> String {
+        let mut items = Vec::new();
+        push_triangles(camera, &self.structure, &mut items);
+        if let Some(q) = q {
+            push_triangles(camera, &self.robot_triangles(q), &mut items);
+        }
+        push_dots(camera, &self.dots, highlight, &mut items);
+        draw(items)
+    }
+
+    /// The structure and holes alone (the background of an animation).
+    pub fn background(&self, camera: &Camera) -> String {
+        self.picture(camera, None, None)
+    }
+
+    /// The robot at `q` over the background, with the structure's faces that lie in front of
+    /// it drawn again on top.
+    pub fn robot_layer(&self, camera: &Camera, q: &[f64]) -> String {
+        let mut items = Vec::new();
+        push_triangles(camera, &self.robot_triangles(q), &mut items);
+        let robot: Vec<([f64; 4], f64)> = items.iter().map(|r| (bounds(&r.points), r.depth)).collect();
+        let mut structure = Vec::new();
+        push_triangles(camera, &self.structure, &mut structure);
+        items.extend(structure.into_iter().filter(|t| {
+            let b = bounds(&t.points);
+            robot.iter().any(|(r, depth)| t.depth > *depth && b[0] <= r[2] && r[0] <= b[2] && b[1] <= r[3] && r[1] <= b[3])
+        }));
+        draw(items)
+    }
+}
+
+/// Screen bounds `[x_lo, y_lo, x_hi, y_hi]`.
+fn bounds(points: &[(f64, f64)]) -> [f64; 4] {
+    points.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |b, p| [b[0].min(p.0), b[1].min(p.1), b[2].max(p.0), b[3].max(p.1)])
+}
+
+fn tip_link(robot: &Robot) -> usize {
+    robot.links.iter().position(|l| l.body == robot.dof()).unwrap_or(usize::MAX)
+}
+
+struct Item {
+    points: Vec<(f64, f64)>,
+    depth: f64,
+    fill: String,
+    /// A hole's dot (radius px, ringed) instead of a polygon.
+    dot: Option<(f64, bool)>,
+}
+
+fn push_triangles(camera: &Camera, triangles: &[Triangle], items: &mut Vec<Item>) {
+    let light = (camera.toward_eye * 0.6 + camera.up * 0.7 + camera.right * 0.3).normalize();
+    for t in triangles {
+        let [a, b, c] = t.points;
+        let n = (b - a).cross(&(c - a));
+        if n.norm() < 1e-12 {
+            continue;
+        }
+        let n = n.normalize();
+        let facing = n.dot(&camera.toward_eye);
+        if t.closed && facing <= 0.0 {
+            continue;
+        }
+        let lit = 0.35 + 0.65 * n.dot(&light).abs();
+        let [r, g, b] = t.color.map(|c| (c * lit * 255.0).round().clamp(0.0, 255.0) as u8);
+        let projected: Vec<(f64, f64, f64)> = t.points.iter().map(|p| camera.project(p)).collect();
+        items.push(Item {
+            depth: projected.iter().map(|p| p.2).sum::<f64>() / 3.0,
+            points: projected.iter().map(|p| (p.0, p.1)).collect(),
+            fill: format!("#{r:02x}{g:02x}{b:02x}"),
+            dot: None,
+        });
+    }
+}
+
+fn push_dots(camera: &Camera, dots: &[Dot], highlight: Option<usize>, items: &mut Vec<Item>) {
+    for (i, d) in dots.iter().enumerate() {
+        let (x, y, depth) = camera.project(&(d.position + d.normal * 0.004));
+        let dot = if highlight == Some(i) { (7.0, true) } else { (3.5, false) };
+        items.push(Item { points: vec![(x, y)], depth, fill: d.color.to_string(), dot: Some(dot) });
+    }
+}
+
+fn draw(mut items: Vec<Item>) -> String {
+    items.sort_by(|a, b| a.depth.total_cmp(&b.depth));
+    let mut out = String::new();
+    for item in items {
+        if let Some((radius, ringed)) = item.dot {
+            let (x, y) = item.points[0];
+            let ring = if ringed { " stroke=\"#000\" stroke-width=\"2.5\"" } else { "" };
+            let _ = write!(out, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{radius}\" fill=\"{}\"{ring}/>", item.fill);
+        } else {
+            let points: Vec<String> = item.points.iter().map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
+            let _ = write!(out, "<polygon points=\"{}\" fill=\"{}\" stroke=\"{}\" stroke-width=\"0.3\"/>", points.join(" "), item.fill, item.fill);
+        }
+    }
+    out
+}

@@ -1,0 +1,325 @@
+//! `report.html`: one self-contained page (inline SVG, inline style and script, nothing fetched)
+//! with Table I beside the paper's, the spread of `d` per group (Fig. 5), RoboTSP against the
+//! baseline (Fig. 6), the timings over M (Fig. 7), pictures of the robot at holes and an
+//! animation of the planned motion.
+
+pub mod charts;
+pub mod draw;
+
+use std::fmt::Write;
+
+use crate::ik::{omega_key, paper_reduction, HoleResult, TableCell};
+use crate::plan::Tour;
+use charts::{grouped_bars, spreads, stacked_bars, Series, Spread};
+
+/// One point of the sweep over M (Fig. 7).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRow {
+    pub configs_per_hole: usize,
+    pub selector: String,
+    pub selection_s: f64,
+    pub planning_s: f64,
+    pub shortcut_s: f64,
+    pub trajectory_length: f64,
+    pub selection_length: f64,
+    pub mean_displacement: f64,
+    pub valid: bool,
+    pub segments: usize,
+    /// Segments taken from an earlier plan of the same run (same ends, same seed).
+    pub reused_segments: usize,
+}
+
+/// What the report shows.
+pub struct Report<'a> {
+    pub title: String,
+    /// Shown as a two-column table.
+    pub settings: Vec<(String, String)>,
+    pub holes: &'a [HoleResult],
+    pub cells: &'a [TableCell],
+    pub robotsp: &'a Tour,
+    pub baseline: &'a Tour,
+    pub sweep: &'a [SweepRow],
+    /// The hole replanned from, the number of remaining holes, seconds.
+    pub replan: Option<(&'a str, usize, f64)>,
+    /// Stage name and seconds.
+    pub stages: &'a [(String, f64)],
+}
+
+/// A still picture (SVG content, without the `<svg>` element).
+pub struct Picture {
+    pub caption: String,
+    pub svg: String,
+    pub width: f64,
+    pub height: f64,
+}
+
+/// A background and one robot layer per frame (SVG content).
+pub struct Animation {
+    pub background: String,
+    pub frames: Vec<String>,
+    pub width: f64,
+    pub height: f64,
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1320px;margin:24px auto;padding:0 16px;color:#222}\
+h1{font-size:22px}h2{font-size:17px;margin-top:32px;border-bottom:1px solid #ccc}\
+table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;padding:3px 9px;text-align:right}\
+th{background:#f2f2f2}td.l,th.l{text-align:left}.short{color:#b00}.figs{display:flex;flex-wrap:wrap;gap:12px}\
+figure{margin:0}figcaption{font-size:12px;color:#555;text-align:center}.legend span{display:inline-block;margin-right:14px}\
+.dot{display:inline-block;width:10px;height:10px;border-radius:5px;margin-right:4px}";
+
+/// The animation player: shows one frame at a time; play/pause and a slider.
+const SCRIPT: &str = r#"(function () {
+  var frames = document.querySelectorAll('#animation g.frame');
+  var slider = document.getElementById('frame');
+  var button = document.getElementById('play');
+  var i = 0, playing = true;
+  function show(k) {
+    frames[i].style.display = 'none';
+    i = k;
+    frames[i].style.display = '';
+    slider.value = k;
+  }
+  if (frames.length > 0) {
+    slider.max = frames.length - 1;
+    show(0);
+    setInterval(function () { if (playing) show((i + 1) % frames.length); }, 70);
+    button.addEventListener('click', function () { playing = !playing; button.textContent = playing ? 'pause' : 'play'; });
+    slider.addEventListener('input', function () { playing = false; button.textContent = 'play'; show(+slider.value); });
+  }
+  document.body.setAttribute('data-figures', document.querySelectorAll('svg[data-figure]').length);
+})();"#;
+
+/// The whole page.
+pub fn html(report: &Report, pictures: &[Picture], animation: Option<&Animation>) -> String {
+    let mut out = String::new();
+    let _ = write!(out, "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>", escape(&report.title));
+    let _ = write!(out, "<h1>{}</h1>", escape(&report.title));
+    out += "<table>";
+    for (k, v) in &report.settings {
+        let _ = write!(out, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", escape(k), escape(v));
+    }
+    out += "</table>";
+    table_one(&mut out, report);
+    spread_figure(&mut out, report);
+    fig6(&mut out, report);
+    fig7(&mut out, report);
+    robot_section(&mut out, pictures, animation);
+    timings(&mut out, report);
+    let _ = write!(out, "<script>{SCRIPT}</script></body></html>");
+    out
+}
+
+fn groups(cells: &[TableCell]) -> Vec<String> {
+    let mut g: Vec<String> = Vec::new();
+    for c in cells {
+        if !g.contains(&c.group) {
+            g.push(c.group.clone());
+        }
+    }
+    g
+}
+
+fn omegas(cells: &[TableCell]) -> Vec<f64> {
+    let mut w: Vec<f64> = Vec::new();
+    for c in cells {
+        if !w.contains(&c.omega) {
+            w.push(c.omega);
+        }
+    }
+    w
+}
+
+fn group_name(g: &str) -> &str {
+    if g.is_empty() { "(none)" } else { g }
+}
+
+fn table_one(out: &mut String, report: &Report) {
+    out.push_str("<h2>Table I: reduction of the median displacement, Before → After</h2>");
+    out.push_str("<p>Median d over every configuration of every hole in the group (as the paper pools them); the paper's values are for its own structure.</p>");
+    out.push_str("<table><tr><th>ω (rad/s)</th><th class=\"l\">group</th><th>Before median (mm)</th><th>After median (mm)</th><th>reduction</th><th>paper</th><th>configurations</th></tr>");
+    for c in report.cells {
+        let paper = paper_reduction(&c.group, c.omega);
+        let short = paper.is_some_and(|p| c.reduction_percent < p);
+        let _ = write!(
+            out,
+            "<tr><td>{}</td><td class=\"l\">{}</td><td>{:.3}</td><td>{:.3}</td><td{}>{:.1} %</td><td>{}</td><td>{}</td></tr>",
+            omega_key(c.omega),
+            escape(group_name(&c.group)),
+            c.before_median * 1e3,
+            c.after_median * 1e3,
+            if short { " class=\"short\"" } else { "" },
+            c.reduction_percent,
+            paper.map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into()),
+            c.after_count
+        );
+    }
+    out.push_str("</table>");
+    let categories: Vec<String> = report.cells.iter().map(|c| format!("{}\nω {}", group_name(&c.group), omega_key(c.omega))).collect();
+    let values: Vec<Vec<Option<f64>>> = report.cells.iter().map(|c| vec![Some(c.reduction_percent), paper_reduction(&c.group, c.omega)]).collect();
+    let series = [Series { name: "rivet", color: "#1f77b4" }, Series { name: "paper", color: "#bbbbbb" }];
+    out.push_str(&grouped_bars("Reduction of the median d per group and ω", "table-one", "reduction (%)", &categories, &series, &values));
+}
+
+fn spread_figure(out: &mut String, report: &Report) {
+    out.push_str("<h2>Displacement per group, Before and After (Fig. 5)</h2><p>Boxes: 25th–75th percentile; whiskers: 5th–95th; thick line: median. Logarithmic axis.</p><div class=\"figs\">");
+    let groups = groups(report.cells);
+    for omega in omegas(report.cells) {
+        let key = omega_key(omega);
+        let values: Vec<Vec<Option<Spread>>> = groups
+            .iter()
+            .map(|g| {
+                let of = |after: bool| {
+                    let d: Vec<f64> = report
+                        .holes
+                        .iter()
+                        .filter(|h| &h.group == g)
+                        .flat_map(|h| h.solutions.iter().filter(|s| omega_key(s.omega) == key))
+                        .flat_map(|s| if after { s.after.iter().map(|a| a.d * 1e3).collect::<Vec<_>>() } else { s.before.iter().map(|b| b.d * 1e3).collect() })
+                        .collect();
+                    Spread::of(&d)
+                };
+                vec![of(false), of(true)]
+            })
+            .collect();
+        let series = [Series { name: "Before", color: "#d62728" }, Series { name: "After", color: "#2ca02c" }];
+        let categories: Vec<String> = groups.iter().map(|g| group_name(g).to_string()).collect();
+        out.push_str(&spreads(&format!("d at ω = {key} rad/s"), &format!("spread-{key}"), "d (mm)", &categories, &series, &values));
+    }
+    out.push_str("</div>");
+}
+
+fn fig6(out: &mut String, report: &Report) {
+    let (r, b) = (report.robotsp, report.baseline);
+    out.push_str("<h2>RoboTSP against the min-displacement baseline (Fig. 6)</h2>");
+    let _ = write!(
+        out,
+        "<table><tr><th class=\"l\">selector</th><th>trajectory (rad)</th><th>selection Σ‖Δq‖ (rad)</th><th>mean d (mm)</th><th>selection (s)</th><th>planning (s)</th><th>shortcut (s)</th><th>valid</th></tr>{}{}</table>",
+        tour_row("robotsp", r),
+        tour_row("min-displacement", b)
+    );
+    let _ = write!(
+        out,
+        "<p>RoboTSP's trajectory is {:.3} × the baseline's; its mean d {:.3} × the baseline's.</p><div class=\"figs\">",
+        r.trajectory_length / b.trajectory_length,
+        r.mean_displacement / b.mean_displacement
+    );
+    let series = [Series { name: "robotsp", color: "#1f77b4" }, Series { name: "min-displacement", color: "#ff7f0e" }];
+    out.push_str(&grouped_bars("Trajectory length", "fig6-length", "Σ‖Δq‖ (rad)", &["final path".into(), "chosen configurations".into()], &series, &[
+        vec![Some(r.trajectory_length), Some(b.trajectory_length)],
+        vec![Some(r.selection_length), Some(b.selection_length)],
+    ]));
+    out.push_str(&grouped_bars("Mean displacement over the holes", "fig6-displacement", "mean d (mm)", &["mean d".into()], &series, &[vec![
+        Some(r.mean_displacement * 1e3),
+        Some(b.mean_displacement * 1e3),
+    ]]));
+    out.push_str("</div>");
+}
+
+fn tour_row(name: &str, t: &Tour) -> String {
+    format!(
+        "<tr><td class=\"l\">{name}</td><td>{:.2}</td><td>{:.2}</td><td>{:.4}</td><td>{:.4}</td><td>{:.3}</td><td>{:.3}</td><td class=\"l\">{}</td></tr>",
+        t.trajectory_length,
+        t.selection_length,
+        t.mean_displacement * 1e3,
+        t.selection_s,
+        t.planning_s,
+        t.shortcut_s,
+        if t.valid { "yes" } else { "no (see the plan's segments)" }
+    )
+}
+
+fn fig7(out: &mut String, report: &Report) {
+    out.push_str("<h2>Time and trajectory over M (Fig. 7)</h2>");
+    out.push_str("<p>Selection, planning and shortcutting, summed over the tour's segments (each segment planned on one core). A segment with the same ends as one planned earlier in this run is reused and counted with its first planning's times.</p>");
+    out.push_str("<table><tr><th>M</th><th class=\"l\">selector</th><th>selection (s)</th><th>planning (s)</th><th>shortcut (s)</th><th>trajectory (rad)</th><th>mean d (mm)</th><th>segments reused</th><th>valid</th></tr>");
+    for r in report.sweep {
+        let _ = write!(
+            out,
+            "<tr><td>{}</td><td class=\"l\">{}</td><td>{:.4}</td><td>{:.3}</td><td>{:.3}</td><td>{:.2}</td><td>{:.4}</td><td>{} / {}</td><td class=\"l\">{}</td></tr>",
+            r.configs_per_hole,
+            escape(&r.selector),
+            r.selection_s,
+            r.planning_s,
+            r.shortcut_s,
+            r.trajectory_length,
+            r.mean_displacement * 1e3,
+            r.reused_segments,
+            r.segments,
+            if r.valid { "yes" } else { "no" }
+        );
+    }
+    out.push_str("</table><div class=\"figs\">");
+    let stacks = [Series { name: "selection", color: "#2ca02c" }, Series { name: "planning", color: "#1f77b4" }, Series { name: "shortcut", color: "#ff7f0e" }];
+    for selector in ["robotsp", "min-displacement"] {
+        let rows: Vec<&SweepRow> = report.sweep.iter().filter(|r| r.selector == selector).collect();
+        let categories: Vec<String> = rows.iter().map(|r| format!("M = {}", r.configs_per_hole)).collect();
+        let values: Vec<Vec<f64>> = rows.iter().map(|r| vec![r.selection_s, r.planning_s, r.shortcut_s]).collect();
+        out.push_str(&stacked_bars(&format!("{selector}: time over M"), &format!("fig7-time-{selector}"), "time (s)", &categories, &stacks, &values));
+    }
+    let ms: Vec<usize> = report.sweep.iter().filter(|r| r.selector == "robotsp").map(|r| r.configs_per_hole).collect();
+    let length = |m: usize, s: &str| report.sweep.iter().find(|r| r.configs_per_hole == m && r.selector == s).map(|r| r.trajectory_length);
+    let series = [Series { name: "robotsp", color: "#1f77b4" }, Series { name: "min-displacement", color: "#ff7f0e" }];
+    out.push_str(&grouped_bars(
+        "Trajectory length over M",
+        "fig7-length",
+        "Σ‖Δq‖ (rad)",
+        &ms.iter().map(|m| format!("M = {m}")).collect::<Vec<_>>(),
+        &series,
+        &ms.iter().map(|&m| vec![length(m, "robotsp"), length(m, "min-displacement")]).collect::<Vec<_>>(),
+    ));
+    out.push_str("</div>");
+    if let Some((at, n, s)) = report.replan {
+        let _ = write!(out, "<p>Replanning at hole {} with the {n} remaining holes reversed: {s:.3} s (selection, planning and shortcutting).</p>", escape(at));
+    }
+}
+
+fn robot_section(out: &mut String, pictures: &[Picture], animation: Option<&Animation>) {
+    out.push_str("<h2>The robot in the structure</h2><p class=\"legend\">Holes by group: ");
+    for (i, name) in ["top", "middle", "bottom"].iter().enumerate() {
+        let _ = write!(out, "<span><span class=\"dot\" style=\"background:{}\"></span>{name}</span>", draw::GROUP_COLORS[i]);
+    }
+    out.push_str("(in order of first appearance for other scenes); the hole being worked is ringed. Collision geometry as the checker sees it.</p><div class=\"figs\">");
+    for (i, p) in pictures.iter().enumerate() {
+        let _ = write!(
+            out,
+            "<figure><svg xmlns=\"http://www.w3.org/2000/svg\" data-figure=\"robot-{i}\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" style=\"background:#fafafa\">{}</svg><figcaption>{}</figcaption></figure>",
+            p.svg,
+            escape(&p.caption),
+            w = p.width,
+            h = p.height
+        );
+    }
+    out.push_str("</div>");
+    if let Some(a) = animation {
+        out.push_str("<h2>The planned motion (RoboTSP)</h2>");
+        let _ = write!(
+            out,
+            "<figure><svg xmlns=\"http://www.w3.org/2000/svg\" id=\"animation\" data-figure=\"animation\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" style=\"background:#fafafa\"><g>{}</g>",
+            a.background,
+            w = a.width,
+            h = a.height
+        );
+        for f in &a.frames {
+            let _ = write!(out, "<g class=\"frame\" style=\"display:none\">{f}</g>");
+        }
+        let _ = write!(
+            out,
+            "</svg><figcaption><button id=\"play\">pause</button> <input id=\"frame\" type=\"range\" min=\"0\" max=\"{}\" value=\"0\" style=\"width:360px\"> {} frames evenly spaced along the joint path</figcaption></figure>",
+            a.frames.len().saturating_sub(1),
+            a.frames.len()
+        );
+    }
+}
+
+fn timings(out: &mut String, report: &Report) {
+    out.push_str("<h2>Where the time went</h2><table><tr><th class=\"l\">stage</th><th>seconds</th></tr>");
+    for (name, s) in report.stages {
+        let _ = write!(out, "<tr><td class=\"l\">{}</td><td>{s:.2}</td></tr>", escape(name));
+    }
+    out.push_str("</table>");
+}
