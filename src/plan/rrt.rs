@@ -128,10 +128,10 @@ pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64
         path
     };
     for budget in [short, quarter] {
-        if !out0.is_empty() || !out1.is_empty() {
-            if let Ok(middle) = search.connect(end0, end1, budget, rng) {
-                return finish(through(middle), rng);
-            }
+        if (!out0.is_empty() || !out1.is_empty())
+            && let Ok(middle) = search.connect(end0, end1, budget, rng)
+        {
+            return finish(through(middle), rng);
         }
         for hub in settings.hubs.iter().filter(|h| world.is_valid(robot, h)) {
             let Ok(mut middle) = search.connect(end0, hub, budget, rng) else { continue };

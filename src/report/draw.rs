@@ -64,7 +64,7 @@ impl Camera {
             hi = [hi[0].max(x), hi[1].max(y)];
         }
         let (cx, cy) = ((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0);
-        let half_width = ((hi[0] - lo[0]) / 2.0).max((hi[1] - lo[1]) / 2.0 * width / height).max(1e-3) * 1.05;
+        let half_width = ((hi[0] - lo[0]) / 2.0).max((hi[1] - lo[1]) / 2.0 * width / height).max(1e-3) * 1.12;
         Camera { toward_eye, right, up, center: right * cx + up * cy, half_width, width, height }
     }
 
@@ -84,16 +84,16 @@ fn shape_triangles(shape: &SharedShape) -> (Vec<[Vector3<f64>; 3]>, bool) {
         (p.iter().map(|p| v(p.x, p.y, p.z)).collect(), i, true)
     } else if let Some(b) = shape.as_ball() {
         let (p, i) = b.to_trimesh(16, 8);
-        (p.iter().map(|p| v(p.x.into(), p.y.into(), p.z.into())).collect(), i, true)
+        (p.iter().map(|p| v(p.x, p.y, p.z)).collect(), i, true)
     } else if let Some(c) = shape.as_cylinder() {
         let (p, i) = c.to_trimesh(24);
         (p.iter().map(|p| v(p.x, p.y, p.z)).collect(), i, true)
     } else if let Some(c) = shape.as_capsule() {
         let (p, i) = c.to_trimesh(16, 8);
-        (p.iter().map(|p| v(p.x.into(), p.y.into(), p.z.into())).collect(), i, true)
+        (p.iter().map(|p| v(p.x, p.y, p.z)).collect(), i, true)
     } else if let Some(c) = shape.as_convex_polyhedron() {
         let (p, i) = c.to_trimesh();
-        (p.iter().map(|p| v(p.x.into(), p.y.into(), p.z.into())).collect(), i, true)
+        (p.iter().map(|p| v(p.x, p.y, p.z)).collect(), i, true)
     } else if let Some(m) = shape.as_trimesh() {
         (m.vertices().iter().map(|p| v(p.x, p.y, p.z)).collect(), m.indices().to_vec(), false)
     } else {

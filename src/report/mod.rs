@@ -91,7 +91,12 @@ const SCRIPT: &str = r#"(function () {
     button.addEventListener('click', function () { playing = !playing; button.textContent = playing ? 'pause' : 'play'; });
     slider.addEventListener('input', function () { playing = false; button.textContent = 'play'; show(+slider.value); });
   }
-  document.body.setAttribute('data-figures', document.querySelectorAll('svg[data-figure]').length);
+  var drawn = 0;
+  document.querySelectorAll('svg[data-figure]').forEach(function (f) {
+    var r = f.getBoundingClientRect();
+    if (r.width > 0 && r.height > 0 && f.querySelector('rect, polygon, line, circle')) drawn++;
+  });
+  document.body.setAttribute('data-figures', drawn);
 })();"#;
 
 /// The whole page.

@@ -1,0 +1,150 @@
+//! `rivet run --quick` end to end: every output file, and its figures against the libraries and
+//! plans it wrote; an existing or unwritable output folder.
+
+mod common;
+
+use std::path::Path;
+
+use common::{rivet, scratch};
+use serde_json::Value;
+
+fn read(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+/// The median of pooled values, written independently of the crate's.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
+}
+
+fn joint_path_length(path: &[Vec<f64>]) -> f64 {
+    path.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()).sum()
+}
+
+#[test]
+fn quick_run_writes_consistent_outputs() {
+    let out = std::env::temp_dir().join(format!("rivet-run-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = rivet(&["run", "--quick", "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let results = read(&out.join("results.json"));
+    let partial = results["fig6"]["robotsp"]["failed_segments"].as_u64().unwrap() + results["fig6"]["baseline"]["failed_segments"].as_u64().unwrap() > 0;
+    assert_eq!(o.status.code(), Some(if partial { 3 } else { 0 }), "{stderr}");
+    assert_eq!(results["configs_per_hole"], 50);
+    assert_eq!(results["software"]["version"], env!("CARGO_PKG_VERSION"));
+
+    // Table I against the libraries: medians pooled over every configuration of the group.
+    let table = results["table_one"].as_array().unwrap();
+    assert_eq!(table.len(), 9, "3 groups × 3 ω");
+    for omega in ["70", "100", "150"] {
+        let library = read(&out.join(format!("library_{omega}.json")));
+        assert_eq!(library["omegas"], serde_json::json!([omega.parse::<f64>().unwrap()]));
+        let holes = library["holes"].as_array().unwrap();
+        assert_eq!(holes.len(), 64);
+        for group in ["top", "middle", "bottom"] {
+            let pool = |which: &str| -> Vec<f64> {
+                holes
+                    .iter()
+                    .filter(|h| h["group"] == group)
+                    .flat_map(|h| h["solutions"][omega][which].as_array().unwrap().iter().map(|s| s["d"].as_f64().unwrap()))
+                    .collect()
+            };
+            let (before, after) = (pool("before"), pool("after"));
+            assert!(after.len() <= 50 * holes.iter().filter(|h| h["group"] == group).count());
+            let cell = table.iter().find(|c| c["group"] == group && c["omega"].as_f64() == omega.parse().ok()).unwrap();
+            assert_eq!(cell["before_median"].as_f64().unwrap(), median(before.clone()), "{omega} {group}");
+            assert_eq!(cell["after_median"].as_f64().unwrap(), median(after.clone()), "{omega} {group}");
+            assert_eq!(cell["after_count"].as_u64().unwrap() as usize, after.len());
+            let reduction = 100.0 * (1.0 - median(after) / median(before));
+            assert!((cell["reduction_percent"].as_f64().unwrap() - reduction).abs() < 1e-9);
+        }
+    }
+
+    // Fig. 6 against the plans; the trajectory against its own waypoints and the CSV.
+    let robotsp = read(&out.join("plan_robotsp.json"));
+    let baseline = read(&out.join("plan_baseline.json"));
+    for (plan, key) in [(&robotsp, "robotsp"), (&baseline, "baseline")] {
+        for metric in ["trajectory_length", "mean_displacement", "selection_length", "selection_s", "planning_s", "shortcut_s"] {
+            assert_eq!(plan["metrics"][metric], results["fig6"][key][metric], "{key}.{metric}");
+        }
+        let path: Vec<Vec<f64>> = plan["path"].as_array().unwrap().iter().map(numbers).collect();
+        if !partial {
+            assert!((joint_path_length(&path) - plan["metrics"]["trajectory_length"].as_f64().unwrap()).abs() < 1e-9);
+        }
+        let d: Vec<f64> = plan["selected"].as_array().unwrap().iter().map(|s| s["d"].as_f64().unwrap()).collect();
+        assert!((d.iter().sum::<f64>() / d.len() as f64 - plan["metrics"]["mean_displacement"].as_f64().unwrap()).abs() < 1e-15);
+    }
+    assert_eq!(robotsp["selector"], "robotsp");
+    assert_eq!(baseline["selector"], "min-displacement");
+    let ratio = robotsp["metrics"]["trajectory_length"].as_f64().unwrap() / baseline["metrics"]["trajectory_length"].as_f64().unwrap();
+    assert_eq!(results["fig6"]["trajectory_ratio"].as_f64().unwrap(), ratio);
+
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7");
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let path: Vec<Vec<f64>> = robotsp["path"].as_array().unwrap().iter().map(numbers).collect();
+    assert_eq!(rows, path, "one row per waypoint, at full precision");
+
+    // Fig. 7: both selectors at M = 1, 10, 50; M = 50 is the plans above; at M = 1 there is
+    // nothing to choose, so both selectors choose alike.
+    let sweep = results["fig7"].as_array().unwrap();
+    let ms: Vec<u64> = sweep.iter().map(|r| r["configs_per_hole"].as_u64().unwrap()).collect();
+    assert_eq!(ms, [1, 1, 10, 10, 50, 50]);
+    for r in sweep.iter().filter(|r| r["configs_per_hole"] == 50) {
+        let plan = if r["selector"] == "robotsp" { &robotsp } else { &baseline };
+        assert_eq!(r["trajectory_length"], plan["metrics"]["trajectory_length"]);
+    }
+    let at_one: Vec<&Value> = sweep.iter().filter(|r| r["configs_per_hole"] == 1).collect();
+    assert_eq!(at_one[0]["mean_displacement"], at_one[1]["mean_displacement"]);
+    assert_eq!(at_one[0]["selection_length"], at_one[1]["selection_length"]);
+
+    // The replanning: from the hole halfway, the rest of the tour reversed.
+    let replan = read(&out.join("plan_replan.json"));
+    let order: Vec<&str> = robotsp["order"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    let half = order.len() / 2;
+    assert_eq!(replan["replan"]["at"], order[half]);
+    let expected: Vec<&str> = order[half + 1..].iter().rev().copied().collect();
+    let got: Vec<&str> = replan["order"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(got, expected);
+    assert_eq!(results["replan"]["remaining"].as_u64().unwrap() as usize, expected.len());
+
+    // The report: self-contained, with every figure.
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for figure in ["table-one", "spread-70", "spread-100", "spread-150", "fig6-length", "fig6-displacement", "fig7-time-robotsp", "fig7-time-min-displacement", "fig7-length", "robot-0", "animation"] {
+        assert!(html.contains(&format!("data-figure=\"{figure}\"")), "report.html lacks {figure}");
+    }
+    for external in ["src=\"http", "href=\"http", "src=\"//", "href=\"//", "@import"] {
+        assert!(!html.contains(external), "report.html refers to an external resource ({external})");
+    }
+
+    // An existing folder is not written into without --force, and is left as it was.
+    let before = std::fs::metadata(out.join("results.json")).unwrap().modified().unwrap();
+    let o = rivet(&["run", "--quick", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert_eq!(std::fs::metadata(out.join("results.json")).unwrap().modified().unwrap(), before);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn an_output_folder_that_cannot_be_made_is_reported_before_any_work() {
+    let file = scratch("not-a-folder", "x");
+    let out = file.join("results");
+    let o = rivet(&["run", "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("output folder") && stderr.contains(out.to_str().unwrap()), "{stderr}");
+    assert!(!stderr.contains("optimize"), "no stage may start: {stderr}");
+
+    let o = rivet(&["run", "--out", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a folder"));
+}
