@@ -268,3 +268,87 @@ fn a_library_from_another_task_is_refused() {
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("X-99") && stderr.contains("another task"), "{stderr}");
 }
+
+/// Valid configurations at `count` holes of the default panel, one per hole.
+fn hole_configurations(task: &rivet::task::Task, world: &CollisionWorld, ids: &[&str]) -> Vec<Vec<f64>> {
+    use rivet::ik::{project_to_hole, ProjectSettings};
+    let robot = &task.robot;
+    ids.iter()
+        .map(|id| {
+            let hole = task.scene.holes.iter().find(|h| h.id == *id).unwrap();
+            random_configurations(robot, 400, 7)
+                .into_iter()
+                .filter_map(|q0| project_to_hole(robot, &task.scene.world_from_base, hole, &q0, &ProjectSettings::default()))
+                .find(|q| world.is_valid(robot, q))
+                .unwrap_or_else(|| panic!("no valid configuration found at {id}"))
+        })
+        .collect()
+}
+
+#[test]
+fn the_retreat_backs_the_tool_out_along_its_axis() {
+    use rivet::kinematics::forward_kinematics_from;
+    use rivet::plan::{retreat, RetreatSettings};
+    let task = default_task();
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    let robot = &task.robot;
+    let settings = RetreatSettings::default();
+    for q in hole_configurations(&task, &world, &["R-M03", "L-B05", "R-T08"]) {
+        let start = forward_kinematics_from(robot, &q, &task.scene.world_from_base);
+        let out = retreat(robot, &world, &q, &settings);
+        assert!(!out.is_empty(), "a bar in a hole of the panel can back out");
+        let mut last = q.clone();
+        for (k, p) in out.iter().enumerate() {
+            assert!(world.is_valid(robot, p) && world.motion_valid(robot, &last, p), "step {k}: valid and reached by a valid motion");
+            let kin = forward_kinematics_from(robot, p, &task.scene.world_from_base);
+            let back = start.tip_position() - start.tool_axis() * (settings.step * (k + 1) as f64);
+            assert!((kin.tip_position() - back).norm() < 1e-4, "step {k}: on the tool axis, {} m back", settings.step * (k + 1) as f64);
+            assert!(kin.tool_axis().dot(&start.tool_axis()) > (0.1f64).to_radians().cos(), "step {k}: the axis held");
+            last = p.clone();
+        }
+    }
+}
+
+#[test]
+fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
+    use rivet::ik::{After, HoleResult, OmegaSolutions};
+    use rivet::plan::{plan_tour, SegmentCache, Selector, TourRequest};
+    let task = default_task();
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    let ids = ["R-B02", "R-M02", "R-T02", "L-M02"];
+    let holes: Vec<HoleResult> = ids
+        .iter()
+        .zip(hole_configurations(&task, &world, &ids))
+        .map(|(id, q)| HoleResult {
+            id: id.to_string(),
+            group: String::new(),
+            cluster: String::new(),
+            status: "ok".into(),
+            solutions: vec![OmegaSolutions {
+                omega: 70.0,
+                before: Vec::new(),
+                after: vec![After { q, d: 1e-3, before_index: 0, position_error: 0.0, axis_error: 0.0, clearance: 0.0 }],
+            }],
+            dropped: Default::default(),
+            evaluations: 0,
+            seconds: 0.0,
+        })
+        .collect();
+    let cache = SegmentCache::default();
+    let request = |cache| TourRequest {
+        holes: holes.iter().collect(),
+        omega_key: "70".into(),
+        selector: Selector::MinDisplacement,
+        start: None,
+        planner: PlannerSettings::default(),
+        seed: 3,
+        cache,
+    };
+    let fresh = plan_tour(&task.robot, &world, &request(None));
+    assert!(!fresh.partial() && fresh.valid, "bottom → middle → top → the other wing: every segment solved and valid");
+    let first = plan_tour(&task.robot, &world, &request(Some(&cache)));
+    let again = plan_tour(&task.robot, &world, &request(Some(&cache)));
+    assert!(first.segments.iter().all(|s| !s.reused) && again.segments.iter().all(|s| s.reused));
+    assert_eq!(fresh.path, first.path, "the cache changes nothing planned");
+    assert_eq!(first.path, again.path);
+}

@@ -20,7 +20,7 @@ pub struct PlannerSettings {
     pub iterations: usize,
     /// s per segment: the safety net (a segment cut by it fails). Default 5.
     pub time_budget: f64,
-    /// Random shortcut attempts per path. Default 100.
+    /// Random shortcut attempts per path. Default 200.
     pub shortcut_rounds: usize,
     /// Configurations to route through when the direct search fails (e.g. a retracted posture
     /// clear of the structure): the segment is then planned as two, through the first hub that
@@ -30,7 +30,7 @@ pub struct PlannerSettings {
 
 impl Default for PlannerSettings {
     fn default() -> Self {
-        PlannerSettings { step: 0.5, iterations: 20_000, time_budget: 5.0, shortcut_rounds: 100, hubs: Vec::new() }
+        PlannerSettings { step: 0.5, iterations: 20_000, time_budget: 5.0, shortcut_rounds: 200, hubs: Vec::new() }
     }
 }
 
@@ -196,17 +196,42 @@ impl Search<'_> {
     }
 }
 
-/// Random shortcuts: a straight motion between two waypoints replaces what lies between
-/// them when it is valid. By the triangle inequality the path never gets longer.
+/// Random shortcuts: two points drawn uniformly along the path (anywhere on its edges, not only
+/// at waypoints); when the straight motion between them is valid it replaces what lies between.
+/// By the triangle inequality the path never gets longer.
 pub fn shortcut(robot: &Robot, world: &CollisionWorld, mut path: Vec<Vec<f64>>, rounds: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
     for _ in 0..rounds {
         if path.len() <= 2 {
             break;
         }
-        let i = rng.random_range(0..path.len() - 2);
-        let j = rng.random_range(i + 2..path.len());
-        if world.motion_valid(robot, &path[i], &path[j]) {
-            path.drain(i + 1..j);
+        let lengths: Vec<f64> = path.windows(2).map(|w| crate::ik::distance(&w[0], &w[1])).collect();
+        let total: f64 = lengths.iter().sum();
+        if total <= 0.0 {
+            break;
+        }
+        let (mut a, mut b) = (rng.random_range(0.0..total), rng.random_range(0.0..total));
+        if a > b {
+            std::mem::swap(&mut a, &mut b);
+        }
+        let (i, pa) = point_at(&path, &lengths, a);
+        let (j, pb) = point_at(&path, &lengths, b);
+        if i == j {
+            continue; // one edge: already straight
+        }
+        if world.motion_valid(robot, &pa, &pb) {
+            // path[..=i], pa, pb, path[j + 1..]
+            let tail = path.split_off(j + 1);
+            path.truncate(i + 1);
+            for p in [pa, pb] {
+                if path.last() != Some(&p) {
+                    path.push(p);
+                }
+            }
+            if tail.first() != path.last() {
+                path.extend(tail);
+            } else {
+                path.extend(tail.into_iter().skip(1));
+            }
         }
     }
     // A last greedy pass: from each waypoint, jump to the farthest one reachable straight.
@@ -221,4 +246,17 @@ pub fn shortcut(robot: &Robot, world: &CollisionWorld, mut path: Vec<Vec<f64>>, 
         i = j;
     }
     out
+}
+
+/// The edge index `i` and the point at arc length `s` along `path` (on the edge `i`–`i + 1`).
+fn point_at(path: &[Vec<f64>], lengths: &[f64], s: f64) -> (usize, Vec<f64>) {
+    let mut before = 0.0;
+    for (i, &l) in lengths.iter().enumerate() {
+        if s <= before + l || i + 1 == lengths.len() {
+            let t = if l > 0.0 { ((s - before) / l).clamp(0.0, 1.0) } else { 0.0 };
+            return (i, path[i].iter().zip(&path[i + 1]).map(|(x, y)| x + (y - x) * t).collect());
+        }
+        before += l;
+    }
+    (0, path[0].clone())
 }
