@@ -12,6 +12,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::{json, Value};
 
 use super::args::{float_list, FloatList};
+use super::args::thread_pool;
 use super::check::load_task;
 use super::Failure;
 use rivet::collision::CollisionWorld;
@@ -105,11 +106,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         None => vec![None; task.scene.holes.len()],
         Some(path) => resume(path, &settings, task.scene.holes.len())?,
     };
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    if threads == 0 {
-        return Err(Failure::Usage(anyhow!("--threads: expected at least 1, found 0")));
-    }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("thread pool")?;
+    let (pool, threads) = thread_pool(args.threads)?;
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
     let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric);
 

@@ -8,6 +8,7 @@ use clap::Args;
 use serde_json::{json, Value};
 
 use super::args::{float_list, FloatList};
+use super::args::thread_pool;
 use super::check::load_task;
 use super::Failure;
 use rivet::collision::CollisionWorld;
@@ -47,6 +48,9 @@ pub struct PlanArgs {
     /// Also plan the baseline and print the paper's Fig. 6 comparison.
     #[arg(long)]
     compare: bool,
+    /// Worker threads [default: all cores]; the plan does not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
     /// Use the sub-library of the first M After entries of each hole (SPEC §7).
     #[arg(long, value_name = "M")]
     configs_per_hole: Option<usize>,
@@ -70,6 +74,9 @@ pub struct ReplanArgs {
     /// The remaining holes, in the operator's new order (without the `--at` hole).
     #[arg(long, value_name = "ID,…")]
     order: String,
+    /// Worker threads [default: all cores]; the plan does not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
     #[arg(long, value_name = "PLAN.json")]
     out: PathBuf,
 }
@@ -177,6 +184,7 @@ pub(super) fn summary(name: &str, tour: &Tour) -> String {
 }
 
 pub fn run(args: PlanArgs) -> Result<(), Failure> {
+    let (pool, _) = thread_pool(args.threads)?;
     let Setup { task, world } = setup(args.task.as_ref())?;
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
     let (_, mut holes) = read_library(&args.library, &task)?;
@@ -228,14 +236,14 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     let selector = if selector_name == "min-displacement" { Selector::MinDisplacement } else { Selector::RoboTsp(edge_cost(&task, lambda)) };
     let seed = args.seed.unwrap_or(task.plan.seed);
     let request = TourRequest { holes: visit.clone(), omega_key: key.clone(), selector, start: start.clone(), planner: planner(&task, start.as_ref()), seed, cache: None };
-    let tour = plan_tour(&task.robot, &world, &request);
+    let tour = pool.install(|| plan_tour(&task.robot, &world, &request));
     let doc = tour_json(&tour, &selector_name, lambda, omega, &skipped);
     write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
     println!("{}", summary(&selector_name, &tour));
     if args.compare {
         let other_name = if selector_name == "robotsp" { "min-displacement" } else { "robotsp" };
         let other = if other_name == "robotsp" { Selector::RoboTsp(edge_cost(&task, lambda)) } else { Selector::MinDisplacement };
-        let baseline = plan_tour(&task.robot, &world, &TourRequest { selector: other, ..request });
+        let baseline = pool.install(|| plan_tour(&task.robot, &world, &TourRequest { selector: other, ..request }));
         println!("{}", summary(other_name, &baseline));
         let (r, b) = if selector_name == "robotsp" { (&tour, &baseline) } else { (&baseline, &tour) };
         println!("Fig. 6: robotsp trajectory = {:.3} × the baseline's; mean d = {:.3} × the baseline's", r.trajectory_length / b.trajectory_length, r.mean_displacement / b.mean_displacement);
@@ -250,6 +258,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
 }
 
 pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
+    let (pool, _) = thread_pool(args.threads)?;
     let started = Instant::now();
     let Setup { task, world } = setup(args.task.as_ref())?;
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
@@ -275,7 +284,7 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     let selector = if selector_name == "min-displacement" { Selector::MinDisplacement } else { Selector::RoboTsp(edge_cost(&task, lambda)) };
     let planner = planner(&task, Some(&q));
     let request = TourRequest { holes: visit, omega_key: key, selector, start: Some(q), planner, seed: task.plan.seed, cache: None };
-    let tour = plan_tour(&task.robot, &world, &request);
+    let tour = pool.install(|| plan_tour(&task.robot, &world, &request));
     let mut doc = tour_json(&tour, &selector_name, lambda, omega, &skipped);
     doc["replan"] = json!({"at": args.at, "replan_s": started.elapsed().as_secs_f64()});
     write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;

@@ -10,6 +10,7 @@ use anyhow::{anyhow, Context};
 use clap::Args;
 use serde_json::{json, Value};
 
+use super::args::thread_pool;
 use super::check::load_task;
 use super::optimize::{library_doc, progress_bar, render_table, settings_json};
 use super::plan::{edge_cost, planner, summary, tour_json};
@@ -162,10 +163,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     if configs_per_hole == 0 {
         return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
     }
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    if threads == 0 {
-        return Err(Failure::Usage(anyhow!("--threads: expected at least 1, found 0")));
-    }
+    let (pool, threads) = thread_pool(args.threads)?;
     prepare_folder(&args.out, args.force)?;
     let omegas = task.omegas.clone().unwrap_or(vec![70.0, 100.0, 150.0]);
     let plan_omega = omegas[0];
@@ -173,7 +171,6 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let model = task.vibration.resolve(task.robot.dof()).map_err(|e| anyhow!("{}: vibration.{}", task.source, e))?;
     let metric = task.vibration.metric;
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("thread pool")?;
     let mut stages = Stages { count: 6, done: Vec::new(), started: Instant::now() };
 
     // 1. The libraries.
