@@ -1,0 +1,68 @@
+//! Ctrl-C during `rivet optimize`: the library holds the finished holes, no half-written file is
+//! left, and `--resume` completes it to the library of an uninterrupted run.
+#![cfg(unix)]
+
+mod common;
+
+use std::time::Duration;
+
+use common::{rivet, scratch};
+use rivet::task::default_task;
+use serde_json::Value;
+
+fn without_timing(mut v: Value) -> Value {
+    v.as_object_mut().unwrap().remove("timing");
+    for h in v["holes"].as_array_mut().unwrap() {
+        h.as_object_mut().unwrap().remove("seconds");
+    }
+    v
+}
+
+#[test]
+fn an_interrupted_optimisation_keeps_its_finished_holes_and_resumes() {
+    let mut csv = String::from("id,x,y,z,nx,ny,nz,group,cluster\n");
+    for h in default_task().scene.holes.iter().step_by(4) {
+        let (p, n) = (h.position, h.normal);
+        csv += &format!("{},{},{},{},{},{},{},{},{}\n", h.id, p.x, p.y, p.z, n.x, n.y, n.z, h.group, h.cluster);
+    }
+    let csv = scratch("int-holes.csv", &csv);
+    let task = scratch("int-task.toml", &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 500\n", csv.display()));
+    let dir = std::env::temp_dir().join(format!("rivet-interrupt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let library = dir.join("library.json");
+    let t = task.to_str().unwrap();
+
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rivet"))
+        .args(["optimize", "--task", t, "--threads", "1", "--out", library.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1200));
+    let kill = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "stopped by Ctrl-C: {stderr}");
+    assert!(stderr.contains("--resume"), "{stderr}");
+    let partial: Value = serde_json::from_str(&std::fs::read_to_string(&library).unwrap()).expect("a whole JSON file");
+    let kept = partial["holes"].as_array().unwrap().len();
+    assert!(kept < 16, "interrupted before the end ({kept} of 16 holes)");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).filter(|n| n != "library.json").collect();
+    assert!(leftovers.is_empty(), "no temporary file left behind: {leftovers:?}");
+
+    let resumed = dir.join("resumed.json");
+    let o = rivet(&["optimize", "--task", t, "--resume", library.to_str().unwrap(), "--out", resumed.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fresh = dir.join("fresh.json");
+    let o = rivet(&["optimize", "--task", t, "--out", fresh.to_str().unwrap()]);
+    assert!(o.status.success());
+    let read = |p: &std::path::Path| -> Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+    let (resumed, fresh) = (read(&resumed), read(&fresh));
+    assert_eq!(resumed["holes"].as_array().unwrap().len(), 16);
+    for (i, h) in partial["holes"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(h["solutions"], resumed["holes"][i]["solutions"], "a finished hole is kept as it was");
+    }
+    assert_eq!(without_timing(resumed), without_timing(fresh), "resuming gives the uninterrupted run's library");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
