@@ -30,7 +30,7 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "M")]
     configs_per_hole: Option<usize>,
     /// Fundamental frequencies, rad/s [default: the task's, else 70].
-    #[arg(long, value_name = "w,…", value_parser = float_list)]
+    #[arg(long, value_name = "w,…", value_parser = float_list, allow_hyphen_values = true)]
     omega: Option<FloatList>,
     /// `fast` (manifold cover and null-space descent) or `faithful` (the authors' Adam).
     #[arg(long, value_parser = ["fast", "faithful"])]

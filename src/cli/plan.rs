@@ -81,17 +81,33 @@ pub struct ReplanArgs {
     out: PathBuf,
 }
 
-/// Reads a library and checks it belongs to the task: every hole id of the library is a hole of
-/// the task.
+/// Reads a library and checks it belongs to the task: made for the same holes, with
+/// configurations of the robot's length.
 pub fn read_library(path: &PathBuf, task: &Task) -> anyhow::Result<(Value, Vec<HoleResult>)> {
     let file = path.display();
     let (doc, holes) = super::optimize::read_library_file(path)?;
+    let ours: Vec<&str> = task.scene.holes.iter().map(|h| h.id.as_str()).collect();
+    if let Some(theirs) = doc["task"]["hole_ids"].as_array() {
+        let theirs: Vec<&str> = theirs.iter().filter_map(Value::as_str).collect();
+        if theirs != ours {
+            let first = theirs.iter().zip(&ours).position(|(a, b)| a != b).unwrap_or(theirs.len().min(ours.len()));
+            return Err(anyhow!(
+                "{file}: task.hole_ids: the library was made for another task ({} holes; this task ({}) has {}; they differ from position {first})",
+                theirs.len(),
+                task.source,
+                ours.len()
+            ));
+        }
+    }
     for h in &holes {
-        if !task.scene.holes.iter().any(|t| t.id == h.id) {
+        if !ours.contains(&h.id.as_str()) {
             return Err(anyhow!("{file}: hole `{}` is not a hole of the task ({}): the library comes from another task", h.id, task.source));
         }
-        if let Some(bad) = h.solutions.iter().flat_map(|s| &s.after).find(|a| a.q.len() != task.robot.dof()) {
-            return Err(anyhow!("{file}: hole `{}`: a configuration has {} joint values, the robot {}", h.id, bad.q.len(), task.robot.dof()));
+        for s in &h.solutions {
+            let lengths = s.before.iter().map(|b| b.q.len()).chain(s.after.iter().map(|a| a.q.len()));
+            if let Some(n) = lengths.into_iter().find(|&n| n != task.robot.dof()) {
+                return Err(anyhow!("{file}: hole `{}`: a configuration has {n} joint values, the robot {}", h.id, task.robot.dof()));
+            }
         }
     }
     Ok((doc, holes))

@@ -206,8 +206,8 @@ pub enum ConfigurationError {
 pub enum ModelError {
     #[error("cannot read URDF file `{path}`: {source}")]
     Io { path: String, source: std::io::Error },
-    #[error("{file}: malformed XML: {message}")]
-    Xml { file: String, message: String },
+    #[error("{file}:{line}:{column}: malformed XML: {message}")]
+    Xml { file: String, line: u32, column: u32, message: String },
     #[error("{file}:{line}: {element}: {message}")]
     Invalid { file: String, line: u32, element: String, message: String },
     #[error("{file}: {message}")]

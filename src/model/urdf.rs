@@ -34,7 +34,7 @@ pub(super) fn load(
     tip: &str,
     resolve_mesh: &dyn Fn(&str) -> MeshSource,
 ) -> Result<Robot, ModelError> {
-    let doc = Document::parse(text).map_err(|e| ModelError::Xml { file: file.to_string(), message: e.to_string() })?;
+    let doc = Document::parse(text).map_err(|e| ModelError::Xml { file: file.to_string(), line: e.pos().row, column: e.pos().col, message: e.to_string() })?;
     let reader = Reader { file, doc: &doc, resolve_mesh };
     let description = reader.read()?;
     build_chain(description, file, tip)

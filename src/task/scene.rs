@@ -107,7 +107,11 @@ pub fn panel64() -> Scene {
 }
 
 pub fn parse_scene(text: &str, file: &str, base_dir: &Path) -> Result<Scene, TaskError> {
-    let raw: RawScene = serde_json::from_str(text).map_err(|e| TaskError::Parse { file: file.into(), message: e.to_string() })?;
+    let raw: RawScene = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
+        let at = e.path().to_string();
+        let message = if at == "." { e.inner().to_string() } else { format!("{at}: {}", e.inner()) };
+        TaskError::Parse { file: file.into(), message }
+    })?;
     let invalid = |field: String, message: String| TaskError::Invalid { file: file.into(), field, message };
     let world_from_base = match &raw.robot_base {
         None => Pose::IDENTITY,
