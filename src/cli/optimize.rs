@@ -16,7 +16,7 @@ use super::args::thread_pool;
 use super::check::load_task;
 use super::Failure;
 use rivet::collision::CollisionWorld;
-use rivet::ik::{omega_key, optimize_holes, paper_reduction, table_one, HoleResult, Mode, Problem, RunSettings};
+use rivet::ik::{omega_key, optimize_holes, parse_library, paper_reduction, table_one, HoleResult, Mode, Problem, RunSettings};
 use rivet::output::{check_writable, write_atomically};
 use rivet::task::Task;
 use rivet::vibration::{Metric, VibrationModel};
@@ -181,8 +181,8 @@ pub fn library_doc(settings: Value, run: &RunSettings, metric: Metric, holes: &[
 /// The completed holes of an earlier run with the same settings.
 fn resume(path: &PathBuf, settings: &Value, count: usize) -> Result<Vec<Option<HoleResult>>, Failure> {
     let file = path.display();
-    let (doc, holes) = read_library_file(path)?;
-    if &doc["task"] != settings {
+    let (recorded, holes) = read_library_file(path)?;
+    if &recorded != settings {
         return Err(Failure::Failed(anyhow!("{file}: the library was made with other settings or another task; resume needs the same task, M, mode, metric, seed and ω")));
     }
     let ids = settings["hole_ids"].as_array().cloned().unwrap_or_default();
@@ -218,18 +218,12 @@ pub struct TableArgs {
     library: PathBuf,
 }
 
-/// Reads a library file: the document and its holes, each error naming the file and field.
+/// Reads a library file: its recorded settings (`task`) and its holes, each error naming the
+/// file and field.
 pub fn read_library_file(path: &PathBuf) -> anyhow::Result<(Value, Vec<HoleResult>)> {
     let file = path.display();
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read library `{file}`"))?;
-    let doc: Value = serde_json::from_str(&text).with_context(|| format!("{file}: not a library (JSON)"))?;
-    let holes = doc["holes"].as_array().ok_or_else(|| anyhow!("{file}: holes: expected an array"))?;
-    let holes = holes
-        .iter()
-        .enumerate()
-        .map(|(i, h)| HoleResult::from_json(h).map_err(|(field, message)| anyhow!("{file}: holes[{i}].{field}: {message}")))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    Ok((doc, holes))
+    parse_library(&text).map_err(|e| anyhow!("{file}: {e}"))
 }
 
 pub fn table(args: TableArgs) -> Result<(), Failure> {

@@ -74,6 +74,9 @@ pub struct ReplanArgs {
     /// The remaining holes, in the operator's new order (without the `--at` hole).
     #[arg(long, value_name = "ID,…")]
     order: String,
+    /// Use the sub-library of the first M After entries of each hole (SPEC §7).
+    #[arg(long, value_name = "M")]
+    configs_per_hole: Option<usize>,
     /// Worker threads [default: all cores]; the plan does not depend on it.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -85,9 +88,9 @@ pub struct ReplanArgs {
 /// configurations of the robot's length.
 pub fn read_library(path: &PathBuf, task: &Task) -> anyhow::Result<(Value, Vec<HoleResult>)> {
     let file = path.display();
-    let (doc, holes) = super::optimize::read_library_file(path)?;
+    let (recorded, holes) = super::optimize::read_library_file(path)?;
     let ours: Vec<&str> = task.scene.holes.iter().map(|h| h.id.as_str()).collect();
-    if let Some(theirs) = doc["task"]["hole_ids"].as_array() {
+    if let Some(theirs) = recorded["hole_ids"].as_array() {
         let theirs: Vec<&str> = theirs.iter().filter_map(Value::as_str).collect();
         if theirs != ours {
             let first = theirs.iter().zip(&ours).position(|(a, b)| a != b).unwrap_or(theirs.len().min(ours.len()));
@@ -110,7 +113,19 @@ pub fn read_library(path: &PathBuf, task: &Task) -> anyhow::Result<(Value, Vec<H
             }
         }
     }
-    Ok((doc, holes))
+    Ok((recorded, holes))
+}
+
+/// Keeps the first `m` After entries of each hole (SPEC §7), when asked.
+fn sub_library(holes: &mut [HoleResult], m: Option<usize>) -> Result<(), Failure> {
+    let Some(m) = m else { return Ok(()) };
+    if m == 0 {
+        return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
+    }
+    for s in holes.iter_mut().flat_map(|h| h.solutions.iter_mut()) {
+        s.after.truncate(m);
+    }
+    Ok(())
 }
 
 fn hole_ids(text: &str) -> Vec<String> {
@@ -204,14 +219,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     let Setup { task, world } = setup(args.task.as_ref())?;
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
     let (_, mut holes) = read_library(&args.library, &task)?;
-    if let Some(m) = args.configs_per_hole {
-        if m == 0 {
-            return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
-        }
-        for s in holes.iter_mut().flat_map(|h| h.solutions.iter_mut()) {
-            s.after.truncate(m);
-        }
-    }
+    sub_library(&mut holes, args.configs_per_hole)?;
     let omega = args.omega.or(task.omegas.as_ref().map(|w| w[0])).unwrap_or(70.0);
     let key = omega_key(omega);
     if !holes.iter().any(|h| h.solutions.iter().any(|s| omega_key(s.omega) == key)) {
@@ -278,7 +286,8 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let Setup { task, world } = setup(args.task.as_ref())?;
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
-    let (_, holes) = read_library(&args.library, &task)?;
+    let (_, mut holes) = read_library(&args.library, &task)?;
+    sub_library(&mut holes, args.configs_per_hole)?;
     let file = args.plan.display();
     let plan: Value = serde_json::from_str(&std::fs::read_to_string(&args.plan).with_context(|| format!("cannot read plan `{file}`"))?)
         .with_context(|| format!("{file}: not a plan (JSON)"))?;

@@ -1,16 +1,19 @@
 //! The library of configurations per hole, and its JSON form (`LIBRARY.json`).
 
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
 use serde_json::{json, Value};
 
 /// A configuration at a hole and its displacement `d` (m).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
 pub struct Solution {
     pub q: Vec<f64>,
     pub d: f64,
 }
 
 /// An optimised configuration, with the Before entry it came from.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
 pub struct After {
     pub q: Vec<f64>,
     pub d: f64,
@@ -33,7 +36,8 @@ pub struct OmegaSolutions {
 }
 
 /// What was left out, per reason, all ω together.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(default)]
 pub struct Dropped {
     pub collision: usize,
     pub joint_limits: usize,
@@ -86,60 +90,77 @@ impl HoleResult {
             "seconds": self.seconds,
         })
     }
+}
 
-    /// Reads one entry of `holes`; `Err(field, message)` names what is wrong.
-    pub fn from_json(v: &Value) -> Result<HoleResult, (String, String)> {
-        let text = |k: &str| v.get(k).and_then(Value::as_str).map(str::to_string).ok_or((k.to_string(), "expected a string".to_string()));
-        let id = text("id")?;
-        let floats = |x: &Value, at: &str| -> Result<Vec<f64>, (String, String)> {
-            x.as_array()
-                .and_then(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<_>>>())
-                .ok_or((at.to_string(), "expected an array of numbers".to_string()))
-        };
-        let number = |x: &Value, k: &str, at: &str| x.get(k).and_then(Value::as_f64).ok_or((format!("{at}.{k}"), "expected a number".to_string()));
-        let mut solutions = Vec::new();
-        if let Some(map) = v.get("solutions").and_then(Value::as_object) {
-            for (key, s) in map {
-                let omega: f64 = key.parse().map_err(|_| (format!("solutions.{key}"), "expected ω as the key".to_string()))?;
-                let at = format!("solutions.{key}");
-                let list = |k: &str| s.get(k).and_then(Value::as_array).cloned().ok_or((format!("{at}.{k}"), "expected an array".to_string()));
-                let before = list("before")?
-                    .iter()
-                    .enumerate()
-                    .map(|(i, b)| {
-                        let at = format!("{at}.before[{i}]");
-                        Ok(Solution { q: floats(&b["q"], &format!("{at}.q"))?, d: number(b, "d", &at)? })
-                    })
-                    .collect::<Result<Vec<_>, (String, String)>>()?;
-                let after = list("after")?
-                    .iter()
-                    .enumerate()
-                    .map(|(i, a)| {
-                        let at = format!("{at}.after[{i}]");
-                        Ok(After {
-                            q: floats(&a["q"], &format!("{at}.q"))?,
-                            d: number(a, "d", &at)?,
-                            before_index: a.get("before_index").and_then(Value::as_u64).ok_or((format!("{at}.before_index"), "expected an index".to_string()))? as usize,
-                            position_error: number(a, "position_error", &at)?,
-                            axis_error: number(a, "axis_error", &at)?,
-                            clearance: number(a, "clearance", &at)?,
-                        })
-                    })
-                    .collect::<Result<Vec<_>, (String, String)>>()?;
-                solutions.push(OmegaSolutions { omega, before, after });
-            }
+/// A hole as `LIBRARY.json` holds it.
+#[derive(Deserialize)]
+struct HoleJson {
+    id: String,
+    #[serde(default)]
+    group: String,
+    #[serde(default)]
+    cluster: String,
+    status: String,
+    #[serde(default)]
+    solutions: BTreeMap<String, SolutionsJson>,
+    #[serde(default)]
+    dropped: Dropped,
+    #[serde(default)]
+    evaluations: u64,
+    #[serde(default)]
+    seconds: f64,
+}
+
+#[derive(Deserialize)]
+struct SolutionsJson {
+    before: Vec<Solution>,
+    after: Vec<After>,
+}
+
+#[derive(Deserialize)]
+struct LibraryJson {
+    #[serde(default)]
+    task: Value,
+    holes: Vec<HoleJson>,
+}
+
+/// What is wrong in a library: where (`holes[3].solutions.70.after[2].q`) and what.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LibraryError {
+    pub path: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for LibraryError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.path.is_empty() { write!(f, "{}", self.message) } else { write!(f, "{}: {}", self.path, self.message) }
+    }
+}
+
+/// A library's recorded settings (`task`) and holes, read straight into their types (no
+/// intermediate JSON tree: a 64 × 500 × 3 ω library is tens of megabytes).
+pub fn parse_library(text: &str) -> Result<(Value, Vec<HoleResult>), LibraryError> {
+    if !text.trim_start().starts_with('{') {
+        return Err(LibraryError { path: String::new(), message: "expected a library: a JSON object with `task` and `holes`".into() });
+    }
+    let raw: LibraryJson = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
+        let path = e.path().to_string();
+        let message = e.inner().to_string();
+        if path == "." {
+            LibraryError { path: String::new(), message: format!("{message}; expected a library: an object with `task` and `holes`") }
+        } else {
+            LibraryError { path, message }
+        }
+    })?;
+    let mut holes = Vec::with_capacity(raw.holes.len());
+    for (i, h) in raw.holes.into_iter().enumerate() {
+        let mut solutions = Vec::with_capacity(h.solutions.len());
+        for (key, s) in h.solutions {
+            let omega: f64 = key.parse().map_err(|_| LibraryError { path: format!("holes[{i}].solutions.{key}"), message: "expected ω (rad/s) as the key".into() })?;
+            solutions.push(OmegaSolutions { omega, before: s.before, after: s.after });
         }
         solutions.sort_by(|a, b| a.omega.total_cmp(&b.omega));
-        let count = |k: &str| v["dropped"].get(k).and_then(Value::as_u64).unwrap_or(0) as usize;
-        Ok(HoleResult {
-            id,
-            group: text("group").unwrap_or_default(),
-            cluster: text("cluster").unwrap_or_default(),
-            status: text("status")?,
-            solutions,
-            dropped: Dropped { collision: count("collision"), joint_limits: count("joint_limits"), not_converged: count("not_converged"), duplicate: count("duplicate") },
-            evaluations: v.get("evaluations").and_then(Value::as_u64).unwrap_or(0),
-            seconds: v.get("seconds").and_then(Value::as_f64).unwrap_or(0.0),
-        })
+        holes.push(HoleResult { id: h.id, group: h.group, cluster: h.cluster, status: h.status, solutions, dropped: h.dropped, evaluations: h.evaluations, seconds: h.seconds });
     }
+    Ok((raw.task, holes))
 }

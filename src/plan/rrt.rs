@@ -196,12 +196,17 @@ impl Search<'_> {
     }
 }
 
+/// Shortcutting stops after this many failed attempts in a row: the path is then about as short
+/// as its corridor allows.
+const STALE_ROUNDS: usize = 40;
+
 /// Random shortcuts: two points drawn uniformly along the path (anywhere on its edges, not only
 /// at waypoints); when the straight motion between them is valid it replaces what lies between.
 /// By the triangle inequality the path never gets longer.
 pub fn shortcut(robot: &Robot, world: &CollisionWorld, mut path: Vec<Vec<f64>>, rounds: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+    let mut failed_in_a_row = 0;
     for _ in 0..rounds {
-        if path.len() <= 2 {
+        if path.len() <= 2 || failed_in_a_row == STALE_ROUNDS {
             break;
         }
         let lengths: Vec<f64> = path.windows(2).map(|w| crate::ik::distance(&w[0], &w[1])).collect();
@@ -218,7 +223,10 @@ pub fn shortcut(robot: &Robot, world: &CollisionWorld, mut path: Vec<Vec<f64>>, 
         if i == j {
             continue; // one edge: already straight
         }
-        if world.motion_valid(robot, &pa, &pb) {
+        if !world.motion_valid(robot, &pa, &pb) {
+            failed_in_a_row += 1;
+        } else {
+            failed_in_a_row = 0;
             // path[..=i], pa, pb, path[j + 1..]
             let tail = path.split_off(j + 1);
             path.truncate(i + 1);
