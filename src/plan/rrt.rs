@@ -20,7 +20,7 @@ pub struct PlannerSettings {
     pub iterations: usize,
     /// s per segment: the safety net (a segment cut by it fails). Default 5.
     pub time_budget: f64,
-    /// Random shortcut attempts per path. Default 200.
+    /// Random shortcut attempts per path. Default 100.
     pub shortcut_rounds: usize,
     /// Configurations to route through when the direct search fails (e.g. a retracted posture
     /// clear of the structure): the segment is then planned as two, through the first hub that
@@ -30,7 +30,7 @@ pub struct PlannerSettings {
 
 impl Default for PlannerSettings {
     fn default() -> Self {
-        PlannerSettings { step: 0.5, iterations: 20_000, time_budget: 5.0, shortcut_rounds: 200, hubs: Vec::new() }
+        PlannerSettings { step: 0.5, iterations: 20_000, time_budget: 5.0, shortcut_rounds: 100, hubs: Vec::new() }
     }
 }
 
@@ -93,9 +93,10 @@ fn extend(tree: &mut Tree, target: &[f64], robot: &Robot, world: &CollisionWorld
 }
 
 /// Plans from `q0` to `q1` and shortcuts the result. In turn, each only when the one before
-/// failed: a short direct search (a twentieth of the iterations); the tool backed out of both
-/// holes along its axis and the retreated ends joined, then the same through each hub, first
-/// with a twentieth of the iterations per search, then with a quarter; the full budget direct.
+/// failed: the straight motion; the tool backed out of both holes along its axis and the
+/// retreated ends joined straight; a short direct search (a twentieth of the iterations); the
+/// retreated ends joined by search, then through each hub, first with a twentieth of the
+/// iterations per search, then with a quarter; the full budget direct.
 pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64], settings: &PlannerSettings, rng: &mut ChaCha8Rng) -> SegmentOutcome {
     let started = Instant::now();
     for (q, which) in [(q0, "start"), (q1, "goal")] {
@@ -111,8 +112,8 @@ pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64
         SegmentOutcome::Solved { path, planning_s, shortcut_s: shortcut_started.elapsed().as_secs_f64() }
     };
     let (short, quarter) = ((settings.iterations / 20).max(1), (settings.iterations / 4).max(1));
-    if let Ok(path) = search.connect(q0, q1, short, rng) {
-        return finish(path, rng);
+    if world.motion_valid(robot, q0, q1) {
+        return finish(vec![q0.to_vec(), q1.to_vec()], rng);
     }
     let out0 = retreat(robot, world, q0, &RetreatSettings::default());
     let out1 = retreat(robot, world, q1, &RetreatSettings::default());
@@ -127,9 +128,15 @@ pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64
         path.push(q1.to_vec());
         path
     };
+    let retreated = !out0.is_empty() || !out1.is_empty();
+    if retreated && world.motion_valid(robot, end0, end1) {
+        return finish(through(vec![end0.to_vec(), end1.to_vec()]), rng);
+    }
+    if let Ok(path) = search.connect(q0, q1, short, rng) {
+        return finish(path, rng);
+    }
     for budget in [short, quarter] {
-        if (!out0.is_empty() || !out1.is_empty())
-            && let Ok(middle) = search.connect(end0, end1, budget, rng)
+        if retreated && let Ok(middle) = search.connect(end0, end1, budget, rng)
         {
             return finish(through(middle), rng);
         }
