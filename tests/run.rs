@@ -77,6 +77,7 @@ fn quick_run_writes_consistent_outputs() {
         let path: Vec<Vec<f64>> = plan["path"].as_array().unwrap().iter().map(numbers).collect();
         if !partial {
             assert!((joint_path_length(&path) - plan["metrics"]["trajectory_length"].as_f64().unwrap()).abs() < 1e-9);
+            assert_eq!(plan["metrics"]["valid"], true, "{key}: the final path valid at the checker's resolution");
         }
         let d: Vec<f64> = plan["selected"].as_array().unwrap().iter().map(|s| s["d"].as_f64().unwrap()).collect();
         assert!((d.iter().sum::<f64>() / d.len() as f64 - plan["metrics"]["mean_displacement"].as_f64().unwrap()).abs() < 1e-15);

@@ -230,7 +230,9 @@ pub fn shortcut(robot: &Robot, world: &CollisionWorld, mut path: Vec<Vec<f64>>, 
         if i == j {
             continue; // one edge: already straight
         }
-        if !world.motion_valid(robot, &pa, &pb) {
+        // The pieces of the two cut edges are motions of their own: checked like the new one.
+        let valid = world.motion_valid(robot, &pa, &pb) && world.motion_valid(robot, &path[i], &pa) && world.motion_valid(robot, &pb, &path[j + 1]);
+        if !valid {
             failed_in_a_row += 1;
         } else {
             failed_in_a_row = 0;
