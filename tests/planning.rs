@@ -352,3 +352,44 @@ fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
     assert_eq!(fresh.path, first.path, "the cache changes nothing planned");
     assert_eq!(first.path, again.path);
 }
+
+#[test]
+fn a_failed_segment_keeps_the_rest_of_the_plan_and_exits_3() {
+    let ids = ["R-B02", "R-M02", "L-M02", "L-T02", "R-T02", "R-T03"];
+    let rows: String = default_task()
+        .scene
+        .holes
+        .iter()
+        .filter(|h| ids.contains(&h.id.as_str()))
+        .map(|h| format!("{},{},{},{},{},{},{},{},{}\n", h.id, h.position.x, h.position.y, h.position.z, h.normal.x, h.normal.y, h.normal.z, h.group, h.cluster))
+        .collect();
+    let csv = scratch("partial-holes.csv", &format!("id,x,y,z,nx,ny,nz,group,cluster\n{rows}"));
+    // One RRT-Connect iteration: only the straight motions (direct or between the retreated
+    // ends) can succeed.
+    let task = scratch("partial-task.toml", &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 3\n[plan]\niterations = 1\n", csv.display()));
+    let (library, plan) = (scratch("partial-lib.json", ""), scratch("partial-plan.json", ""));
+    let t = task.to_str().unwrap();
+    assert!(rivet(&["optimize", "--task", t, "--out", library.to_str().unwrap()]).status.success());
+    let out = rivet(&["plan", "--task", t, "--library", library.to_str().unwrap(), "--selector", "min-displacement", "--order", "R-T02,R-T03,R-M02,R-B02,L-M02,L-T02", "--out", plan.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).expect("the plan is written");
+    let segments = doc["segments"].as_array().unwrap();
+    let failed: Vec<&Value> = segments.iter().filter(|s| s["status"] == "failed").collect();
+    let solved: Vec<&Value> = segments.iter().filter(|s| s["status"] == "ok").collect();
+    assert!(!failed.is_empty() && !solved.is_empty(), "this task has both kinds: {segments:?}");
+    assert_eq!(out.status.code(), Some(3), "a partial plan: {stderr}");
+    assert_eq!(doc["metrics"]["valid"], false);
+    for s in &failed {
+        let f = &s["failure"];
+        assert!(f["reason"].as_str().unwrap().contains("iterations"), "{f}");
+        assert_eq!(f["from_q"].as_array().unwrap().len(), 7);
+        assert_eq!(f["to_q"].as_array().unwrap().len(), 7);
+        assert!(stderr.contains(&format!("segment {} → {} failed", s["from"].as_str().unwrap(), s["to"].as_str().unwrap())), "{stderr}");
+    }
+    // The solved segments are kept: their waypoints are in the path, and their lengths add up
+    // to the trajectory.
+    let total: f64 = solved.iter().map(|s| s["length"].as_f64().unwrap()).sum();
+    assert!((doc["metrics"]["trajectory_length"].as_f64().unwrap() - total).abs() < 1e-12);
+    let waypoints: usize = solved.iter().map(|s| s["waypoints"].as_u64().unwrap() as usize).sum();
+    assert!(doc["path"].as_array().unwrap().len() >= waypoints);
+}

@@ -42,7 +42,8 @@ pub enum SegmentOutcome {
 }
 
 pub fn path_length(path: &[Vec<f64>]) -> f64 {
-    path.windows(2).map(|w| crate::ik::distance(&w[0], &w[1])).sum()
+    // From +0: an empty sum of f64 is −0.
+    path.windows(2).map(|w| crate::ik::distance(&w[0], &w[1])).fold(0.0, |a, b| a + b)
 }
 
 struct Tree {

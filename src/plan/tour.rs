@@ -176,10 +176,11 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
     let valid = segments.iter().all(|s| s.failure.is_none() && s.path.windows(2).all(|w| world.motion_valid(robot, &w[0], &w[1])));
     let mean_displacement = if selected.is_empty() { 0.0 } else { selected.iter().map(|s| s.d).sum::<f64>() / selected.len() as f64 };
     Tour {
-        selection_length: stops.windows(2).map(|w| distance(&w[0].1, &w[1].1)).sum(),
-        trajectory_length: segments.iter().map(|s| s.length).sum(),
-        planning_s: segments.iter().map(|s| s.planning_s).sum(),
-        shortcut_s: segments.iter().map(|s| s.shortcut_s).sum(),
+        // Sums from +0 (an empty sum of f64 is −0).
+        selection_length: stops.windows(2).map(|w| distance(&w[0].1, &w[1].1)).fold(0.0, |a, b| a + b),
+        trajectory_length: segments.iter().map(|s| s.length).fold(0.0, |a, b| a + b),
+        planning_s: segments.iter().map(|s| s.planning_s).fold(0.0, |a, b| a + b),
+        shortcut_s: segments.iter().map(|s| s.shortcut_s).fold(0.0, |a, b| a + b),
         selected,
         segments,
         path,
