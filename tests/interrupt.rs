@@ -32,7 +32,7 @@ fn an_interrupted_optimisation_keeps_its_finished_holes_and_resumes() {
     let library = dir.join("library.json");
     let t = task.to_str().unwrap();
 
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rivet"))
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_rivet"))
         .args(["optimize", "--task", t, "--threads", "1", "--out", library.to_str().unwrap()])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())

@@ -114,8 +114,13 @@ fn at_omega(holes: &[HoleResult], omega: f64, m: usize) -> Vec<HoleResult> {
         .collect()
 }
 
+/// Whether the hole has a configuration to plan with (its one ω's After list is not empty).
+fn has_after(hole: &HoleResult) -> bool {
+    hole.solutions.first().is_some_and(|s| !s.after.is_empty())
+}
+
 fn plannable(holes: &[HoleResult]) -> Vec<&HoleResult> {
-    holes.iter().filter(|h| h.solutions.first().is_some_and(|s| !s.after.is_empty())).collect()
+    holes.iter().filter(|h| has_after(h)).collect()
 }
 
 /// What every tour of the run shares.
@@ -221,7 +226,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let plan_base = pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&library), Selector::MinDisplacement, Some(&cache), task.plan.start.clone())));
     eprintln!("      {}", summary("robotsp", &plan_tsp));
     eprintln!("      {}", summary("min-displacement", &plan_base));
-    let skipped: Vec<String> = library.iter().filter(|h| plannable(std::slice::from_ref(*h)).is_empty()).map(|h| h.id.clone()).collect();
+    let skipped: Vec<String> = library.iter().filter(|h| !has_after(h)).map(|h| h.id.clone()).collect();
     write_json(&args.out.join("plan_robotsp.json"), &tour_json(&plan_tsp, "robotsp", lambda, plan_omega, &skipped))?;
     write_json(&args.out.join("plan_baseline.json"), &tour_json(&plan_base, "min-displacement", lambda, plan_omega, &skipped))?;
     let names = task.robot.joint_names();
