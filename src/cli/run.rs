@@ -222,8 +222,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let robotsp = Selector::RoboTsp(edge_cost(&task, lambda));
     let cache = SegmentCache::default();
     let requests = Requests { omega_key: key.clone(), planner: planner(&task, task.plan.start.as_ref()), seed: task.plan.seed };
+    let bar = progress_bar(2, "plans (tours)".into());
     let plan_tsp = pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&library), robotsp, Some(&cache), task.plan.start.clone())));
+    bar.inc(1);
     let plan_base = pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&library), Selector::MinDisplacement, Some(&cache), task.plan.start.clone())));
+    bar.finish_and_clear();
     eprintln!("      {}", summary("robotsp", &plan_tsp));
     eprintln!("      {}", summary("min-displacement", &plan_base));
     let skipped: Vec<String> = library.iter().filter(|h| !has_after(h)).map(|h| h.id.clone()).collect();
@@ -247,6 +250,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     };
     stages.begin(&format!("sweep over M = {}", sweep.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")));
     let mut rows = Vec::new();
+    let bar = progress_bar(2 * sweep.len(), "sweep (tours)".into());
     for &m in &sweep {
         let sub = at_omega(&holes, plan_omega, m);
         for (name, selector) in [("robotsp", robotsp), ("min-displacement", Selector::MinDisplacement)] {
@@ -256,10 +260,12 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                 pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&sub), selector, Some(&cache), task.plan.start.clone())))
             };
             rows.push(sweep_row(m, name, &tour));
+            bar.inc(1);
         }
         let last = &rows[rows.len() - 2..];
-        eprintln!("      M = {m:>3}: robotsp {:.1} rad, baseline {:.1} rad", last[0].trajectory_length, last[1].trajectory_length);
+        bar.suspend(|| eprintln!("      M = {m:>3}: robotsp {:.1} rad, baseline {:.1} rad", last[0].trajectory_length, last[1].trajectory_length));
     }
+    bar.finish_and_clear();
     stages.end();
 
     // 5. Replanning: halfway through the tour, the operator reverses the remaining holes.
