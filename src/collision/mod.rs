@@ -11,6 +11,7 @@
 //! against obstacles; the pairs the task ignores.
 
 mod bvh;
+mod climb;
 mod geometry;
 mod obb;
 mod world;

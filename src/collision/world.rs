@@ -4,10 +4,11 @@ use nalgebra::Vector3;
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Pose as ParryPose;
 use parry3d_f64::query;
-use parry3d_f64::shape::SharedShape;
+use parry3d_f64::shape::{SharedShape, SupportMap};
 
 use super::geometry::{obstacle_shape, parry_pose, robot_shapes, RobotShape};
 use super::bvh::ObstacleTree;
+use super::climb::ClimbingHull;
 use super::obb::{obb_overlap, Obb};
 use super::{CollisionError, CollisionSettings};
 use crate::kinematics::forward_kinematics_from;
@@ -44,6 +45,8 @@ impl Placed {
 /// Everything a configuration check needs, built once per robot, scene and settings.
 pub struct CollisionWorld {
     shapes: Vec<RobotShape>,
+    /// Per robot shape, its hull's hill-climbing support map (for the intersection tests).
+    climbing: Vec<Option<ClimbingHull>>,
     link_names: Vec<String>,
     obstacles: Vec<WorldObstacle>,
     /// `checked[shape][obstacle]`: whether the pair is checked.
@@ -98,6 +101,14 @@ fn sphere_aabb_distance(c: &Vector3<f64>, r: f64, aabb: &Aabb) -> f64 {
     d2.sqrt() - r
 }
 
+/// A shape's support map: its hill-climbing one when it has one.
+fn support<'a>(shape: &'a SharedShape, climbing: Option<&'a ClimbingHull>) -> Option<&'a dyn SupportMap> {
+    match climbing {
+        Some(c) => Some(c),
+        None => shape.as_support_map(),
+    }
+}
+
 impl CollisionWorld {
     pub fn new(robot: &Robot, scene: &Scene, settings: &CollisionSettings) -> Result<CollisionWorld, CollisionError> {
         let shapes = robot_shapes(robot, settings.tip_allowance)?;
@@ -142,8 +153,10 @@ impl CollisionWorld {
             }
         }
         let reach = joint_reach(robot, &shapes);
+        let climbing = shapes.iter().map(|s| s.shape.as_convex_polyhedron().map(ClimbingHull::new)).collect();
         Ok(CollisionWorld {
             shapes,
+            climbing,
             link_names,
             obstacles,
             checked,
@@ -172,7 +185,19 @@ impl CollisionWorld {
             .collect()
     }
 
-    fn touching(&self, p1: &ParryPose, s1: &SharedShape, p2: &ParryPose, s2: &SharedShape) -> bool {
+    /// Whether two placed shapes touch (or come within the margin); robot hulls answer GJK's
+    /// support queries by hill climbing.
+    fn touching(&self, p1: &ParryPose, s1: &SharedShape, c1: Option<&ClimbingHull>, p2: &ParryPose, s2: &SharedShape, c2: Option<&ClimbingHull>) -> bool {
+        if c1.is_some() || c2.is_some() {
+            if let (Some(g1), Some(g2)) = (support(s1, c1), support(s2, c2)) {
+                let pos12 = p1.inv_mul(p2);
+                return if self.margin == 0.0 {
+                    query::details::intersection_test_support_map_support_map(&pos12, g1, g2)
+                } else {
+                    query::details::distance_support_map_support_map(&pos12, g1, g2) < self.margin
+                };
+            }
+        }
         if self.margin == 0.0 {
             query::intersection_test(p1, &**s1, p2, &**s2).map(|r| r.intersecting).unwrap_or(true)
         } else {
@@ -194,7 +219,7 @@ impl CollisionWorld {
                     return true;
                 }
                 // Go on unless a collision was found and `found` asks to stop.
-                !self.touching(&p.pose(), &s.shape, &ob.pose, &ob.shape) || found([self.link_names[s.link].clone(), ob.name.clone()])
+                !self.touching(&p.pose(), &s.shape, self.climbing[i].as_ref(), &ob.pose, &ob.shape, None) || found([self.link_names[s.link].clone(), ob.name.clone()])
             });
             if !finished {
                 return;
@@ -207,7 +232,7 @@ impl CollisionWorld {
             if (pa.center - pb.center).norm_squared() > reach * reach || !obb_overlap(&pa.obb, &pb.obb, self.margin) {
                 continue;
             }
-            if self.touching(&pa.pose(), &sa.shape, &pb.pose(), &sb.shape) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
+            if self.touching(&pa.pose(), &sa.shape, self.climbing[a].as_ref(), &pb.pose(), &sb.shape, self.climbing[b].as_ref()) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
                 return;
             }
         }
