@@ -9,7 +9,7 @@ mod common;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use common::rivet;
+use common::{holes_csv, rivet};
 use rivet::task::default_task;
 
 const URDF_OK: &str = r#"<robot name="r">
@@ -46,11 +46,7 @@ fn library() -> &'static PathBuf {
         let dir = std::env::temp_dir().join(format!("rivet-bad-{}-library", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let csv = dir.join("holes.csv");
-        let mut text = String::from("id,x,y,z,nx,ny,nz,group,cluster\n");
-        for h in default_task().scene.holes.iter().take(3) {
-            text += &format!("{},{},{},{},{},{},{},{},{}\n", h.id, h.position.x, h.position.y, h.position.z, h.normal.x, h.normal.y, h.normal.z, h.group, h.cluster);
-        }
-        std::fs::write(&csv, text).unwrap();
+        std::fs::write(&csv, holes_csv(default_task().scene.holes.iter().take(3))).unwrap();
         let task = dir.join("task.toml");
         std::fs::write(&task, format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 2\n", csv.display())).unwrap();
         let library = dir.join("library.json");

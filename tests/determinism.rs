@@ -3,26 +3,8 @@
 
 mod common;
 
-use common::{rivet, scratch};
-use rivet::task::default_task;
+use common::{panel_holes_csv, rivet, scratch, without_timings};
 use serde_json::Value;
-
-/// Blanks every timing field: `timing`, `seconds`, and every key ending in `_s`.
-fn without_timings(v: &mut Value) {
-    match v {
-        Value::Object(map) => {
-            for (k, x) in map.iter_mut() {
-                if k == "timing" || k == "seconds" || k.ends_with("_s") {
-                    *x = Value::Null;
-                } else {
-                    without_timings(x);
-                }
-            }
-        }
-        Value::Array(items) => items.iter_mut().for_each(without_timings),
-        _ => {}
-    }
-}
 
 fn normalised(path: &std::path::Path) -> String {
     let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
@@ -33,14 +15,7 @@ fn normalised(path: &std::path::Path) -> String {
 #[test]
 fn library_and_plan_do_not_depend_on_the_number_of_threads() {
     let ids = ["R-T03", "R-M05", "R-B03", "L-M05", "L-T02"];
-    let rows: String = default_task()
-        .scene
-        .holes
-        .iter()
-        .filter(|h| ids.contains(&h.id.as_str()))
-        .map(|h| format!("{},{},{},{},{},{},{},{},{}\n", h.id, h.position.x, h.position.y, h.position.z, h.normal.x, h.normal.y, h.normal.z, h.group, h.cluster))
-        .collect();
-    let csv = scratch("det-holes.csv", &format!("id,x,y,z,nx,ny,nz,group,cluster\n{rows}"));
+    let csv = scratch("det-holes.csv", &panel_holes_csv(&ids));
     let task = scratch("det-task.toml", &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 8\nseed = 5\n", csv.display()));
     let t = task.to_str().unwrap();
     let optimized = |threads: &str| {

@@ -6,26 +6,13 @@ mod common;
 
 use std::time::Duration;
 
-use common::{rivet, scratch};
+use common::{holes_csv, rivet, scratch, timeless};
 use rivet::task::default_task;
 use serde_json::Value;
 
-fn without_timing(mut v: Value) -> Value {
-    v.as_object_mut().unwrap().remove("timing");
-    for h in v["holes"].as_array_mut().unwrap() {
-        h.as_object_mut().unwrap().remove("seconds");
-    }
-    v
-}
-
 #[test]
 fn an_interrupted_optimisation_keeps_its_finished_holes_and_resumes() {
-    let mut csv = String::from("id,x,y,z,nx,ny,nz,group,cluster\n");
-    for h in default_task().scene.holes.iter().step_by(4) {
-        let (p, n) = (h.position, h.normal);
-        csv += &format!("{},{},{},{},{},{},{},{},{}\n", h.id, p.x, p.y, p.z, n.x, n.y, n.z, h.group, h.cluster);
-    }
-    let csv = scratch("int-holes.csv", &csv);
+    let csv = scratch("int-holes.csv", &holes_csv(default_task().scene.holes.iter().step_by(4)));
     let task = scratch("int-task.toml", &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 500\n", csv.display()));
     let dir = std::env::temp_dir().join(format!("rivet-interrupt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -63,6 +50,6 @@ fn an_interrupted_optimisation_keeps_its_finished_holes_and_resumes() {
     for (i, h) in partial["holes"].as_array().unwrap().iter().enumerate() {
         assert_eq!(h["solutions"], resumed["holes"][i]["solutions"], "a finished hole is kept as it was");
     }
-    assert_eq!(without_timing(resumed), without_timing(fresh), "resuming gives the uninterrupted run's library");
+    assert_eq!(timeless(resumed), timeless(fresh), "resuming gives the uninterrupted run's library");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -5,7 +5,7 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use common::{rivet, scratch};
+use common::{holes_csv, rivet, scratch, timeless};
 use rivet::collision::CollisionWorld;
 use rivet::dynamics::mass_matrix;
 use rivet::ik::{distance, median, optimize_holes, table_one, HoleResult, Mode, Problem, RunSettings};
@@ -126,21 +126,8 @@ fn table_one_pools_every_configuration_of_a_group() {
 
 /// A task of three of the panel's holes, exported as CAD would.
 fn small_task(name: &str) -> std::path::PathBuf {
-    let mut csv = String::from("id,x,y,z,nx,ny,nz,group,cluster\n");
-    for h in some_holes(&default_task()) {
-        let (p, n) = (h.position, h.normal);
-        csv += &format!("{},{},{},{},{},{},{},{},{}\n", h.id, p.x, p.y, p.z, n.x, n.y, n.z, h.group, h.cluster);
-    }
-    let csv = scratch(&format!("{name}.csv"), &csv);
+    let csv = scratch(&format!("{name}.csv"), &holes_csv(&some_holes(&default_task())));
     scratch(&format!("{name}.toml"), &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 4\n", csv.display()))
-}
-
-fn without_timing(mut v: Value) -> Value {
-    v.as_object_mut().unwrap().remove("timing");
-    for h in v["holes"].as_array_mut().unwrap() {
-        h.as_object_mut().unwrap().remove("seconds");
-    }
-    v
 }
 
 #[test]
@@ -153,7 +140,7 @@ fn the_command_is_deterministic_resumes_and_reprints_its_table() {
     assert!(out_b.status.success());
     let read = |p: &std::path::Path| -> Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
     let (la, lb) = (read(&a), read(&b));
-    assert_eq!(without_timing(la.clone()), without_timing(lb));
+    assert_eq!(timeless(la.clone()), timeless(lb));
     assert_eq!(la["holes"].as_array().unwrap().len(), 3);
     assert_eq!(la["mode"], "fast");
     assert!(la["holes"][0]["solutions"]["70"]["after"][0]["before_index"].is_u64());
@@ -165,7 +152,7 @@ fn the_command_is_deterministic_resumes_and_reprints_its_table() {
     let resumed = scratch("lib-resumed.json", "");
     let out = rivet(&["optimize", "--task", task.to_str().unwrap(), "--resume", p.to_str().unwrap(), "--out", resumed.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(without_timing(read(&resumed)), without_timing(la.clone()));
+    assert_eq!(timeless(read(&resumed)), timeless(la.clone()));
 
     // A library of other settings is refused for resume.
     let out = rivet(&["optimize", "--task", task.to_str().unwrap(), "--resume", p.to_str().unwrap(), "--seed", "9", "--out", resumed.to_str().unwrap()]);

@@ -5,7 +5,7 @@ mod common;
 
 use std::collections::BinaryHeap;
 
-use common::{random_configurations, rivet, scratch};
+use common::{panel_holes_csv, random_configurations, rivet, scratch};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -190,15 +190,7 @@ fn rrt_connect_and_shortcut_give_valid_paths_on_the_panel() {
 
 #[test]
 fn plan_and_replan_end_to_end() {
-    let holes = "R-T05,R-T06,R-T07,R-M04";
-    let csv_rows: String = default_task()
-        .scene
-        .holes
-        .iter()
-        .filter(|h| holes.split(',').any(|id| id == h.id))
-        .map(|h| format!("{},{},{},{},{},{},{},{},{}\n", h.id, h.position.x, h.position.y, h.position.z, h.normal.x, h.normal.y, h.normal.z, h.group, h.cluster))
-        .collect();
-    let csv = scratch("plan-holes.csv", &format!("id,x,y,z,nx,ny,nz,group,cluster\n{csv_rows}"));
+    let csv = scratch("plan-holes.csv", &panel_holes_csv(&["R-T05", "R-T06", "R-T07", "R-M04"]));
     let task = scratch("plan-task.toml", &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 6\n", csv.display()));
     let library = scratch("plan-lib.json", "");
     assert!(rivet(&["optimize", "--task", task.to_str().unwrap(), "--out", library.to_str().unwrap()]).status.success());
@@ -355,15 +347,7 @@ fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
 
 #[test]
 fn a_failed_segment_keeps_the_rest_of_the_plan_and_exits_3() {
-    let ids = ["R-B02", "R-M02", "L-M02", "L-T02", "R-T02", "R-T03"];
-    let rows: String = default_task()
-        .scene
-        .holes
-        .iter()
-        .filter(|h| ids.contains(&h.id.as_str()))
-        .map(|h| format!("{},{},{},{},{},{},{},{},{}\n", h.id, h.position.x, h.position.y, h.position.z, h.normal.x, h.normal.y, h.normal.z, h.group, h.cluster))
-        .collect();
-    let csv = scratch("partial-holes.csv", &format!("id,x,y,z,nx,ny,nz,group,cluster\n{rows}"));
+    let csv = scratch("partial-holes.csv", &panel_holes_csv(&["R-B02", "R-M02", "L-M02", "L-T02", "R-T02", "R-T03"]));
     // One RRT-Connect iteration: only the straight motions (direct or between the retreated
     // ends) can succeed.
     let task = scratch("partial-task.toml", &format!("holes = \"{}\"\n[optimize]\nconfigs_per_hole = 3\n[plan]\niterations = 1\n", csv.display()));

@@ -56,3 +56,42 @@ pub fn scratch(name: &str, contents: &str) -> std::path::PathBuf {
     std::fs::write(&path, contents).unwrap();
     path
 }
+
+/// `holes` as a hole CSV exported from CAD: the header and one row each.
+pub fn holes_csv<'a>(holes: impl IntoIterator<Item = &'a rivet::task::Hole>) -> String {
+    let mut csv = String::from("id,x,y,z,nx,ny,nz,group,cluster\n");
+    for h in holes {
+        let (p, n) = (h.position, h.normal);
+        csv += &format!("{},{},{},{},{},{},{},{},{}\n", h.id, p.x, p.y, p.z, n.x, n.y, n.z, h.group, h.cluster);
+    }
+    csv
+}
+
+/// The default panel's holes with these ids, in the panel's order, as a hole CSV.
+pub fn panel_holes_csv(ids: &[&str]) -> String {
+    holes_csv(rivet::task::default_task().scene.holes.iter().filter(|h| ids.contains(&h.id.as_str())))
+}
+
+/// Blanks every timing field of an output (`timing`, `seconds`, and every key ending in `_s`),
+/// leaving what must not depend on the machine's speed.
+pub fn without_timings(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(map) => {
+            for (k, x) in map.iter_mut() {
+                if k == "timing" || k == "seconds" || k.ends_with("_s") {
+                    *x = serde_json::Value::Null;
+                } else {
+                    without_timings(x);
+                }
+            }
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(without_timings),
+        _ => {}
+    }
+}
+
+/// `v` with its timing fields blanked (see `without_timings`).
+pub fn timeless(mut v: serde_json::Value) -> serde_json::Value {
+    without_timings(&mut v);
+    v
+}
