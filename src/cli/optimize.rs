@@ -110,11 +110,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
     let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric);
 
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    let stop = interrupt_flag();
     let bar = progress_bar(task.scene.holes.len(), format!("optimize ({}, M = {}, ω = {:?})", mode.name(), configs_per_hole, run.omegas));
     let started = Instant::now();
     let results = pool.install(|| optimize_holes(&problem, &task.scene.holes, &run, &|i| known[i].clone(), &stop, &|_| bar.inc(1)));
@@ -147,6 +143,14 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         return Err(Failure::Interrupted);
     }
     Ok(())
+}
+
+/// A flag that Ctrl-C sets (the run then stops taking new holes and keeps the finished ones).
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    stop
 }
 
 /// A progress bar on stderr, hidden when stderr is not a terminal.

@@ -146,6 +146,15 @@ fn ordered<'a>(holes: &'a [HoleResult], ids: &[String], key: &str) -> Result<(Ve
     Ok((out, skipped))
 }
 
+/// A plan's `metrics`.
+pub(super) fn metrics_json(tour: &Tour) -> Value {
+    json!({
+        "trajectory_length": tour.trajectory_length, "mean_displacement": tour.mean_displacement,
+        "selection_length": tour.selection_length, "selection_s": tour.selection_s,
+        "planning_s": tour.planning_s, "shortcut_s": tour.shortcut_s, "valid": tour.valid,
+    })
+}
+
 pub(super) fn tour_json(tour: &Tour, selector: &str, lambda: f64, omega: f64, skipped: &[String]) -> Value {
     json!({
         "selector": selector,
@@ -161,11 +170,7 @@ pub(super) fn tour_json(tour: &Tour, selector: &str, lambda: f64, omega: f64, sk
             "status": if s.failure.is_some() { "failed" } else { "ok" },
             "failure": s.failure.as_ref().map(|r| json!({"reason": r, "from_q": s.from_q, "to_q": s.to_q})),
         })).collect::<Vec<_>>(),
-        "metrics": {
-            "trajectory_length": tour.trajectory_length, "mean_displacement": tour.mean_displacement,
-            "selection_length": tour.selection_length, "selection_s": tour.selection_s,
-            "planning_s": tour.planning_s, "shortcut_s": tour.shortcut_s, "valid": tour.valid,
-        },
+        "metrics": metrics_json(tour),
     })
 }
 

@@ -2,8 +2,6 @@
 //! baseline, the sweep over M, one replanning — and the report.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{anyhow, Context};
@@ -12,8 +10,8 @@ use serde_json::{json, Value};
 
 use super::args::thread_pool;
 use super::check::load_task;
-use super::optimize::{library_doc, progress_bar, render_table, settings_json};
-use super::plan::{edge_cost, planner, summary, tour_json};
+use super::optimize::{interrupt_flag, library_doc, progress_bar, render_table, settings_json};
+use super::plan::{edge_cost, metrics_json, planner, summary, tour_json};
 use super::Failure;
 use rivet::collision::CollisionWorld;
 use rivet::ik::{omega_key, optimize_holes, paper_reduction, table_one, HoleResult, Mode, OmegaSolutions, Problem, RunSettings};
@@ -152,13 +150,11 @@ fn sweep_row(m: usize, selector: &str, tour: &Tour) -> SweepRow {
     }
 }
 
-fn metrics_json(tour: &Tour) -> Value {
-    json!({
-        "trajectory_length": tour.trajectory_length, "selection_length": tour.selection_length,
-        "mean_displacement": tour.mean_displacement, "selection_s": tour.selection_s,
-        "planning_s": tour.planning_s, "shortcut_s": tour.shortcut_s, "valid": tour.valid,
-        "failed_segments": tour.segments.iter().filter(|s| s.failure.is_some()).count(),
-    })
+/// A plan's `metrics` and its count of failed segments.
+fn tour_metrics(tour: &Tour) -> Value {
+    let mut m = metrics_json(tour);
+    m["failed_segments"] = json!(tour.segments.iter().filter(|s| s.failure.is_some()).count());
+    m
 }
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
@@ -182,11 +178,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     stages.begin(&format!("optimize {} holes, M = {configs_per_hole}, ω = {}", task.scene.holes.len(), omegas.iter().map(|w| omega_key(*w)).collect::<Vec<_>>().join(", ")));
     let run = RunSettings { configs_per_hole, mode: Mode::Fast, seed, distinct: task.optimize.distinct, omegas: omegas.clone(), starts_per_config: 30 };
     let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric);
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    let stop = interrupt_flag();
     let bar = progress_bar(task.scene.holes.len(), "optimize".into());
     let started = Instant::now();
     let results = pool.install(|| optimize_holes(&problem, &task.scene.holes, &run, &|_| None, &stop, &|_| bar.inc(1)));
@@ -303,7 +295,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         })).collect::<Vec<_>>(),
         "fig6": {
             "omega": plan_omega, "lambda": lambda,
-            "robotsp": metrics_json(&plan_tsp), "baseline": metrics_json(&plan_base),
+            "robotsp": tour_metrics(&plan_tsp), "baseline": tour_metrics(&plan_base),
             "trajectory_ratio": fig6_ratio.0, "displacement_ratio": fig6_ratio.1,
         },
         "fig7": rows.iter().map(|r| json!({
@@ -313,7 +305,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             "segments": r.segments, "reused_segments": r.reused_segments,
         })).collect::<Vec<_>>(),
         "replan": replan.as_ref().map(|(at, tour, seconds)| json!({
-            "at": at, "remaining": tour.selected.len(), "replan_s": seconds, "metrics": metrics_json(tour),
+            "at": at, "remaining": tour.selected.len(), "replan_s": seconds, "metrics": tour_metrics(tour),
         })),
         "outputs": {
             "libraries": library_files, "plans": ["plan_robotsp.json", "plan_baseline.json", "plan_replan.json"],

@@ -43,7 +43,8 @@ impl Spread {
     }
 }
 
-fn escape(s: &str) -> String {
+/// Text for SVG and HTML: `&`, `<`, `>` and `"` escaped.
+pub(super) fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 

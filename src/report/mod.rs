@@ -10,7 +10,7 @@ use std::fmt::Write;
 
 use crate::ik::{omega_key, paper_reduction, HoleResult, TableCell};
 use crate::plan::Tour;
-use charts::{grouped_bars, spreads, stacked_bars, Series, Spread};
+use charts::{escape, grouped_bars, spreads, stacked_bars, Series, Spread};
 
 /// One point of the sweep over M (Fig. 7).
 #[derive(Clone, Debug, PartialEq)]
@@ -59,10 +59,6 @@ pub struct Animation {
     pub frames: Vec<String>,
     pub width: f64,
     pub height: f64,
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:1320px;margin:24px auto;padding:0 16px;color:#222}\
