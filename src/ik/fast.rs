@@ -79,10 +79,25 @@ impl Ord for Candidate {
     }
 }
 
-/// Unit vectors spanning the task's null space at `q` (2 for a 7-axis arm on the 5-DoF task).
+/// Orthonormal vectors spanning the task's null space at `q` (2 for a 7-axis arm on the 5-DoF
+/// task). When the last joint moves in the null space (the roll about the normal, for a tip on
+/// its axis) the first vector is that joint's direction projected, so that neighbouring points
+/// orient their hexagons alike and the expansion packs like one lattice.
 fn null_basis(hp: &HoleProblem, q: &[f64]) -> Vec<nalgebra::DVector<f64>> {
-    let eigen = nalgebra::SymmetricEigen::new(hp.null_space(q));
-    (0..eigen.eigenvalues.len()).filter(|&i| eigen.eigenvalues[i] > 0.5).map(|i| eigen.eigenvectors.column(i).into_owned()).collect()
+    let projector = hp.null_space(q);
+    let eigen = nalgebra::SymmetricEigen::new(projector.clone());
+    let mut basis: Vec<nalgebra::DVector<f64>> =
+        (0..eigen.eigenvalues.len()).filter(|&i| eigen.eigenvalues[i] > 0.5).map(|i| eigen.eigenvectors.column(i).into_owned()).collect();
+    let n = q.len();
+    if basis.len() == 2 && n > 0 {
+        let roll = projector.column(n - 1).into_owned();
+        if roll.norm() > 0.5 {
+            let first = roll.normalize();
+            let second = basis.iter().map(|b| b - &first * first.dot(b)).max_by(|a, b| a.norm().total_cmp(&b.norm())).unwrap();
+            basis = vec![first, second.normalize()];
+        }
+    }
+    basis
 }
 
 /// The After set: `(q, d, before_index)` for up to `m` distinct configurations, each paired
