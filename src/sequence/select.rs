@@ -50,20 +50,11 @@ pub fn select(layers: &[Vec<(Vec<f64>, f64)>], start: Option<&[f64]>, cost: Edge
             // number, leaving a dot product per edge.
             EdgeCost::Paper { lambda } => {
                 let folded: Vec<f64> = prev.iter().zip(&best).map(|((qi, di), b)| b + 0.5 * lambda * di + qi.iter().map(|x| x * x).sum::<f64>()).collect();
-                // The previous layer by joint (one column per joint), so that the sweep over its
-                // nodes is a run of independent multiply-adds.
-                let n = prev.first().map_or(0, |p| p.0.len());
-                let columns: Vec<Vec<f64>> = (0..n).map(|k| prev.iter().map(|(q, _)| -2.0 * q[k]).collect()).collect();
+                let blocks = Blocks::new(prev, &folded);
                 next.par_iter()
                     .map(|(qj, dj)| {
-                        let mut c = folded.clone();
-                        for (column, &x) in columns.iter().zip(qj) {
-                            for (ci, v) in c.iter_mut().zip(column) {
-                                *ci += v * x;
-                            }
-                        }
-                        let arg = c.iter().enumerate().fold((f64::INFINITY, 0), |acc, (i, &v)| if v < acc.0 { (v, i) } else { acc });
-                        (arg.0 + qj.iter().map(|x| x * x).sum::<f64>() + 0.5 * lambda * dj, arg.1)
+                        let (value, i) = blocks.argmin(qj);
+                        (value + qj.iter().map(|x| x * x).sum::<f64>() + 0.5 * lambda * dj, i)
                     })
                     .collect()
             }
@@ -95,7 +86,137 @@ pub fn select(layers: &[Vec<(Vec<f64>, f64)>], start: Option<&[f64]>, cost: Edge
     Selection { indices, cost: total }
 }
 
+/// Lanes of one block of the previous layer.
+const LANES: usize = 8;
+
+/// The previous layer for the paper's edge cost, in blocks of `LANES` nodes: per block the
+/// folded terms of its nodes (`best_i + λ/2 d_i + ‖q_i‖²`, +∞ for padding) and, joint by joint,
+/// `−2 q_i`. For a node `j` of the next layer the sweep over the previous layer is then a run of
+/// independent lane-wise multiply-adds and compares, and the memory it reads is contiguous.
+struct Blocks {
+    dof: usize,
+    folded: Vec<[f64; LANES]>,
+    coordinates: Vec<[f64; LANES]>,
+}
+
+impl Blocks {
+    fn new(prev: &[(Vec<f64>, f64)], folded: &[f64]) -> Blocks {
+        let dof = prev.first().map_or(0, |p| p.0.len());
+        let count = prev.len().div_ceil(LANES);
+        let mut blocks = Blocks { dof, folded: vec![[f64::INFINITY; LANES]; count], coordinates: vec![[0.0; LANES]; count * dof] };
+        for (i, ((q, _), f)) in prev.iter().zip(folded).enumerate() {
+            let (b, lane) = (i / LANES, i % LANES);
+            blocks.folded[b][lane] = *f;
+            for (k, x) in q.iter().enumerate() {
+                blocks.coordinates[b * dof + k][lane] = -2.0 * x;
+            }
+        }
+        blocks
+    }
+
+    /// `min_i (folded_i − 2 q_i·q)` and the lowest `i` that attains it.
+    fn argmin(&self, q: &[f64]) -> (f64, usize) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            return unsafe { self.argmin_avx512(q) };
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.argmin_avx2(q) };
+        }
+        self.argmin_portable(q)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn argmin_avx2(&self, q: &[f64]) -> (f64, usize) {
+        self.argmin_portable(q)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn argmin_avx512(&self, q: &[f64]) -> (f64, usize) {
+        self.argmin_portable(q)
+    }
+
+    /// Separate multiplies and adds (never fused), so every instruction set gives the same bits.
+    #[inline(always)]
+    fn argmin_portable(&self, q: &[f64]) -> (f64, usize) {
+        let mut best = [f64::INFINITY; LANES];
+        let mut block_of = [0usize; LANES];
+        for (b, (folded, coordinates)) in self.folded.iter().zip(self.coordinates.chunks_exact(self.dof.max(1))).enumerate() {
+            let mut c = *folded;
+            for (column, &x) in coordinates.iter().zip(q) {
+                for lane in 0..LANES {
+                    c[lane] += column[lane] * x;
+                }
+            }
+            for lane in 0..LANES {
+                if c[lane] < best[lane] {
+                    best[lane] = c[lane];
+                    block_of[lane] = b;
+                }
+            }
+        }
+        // Each lane kept its first minimum; the lowest node index among the lanes' minima wins ties.
+        let (value, i) = (0..LANES).fold((f64::INFINITY, usize::MAX), |acc, lane| {
+            let i = block_of[lane] * LANES + lane;
+            if best[lane] < acc.0 || (best[lane] == acc.0 && i < acc.1) { (best[lane], i) } else { acc }
+        });
+        (value, if value < f64::INFINITY { i } else { 0 })
+    }
+}
+
 /// The paper's baseline: the minimum-`d` configuration of each layer.
 pub fn select_min_displacement(layers: &[Vec<(Vec<f64>, f64)>]) -> Vec<usize> {
     layers.iter().map(|l| l.iter().enumerate().fold((0, f64::INFINITY), |acc, (i, (_, d))| if *d < acc.1 { (i, *d) } else { acc }).0).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn layer(rng: &mut rand_chacha::ChaCha8Rng, width: usize) -> Vec<(Vec<f64>, f64)> {
+        (0..width).map(|_| ((0..7).map(|_| rng.random_range(-2.8..2.8)).collect(), rng.random_range(0.1..5.0))).collect()
+    }
+
+    #[test]
+    fn the_vector_sweep_gives_the_bits_of_the_portable_one_and_of_a_plain_loop() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for width in [1, 7, 8, 9, 61, 500] {
+            let prev = layer(&mut rng, width);
+            let folded: Vec<f64> = (0..width).map(|_| rng.random_range(0.0..50.0)).collect();
+            let blocks = Blocks::new(&prev, &folded);
+            for (q, _) in layer(&mut rng, 20) {
+                let plain = prev.iter().zip(&folded).enumerate().fold((f64::INFINITY, 0), |acc, (i, ((p, _), f))| {
+                    let mut c = *f;
+                    for (x, y) in p.iter().zip(&q) {
+                        c += -2.0 * x * y;
+                    }
+                    if c < acc.0 { (c, i) } else { acc }
+                });
+                assert_eq!(blocks.argmin(&q), blocks.argmin_portable(&q));
+                assert_eq!(blocks.argmin(&q).1, plain.1);
+                assert!((blocks.argmin(&q).0 - plain.0).abs() <= 1e-12 * plain.0.abs().max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn ties_go_to_the_lowest_index() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        let node = layer(&mut rng, 1).remove(0);
+        // Every layer holds the same node 19 times: every path costs the same.
+        let layers: Vec<Vec<(Vec<f64>, f64)>> = (0..5).map(|_| vec![node.clone(); 19]).collect();
+        let s = select(&layers, Some(&node.0), EdgeCost::Paper { lambda: 10.0 });
+        assert_eq!(s.indices, vec![0; 5]);
+        // One copy in lane 3 of the second block is cheaper by its d.
+        let mut layers = layers;
+        layers[2][11].1 -= 0.5;
+        layers[2][17].1 -= 0.5;
+        assert_eq!(select(&layers, None, EdgeCost::Paper { lambda: 10.0 }).indices, vec![0, 0, 11, 0, 0]);
+    }
 }
