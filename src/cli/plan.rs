@@ -12,7 +12,7 @@ use super::args::thread_pool;
 use super::check::load_task;
 use super::Failure;
 use rivet::collision::CollisionWorld;
-use rivet::ik::{omega_key, HoleResult};
+use rivet::ik::{omega_key, parse_library_for_planning, HoleResult};
 use rivet::kinematics::forward_kinematics_from;
 use rivet::output::{check_writable, write_atomically};
 use rivet::plan::{plan_tour, PlannerSettings, Selector, Tour, TourRequest};
@@ -84,48 +84,40 @@ pub struct ReplanArgs {
     out: PathBuf,
 }
 
-/// Reads a library and checks it belongs to the task: made for the same holes, with
+/// What planning needs of a library file (at most `m` After entries per hole and ω, SPEC §7's
+/// sub-library; no Before entries), checked against the task: made for the same holes, with
 /// configurations of the robot's length.
-pub fn read_library(path: &PathBuf, task: &Task) -> anyhow::Result<(Value, Vec<HoleResult>)> {
+pub fn read_library(path: &PathBuf, task: &Task, m: Option<usize>) -> Result<(Value, Vec<HoleResult>), Failure> {
+    if m == Some(0) {
+        return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
+    }
     let file = path.display();
-    let (recorded, holes) = super::optimize::read_library_file(path)?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read library `{file}`"))?;
+    let (recorded, holes) = parse_library_for_planning(&text, m).map_err(|e| anyhow!("{file}: {e}"))?;
     let ours: Vec<&str> = task.scene.holes.iter().map(|h| h.id.as_str()).collect();
     if let Some(theirs) = recorded["hole_ids"].as_array() {
         let theirs: Vec<&str> = theirs.iter().filter_map(Value::as_str).collect();
         if theirs != ours {
             let first = theirs.iter().zip(&ours).position(|(a, b)| a != b).unwrap_or(theirs.len().min(ours.len()));
-            return Err(anyhow!(
+            return Err(Failure::Failed(anyhow!(
                 "{file}: task.hole_ids: the library was made for another task ({} holes; this task ({}) has {}; they differ from position {first})",
                 theirs.len(),
                 task.source,
                 ours.len()
-            ));
+            )));
         }
     }
     for h in &holes {
         if !ours.contains(&h.id.as_str()) {
-            return Err(anyhow!("{file}: hole `{}` is not a hole of the task ({}): the library comes from another task", h.id, task.source));
+            return Err(Failure::Failed(anyhow!("{file}: hole `{}` is not a hole of the task ({}): the library comes from another task", h.id, task.source)));
         }
         for s in &h.solutions {
-            let lengths = s.before.iter().map(|b| b.q.len()).chain(s.after.iter().map(|a| a.q.len()));
-            if let Some(n) = lengths.into_iter().find(|&n| n != task.robot.dof()) {
-                return Err(anyhow!("{file}: hole `{}`: a configuration has {n} joint values, the robot {}", h.id, task.robot.dof()));
+            if let Some(n) = s.after.iter().map(|a| a.q.len()).find(|&n| n != task.robot.dof()) {
+                return Err(Failure::Failed(anyhow!("{file}: hole `{}`: a configuration has {n} joint values, the robot {}", h.id, task.robot.dof())));
             }
         }
     }
     Ok((recorded, holes))
-}
-
-/// Keeps the first `m` After entries of each hole (SPEC §7), when asked.
-fn sub_library(holes: &mut [HoleResult], m: Option<usize>) -> Result<(), Failure> {
-    let Some(m) = m else { return Ok(()) };
-    if m == 0 {
-        return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
-    }
-    for s in holes.iter_mut().flat_map(|h| h.solutions.iter_mut()) {
-        s.after.truncate(m);
-    }
-    Ok(())
 }
 
 fn hole_ids(text: &str) -> Vec<String> {
@@ -223,8 +215,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     let (pool, _) = thread_pool(args.threads)?;
     let Setup { task, world } = setup(args.task.as_ref())?;
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
-    let (_, mut holes) = read_library(&args.library, &task)?;
-    sub_library(&mut holes, args.configs_per_hole)?;
+    let (_, holes) = read_library(&args.library, &task, args.configs_per_hole)?;
     let omega = args.omega.or(task.omegas.as_ref().map(|w| w[0])).unwrap_or(70.0);
     let key = omega_key(omega);
     if !holes.iter().any(|h| h.solutions.iter().any(|s| omega_key(s.omega) == key)) {
@@ -291,8 +282,7 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let Setup { task, world } = setup(args.task.as_ref())?;
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
-    let (_, mut holes) = read_library(&args.library, &task)?;
-    sub_library(&mut holes, args.configs_per_hole)?;
+    let (_, holes) = read_library(&args.library, &task, args.configs_per_hole)?;
     let file = args.plan.display();
     let plan: Value = serde_json::from_str(&std::fs::read_to_string(&args.plan).with_context(|| format!("cannot read plan `{file}`"))?)
         .with_context(|| format!("{file}: not a plan (JSON)"))?;

@@ -92,17 +92,18 @@ impl HoleResult {
     }
 }
 
-/// A hole as `LIBRARY.json` holds it.
+/// A hole as `LIBRARY.json` holds it; `S`: what is read of its solutions at each ω.
 #[derive(Deserialize)]
-struct HoleJson {
+#[serde(bound = "S: Deserialize<'de>")]
+struct HoleJson<S> {
     id: String,
     #[serde(default)]
     group: String,
     #[serde(default)]
     cluster: String,
     status: String,
-    #[serde(default)]
-    solutions: BTreeMap<String, SolutionsJson>,
+    #[serde(default = "BTreeMap::new")]
+    solutions: BTreeMap<String, S>,
     #[serde(default)]
     dropped: Dropped,
     #[serde(default)]
@@ -117,11 +118,50 @@ struct SolutionsJson {
     after: Vec<After>,
 }
 
+/// What planning reads of one ω: the After list, at most [`AFTER_LIMIT`] entries of it; the
+/// Before list is checked as JSON and skipped.
 #[derive(Deserialize)]
-struct LibraryJson {
+struct PlanningSolutionsJson {
+    #[serde(rename = "before")]
+    _before: serde::de::IgnoredAny,
+    #[serde(deserialize_with = "first_afters")]
+    after: Vec<After>,
+}
+
+thread_local! {
+    /// How many After entries per hole and ω [`parse_library_for_planning`] keeps.
+    static AFTER_LIMIT: std::cell::Cell<usize> = const { std::cell::Cell::new(usize::MAX) };
+}
+
+/// The first [`AFTER_LIMIT`] entries of a list of After entries; the rest checked as JSON only.
+fn first_afters<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Vec<After>, D::Error> {
+    struct Afters(usize);
+    impl<'de> serde::de::Visitor<'de> for Afters {
+        type Value = Vec<After>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a list of After entries")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<After>, A::Error> {
+            let mut out = Vec::new();
+            while out.len() < self.0 {
+                match seq.next_element()? {
+                    Some(a) => out.push(a),
+                    None => return Ok(out),
+                }
+            }
+            while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {}
+            Ok(out)
+        }
+    }
+    deserializer.deserialize_seq(Afters(AFTER_LIMIT.with(|l| l.get())))
+}
+
+#[derive(Deserialize)]
+#[serde(bound = "S: Deserialize<'de>")]
+struct LibraryJson<S> {
     #[serde(default)]
     task: Value,
-    holes: Vec<HoleJson>,
+    holes: Vec<HoleJson<S>>,
 }
 
 /// What is wrong in a library: where (`holes[3].solutions.70.after[2].q`) and what.
@@ -140,10 +180,25 @@ impl std::fmt::Display for LibraryError {
 /// A library's recorded settings (`task`) and holes, read straight into their types (no
 /// intermediate JSON tree: a 64 × 500 × 3 ω library is tens of megabytes).
 pub fn parse_library(text: &str) -> Result<(Value, Vec<HoleResult>), LibraryError> {
+    let raw: LibraryJson<SolutionsJson> = deserialize(text)?;
+    assemble(raw, |s| (s.before, s.after))
+}
+
+/// What planning needs of a library: at most the first `m` After entries per hole and ω (SPEC
+/// §7's sub-library), and no Before entries (their lists are left empty). The rest of the file
+/// is checked as JSON but not converted, so a large library is read several times faster.
+pub fn parse_library_for_planning(text: &str, m: Option<usize>) -> Result<(Value, Vec<HoleResult>), LibraryError> {
+    let previous = AFTER_LIMIT.with(|l| l.replace(m.unwrap_or(usize::MAX)));
+    let raw: Result<LibraryJson<PlanningSolutionsJson>, _> = deserialize(text);
+    AFTER_LIMIT.with(|l| l.set(previous));
+    assemble(raw?, |s| (Vec::new(), s.after))
+}
+
+fn deserialize<'a, T: Deserialize<'a>>(text: &'a str) -> Result<T, LibraryError> {
     if !text.trim_start().starts_with('{') {
         return Err(LibraryError { path: String::new(), message: "expected a library: a JSON object with `task` and `holes`".into() });
     }
-    let raw: LibraryJson = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
+    serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
         let path = e.path().to_string();
         let message = e.inner().to_string();
         if path == "." {
@@ -151,13 +206,17 @@ pub fn parse_library(text: &str) -> Result<(Value, Vec<HoleResult>), LibraryErro
         } else {
             LibraryError { path, message }
         }
-    })?;
+    })
+}
+
+fn assemble<S>(raw: LibraryJson<S>, lists: impl Fn(S) -> (Vec<Solution>, Vec<After>)) -> Result<(Value, Vec<HoleResult>), LibraryError> {
     let mut holes = Vec::with_capacity(raw.holes.len());
     for (i, h) in raw.holes.into_iter().enumerate() {
         let mut solutions = Vec::with_capacity(h.solutions.len());
         for (key, s) in h.solutions {
             let omega: f64 = key.parse().map_err(|_| LibraryError { path: format!("holes[{i}].solutions.{key}"), message: "expected ω (rad/s) as the key".into() })?;
-            solutions.push(OmegaSolutions { omega, before: s.before, after: s.after });
+            let (before, after) = lists(s);
+            solutions.push(OmegaSolutions { omega, before, after });
         }
         solutions.sort_by(|a, b| a.omega.total_cmp(&b.omega));
         holes.push(HoleResult { id: h.id, group: h.group, cluster: h.cluster, status: h.status, solutions, dropped: h.dropped, evaluations: h.evaluations, seconds: h.seconds });

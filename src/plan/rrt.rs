@@ -95,9 +95,10 @@ fn extend(tree: &mut Tree, target: &[f64], robot: &Robot, world: &CollisionWorld
 
 /// Plans from `q0` to `q1` and shortcuts the result. In turn, each only when the one before
 /// failed: the straight motion; the tool backed out of both holes along its axis and the
-/// retreated ends joined straight; a short direct search (a twentieth of the iterations); the
-/// retreated ends joined by search, then through each hub, first with a twentieth of the
-/// iterations per search, then with a quarter; the full budget direct.
+/// retreated ends joined straight; the retreated ends joined by a short search (a twentieth of
+/// the iterations); a short direct search; the retreated ends joined through each hub, first
+/// with a twentieth of the iterations per search, then with a quarter (and the retreated ends
+/// directly with a quarter); the full budget direct.
 pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64], settings: &PlannerSettings, rng: &mut ChaCha8Rng) -> SegmentOutcome {
     let started = Instant::now();
     for (q, which) in [(q0, "start"), (q1, "goal")] {
@@ -133,12 +134,15 @@ pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64
     if retreated && world.motion_valid(robot, end0, end1) {
         return finish(through(vec![end0.to_vec(), end1.to_vec()]), rng);
     }
+    if retreated && let Ok(middle) = search.connect(end0, end1, short, rng) {
+        return finish(through(middle), rng);
+    }
     if let Ok(path) = search.connect(q0, q1, short, rng) {
         return finish(path, rng);
     }
-    for budget in [short, quarter] {
-        if retreated && let Ok(middle) = search.connect(end0, end1, budget, rng)
-        {
+    // The retreated ends were joined with the short budget above; with a quarter, once more.
+    for (budget, retreated_search) in [(short, false), (quarter, retreated)] {
+        if retreated_search && let Ok(middle) = search.connect(end0, end1, budget, rng) {
             return finish(through(middle), rng);
         }
         for hub in settings.hubs.iter().filter(|h| world.is_valid(robot, h)) {
@@ -208,10 +212,14 @@ impl Search<'_> {
 /// as its corridor allows.
 const STALE_ROUNDS: usize = 40;
 
-/// Random shortcuts: two points drawn uniformly along the path (anywhere on its edges, not only
-/// at waypoints); when the straight motion between them is valid it replaces what lies between.
-/// By the triangle inequality the path never gets longer.
-pub fn shortcut(robot: &Robot, world: &CollisionWorld, mut path: Vec<Vec<f64>>, rounds: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+/// Shortcut smoothing: a greedy pass (from each waypoint, straight to the farthest later one
+/// reachable), then random shortcuts: two points drawn uniformly along the path (anywhere on
+/// its edges, not only at waypoints); when the straight motion between them is valid it
+/// replaces what lies between (a draw that would save less than 0.1 % of the length is not
+/// checked and counts as a failure); then the greedy pass again. By the triangle inequality the
+/// path never gets longer.
+pub fn shortcut(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>, rounds: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+    let mut path = greedy(robot, world, path);
     let mut failed_in_a_row = 0;
     for _ in 0..rounds {
         if path.len() <= 2 || failed_in_a_row == STALE_ROUNDS {
@@ -230,6 +238,11 @@ pub fn shortcut(robot: &Robot, world: &CollisionWorld, mut path: Vec<Vec<f64>>, 
         let (j, pb) = point_at(&path, &lengths, b);
         if i == j {
             continue; // one edge: already straight
+        }
+        // A shortcut that would save almost nothing is not worth its collision checks.
+        if (b - a) - crate::ik::distance(&pa, &pb) < 1e-3 * total {
+            failed_in_a_row += 1;
+            continue;
         }
         // The pieces of the two cut edges are motions of their own: checked like the new one.
         let valid = world.motion_valid(robot, &pa, &pb) && world.motion_valid(robot, &path[i], &pa) && world.motion_valid(robot, &pb, &path[j + 1]);
@@ -252,7 +265,14 @@ pub fn shortcut(robot: &Robot, world: &CollisionWorld, mut path: Vec<Vec<f64>>, 
             }
         }
     }
-    // A last greedy pass: from each waypoint, jump to the farthest one reachable straight.
+    greedy(robot, world, path)
+}
+
+/// From each waypoint, the farthest later one reachable straight.
+fn greedy(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
+    if path.len() <= 2 {
+        return path;
+    }
     let mut out = vec![path[0].clone()];
     let mut i = 0;
     while i < path.len() - 1 {

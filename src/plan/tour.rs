@@ -173,7 +173,8 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
     if path.is_empty() {
         path.extend(stops.iter().map(|s| s.1.clone()));
     }
-    let valid = segments.iter().all(|s| s.failure.is_none() && s.path.windows(2).all(|w| world.motion_valid(robot, &w[0], &w[1])));
+    let valid = segments.iter().all(|s| s.failure.is_none())
+        && segments.iter().flat_map(|s| s.path.windows(2)).collect::<Vec<_>>().par_iter().all(|w| world.motion_valid(robot, &w[0], &w[1]));
     let mean_displacement = if selected.is_empty() { 0.0 } else { selected.iter().map(|s| s.d).sum::<f64>() / selected.len() as f64 };
     Tour {
         // Sums from +0 (an empty sum of f64 is −0).
