@@ -93,7 +93,7 @@ pub fn read_library(path: &PathBuf, task: &Task, m: Option<usize>) -> Result<(Va
     }
     let file = path.display();
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read library `{file}`"))?;
-    let (recorded, holes) = parse_library_for_planning(&text, m).map_err(|e| anyhow!("{file}: {e}"))?;
+    let (recorded, holes) = parse_library_for_planning(&text, m, task.robot.dof()).map_err(|e| anyhow!("{file}: {e}"))?;
     let ours: Vec<&str> = task.scene.holes.iter().map(|h| h.id.as_str()).collect();
     if let Some(theirs) = recorded["hole_ids"].as_array() {
         let theirs: Vec<&str> = theirs.iter().filter_map(Value::as_str).collect();

@@ -118,22 +118,62 @@ struct SolutionsJson {
     after: Vec<After>,
 }
 
-/// What planning reads of one ω: the After list, at most [`AFTER_LIMIT`] entries of it; the
-/// Before list is checked as JSON and skipped.
+/// What planning reads of one ω: the first [`PlanningRead::afters`] After entries; of the rest
+/// and of the Before list only the shape (each entry has `q` with the robot's number of values,
+/// and `d`), without converting numbers.
 #[derive(Deserialize)]
 struct PlanningSolutionsJson {
     #[serde(rename = "before")]
-    _before: serde::de::IgnoredAny,
+    _before: Vec<EntryShape>,
     #[serde(deserialize_with = "first_afters")]
     after: Vec<After>,
 }
 
-thread_local! {
-    /// How many After entries per hole and ω [`parse_library_for_planning`] keeps.
-    static AFTER_LIMIT: std::cell::Cell<usize> = const { std::cell::Cell::new(usize::MAX) };
+/// How a planning read goes: After entries kept per hole and ω, and the robot's joint count
+/// (0: not checked).
+#[derive(Clone, Copy)]
+struct PlanningRead {
+    afters: usize,
+    dof: usize,
 }
 
-/// The first [`AFTER_LIMIT`] entries of a list of After entries; the rest checked as JSON only.
+thread_local! {
+    /// Set by [`parse_library_for_planning`] for the deserialisers below.
+    static PLANNING_READ: std::cell::Cell<PlanningRead> = const { std::cell::Cell::new(PlanningRead { afters: usize::MAX, dof: 0 }) };
+}
+
+/// An entry read for its shape only.
+#[derive(Deserialize)]
+struct EntryShape {
+    #[serde(rename = "q", deserialize_with = "joint_count")]
+    _q: (),
+    #[serde(rename = "d")]
+    _d: serde::de::IgnoredAny,
+}
+
+/// A list of numbers, counted against the robot's joint count; the numbers are not converted.
+fn joint_count<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<(), D::Error> {
+    struct Count(usize);
+    impl<'de> serde::de::Visitor<'de> for Count {
+        type Value = ();
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a list of joint values")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+            let mut n = 0;
+            while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                n += 1;
+            }
+            if self.0 != 0 && n != self.0 {
+                return Err(serde::de::Error::custom(format!("a configuration has {n} joint values, the robot {}", self.0)));
+            }
+            Ok(())
+        }
+    }
+    deserializer.deserialize_seq(Count(PLANNING_READ.with(|r| r.get().dof)))
+}
+
+/// The first [`PlanningRead::afters`] entries of a list of After entries; the rest by shape.
 fn first_afters<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Vec<After>, D::Error> {
     struct Afters(usize);
     impl<'de> serde::de::Visitor<'de> for Afters {
@@ -149,11 +189,11 @@ fn first_afters<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Vec
                     None => return Ok(out),
                 }
             }
-            while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {}
+            while seq.next_element::<EntryShape>()?.is_some() {}
             Ok(out)
         }
     }
-    deserializer.deserialize_seq(Afters(AFTER_LIMIT.with(|l| l.get())))
+    deserializer.deserialize_seq(Afters(PLANNING_READ.with(|r| r.get().afters)))
 }
 
 #[derive(Deserialize)]
@@ -186,17 +226,22 @@ pub fn parse_library(text: &str) -> Result<(Value, Vec<HoleResult>), LibraryErro
 
 /// What planning needs of a library: at most the first `m` After entries per hole and ω (SPEC
 /// §7's sub-library), and no Before entries (their lists are left empty). The rest of the file
-/// is checked as JSON but not converted, so a large library is read several times faster.
-pub fn parse_library_for_planning(text: &str, m: Option<usize>) -> Result<(Value, Vec<HoleResult>), LibraryError> {
-    let previous = AFTER_LIMIT.with(|l| l.replace(m.unwrap_or(usize::MAX)));
+/// is checked for its shape (every configuration has `dof` values, 0: not checked) but its
+/// numbers are not converted, so a large library is read several times faster.
+pub fn parse_library_for_planning(text: &str, m: Option<usize>, dof: usize) -> Result<(Value, Vec<HoleResult>), LibraryError> {
+    let previous = PLANNING_READ.with(|r| r.replace(PlanningRead { afters: m.unwrap_or(usize::MAX), dof }));
     let raw: Result<LibraryJson<PlanningSolutionsJson>, _> = deserialize(text);
-    AFTER_LIMIT.with(|l| l.set(previous));
+    PLANNING_READ.with(|r| r.set(previous));
     assemble(raw?, |s| (Vec::new(), s.after))
 }
 
 fn deserialize<'a, T: Deserialize<'a>>(text: &'a str) -> Result<T, LibraryError> {
     if !text.trim_start().starts_with('{') {
         return Err(LibraryError { path: String::new(), message: "expected a library: a JSON object with `task` and `holes`".into() });
+    }
+    // Tracking the path costs time on every value: only a failed read is read again with it.
+    if let Ok(value) = serde_json::from_str(text) {
+        return Ok(value);
     }
     serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
         let path = e.path().to_string();
@@ -222,4 +267,60 @@ fn assemble<S>(raw: LibraryJson<S>, lists: impl Fn(S) -> (Vec<Solution>, Vec<Aft
         holes.push(HoleResult { id: h.id, group: h.group, cluster: h.cluster, status: h.status, solutions, dropped: h.dropped, evaluations: h.evaluations, seconds: h.seconds });
     }
     Ok((raw.task, holes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hole(id: &str, entries: usize, dof: usize) -> HoleResult {
+        let q = |k: usize| (0..dof).map(|j| 0.1 * (k * dof + j) as f64 + 1.0 / 3.0).collect::<Vec<f64>>();
+        let before: Vec<Solution> = (0..entries).map(|k| Solution { q: q(k), d: 1e-3 * (k + 1) as f64 }).collect();
+        let after = (0..entries)
+            .map(|k| After { q: q(k + 100), d: 1e-4 * (k + 1) as f64, before_index: k, position_error: 1e-6, axis_error: 1e-5, clearance: 0.01 })
+            .collect();
+        let solutions = vec![OmegaSolutions { omega: 70.0, before: before.clone(), after }, OmegaSolutions { omega: 72.5, before, after: Vec::new() }];
+        HoleResult { id: id.into(), group: "top".into(), cluster: "left".into(), status: "ok".into(), solutions, dropped: Dropped::default(), evaluations: 7, seconds: 0.5 }
+    }
+
+    fn library(holes: &[HoleResult]) -> String {
+        serde_json::to_string_pretty(&json!({"task": {"hole_ids": ["a", "b"]}, "holes": holes.iter().map(HoleResult::to_json).collect::<Vec<_>>()})).unwrap()
+    }
+
+    #[test]
+    fn the_planning_read_is_the_full_read_cut_to_m_after_entries_without_befores() {
+        let holes = vec![hole("a", 9, 3), hole("b", 4, 3)];
+        let text = library(&holes);
+        let (task, full) = parse_library(&text).unwrap();
+        assert_eq!(full, holes);
+        for m in [None, Some(1), Some(5), Some(20)] {
+            let (planning_task, planning) = parse_library_for_planning(&text, m, 3).unwrap();
+            assert_eq!(planning_task, task);
+            let mut expected = holes.clone();
+            for s in expected.iter_mut().flat_map(|h| h.solutions.iter_mut()) {
+                s.before.clear();
+                s.after.truncate(m.unwrap_or(usize::MAX));
+            }
+            assert_eq!(planning, expected);
+        }
+    }
+
+    #[test]
+    fn the_planning_read_checks_the_entries_it_does_not_convert() {
+        let mut holes = vec![hole("a", 9, 3), hole("b", 4, 3)];
+        // A Before entry and an After entry beyond the first two, each one joint short.
+        holes[1].solutions[0].before[2].q.pop();
+        let e = parse_library_for_planning(&library(&holes), Some(2), 3).unwrap_err();
+        assert_eq!(e.path, "holes[1].solutions.70.before[2].q");
+        assert!(e.message.contains("2 joint values, the robot 3"), "{e}");
+        let mut holes = vec![hole("a", 9, 3)];
+        holes[0].solutions[0].after[6].q.pop();
+        let e = parse_library_for_planning(&library(&holes), Some(2), 3).unwrap_err();
+        assert_eq!(e.path, "holes[0].solutions.70.after[6].q");
+        // Not JSON beyond the first entries: refused too.
+        let good = library(&[hole("a", 9, 3)]);
+        let at = good.rfind("\"d\": ").unwrap();
+        let text = format!("{}\"d\": 9e{}", &good[..at], &good[at + 6..]);
+        assert!(parse_library(&good).is_ok() && parse_library_for_planning(&text, Some(2), 3).is_err());
+    }
 }
