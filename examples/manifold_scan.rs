@@ -1,57 +1,23 @@
 //! Slow twin of `rivet optimize`'s fast mode: a dense scan of every hole's self-motion
-//! manifold, parametrised by joint 3 (the redundant joint) and joint 7 (the roll), solving the
-//! other five joints for the 5-DoF task by its own Newton iteration (no code shared with
-//! `rivet::ik`). Prints, per hole, the scan's best `d` and the library's best After `d`.
+//! manifold. With the bar tip on joint 7's axis the manifold is (the hole's solution curve in
+//! joints 1–6) × (joint 7 over its range): every branch of the curve that 200 seeded starts
+//! reach is followed by pseudo-arclength continuation in 0.01 rad steps (own Newton,
+//! `common/scan.rs`, no code shared with `rivet::ik`) and crossed with joint 7 every 0.04 rad.
+//! Prints, per hole, the scan's best valid `d` and the library's best After `d`.
 //!
 //! `cargo run --release --example manifold_scan -- LIBRARY.json [omega]`
 
-use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use rivet::collision::CollisionWorld;
 use rivet::dynamics::mass_matrix;
 use rivet::kinematics::{forward_kinematics, tip_jacobian};
-use rivet::task::{default_task, Hole};
+use rivet::task::default_task;
 use rivet::vibration::impact;
 
-const FREE: [usize; 5] = [0, 1, 3, 4, 5];
-
-/// Newton on joints 1, 2, 4, 5, 6 for tip position and tool axis (5 equations: position, and
-/// the axis' two components perpendicular to the target).
-fn solve(robot: &rivet::model::Robot, hole: &Hole, mut q: Vec<f64>) -> Option<Vec<f64>> {
-    let t = -hole.normal;
-    let e1 = t.cross(&if t.x.abs() < 0.9 { nalgebra::Vector3::x() } else { nalgebra::Vector3::y() }).normalize();
-    let e2 = t.cross(&e1);
-    for _ in 0..40 {
-        let kin = forward_kinematics(robot, &q);
-        let dp = kin.tip_position() - hole.position;
-        let z = kin.tool_axis();
-        let r = DVector::from_vec(vec![dp.x, dp.y, dp.z, z.dot(&e1), z.dot(&e2)]);
-        if dp.norm() < 1e-5 && z.dot(&t) > (0.01f64).to_radians().cos() {
-            return robot.within_limits(&q).then_some(q);
-        }
-        let jac = tip_jacobian(&kin);
-        let mut a = DMatrix::zeros(5, 5);
-        for (c, &j) in FREE.iter().enumerate() {
-            let w = jac.fixed_view::<3, 1>(3, j).into_owned();
-            let dz = w.cross(&z);
-            for k in 0..3 {
-                a[(k, c)] = jac[(k, j)];
-            }
-            a[(3, c)] = dz.dot(&e1);
-            a[(4, c)] = dz.dot(&e2);
-        }
-        let step = a.lu().solve(&r)?;
-        let scale = (0.3 / step.norm()).min(1.0);
-        for (c, &j) in FREE.iter().enumerate() {
-            q[j] -= scale * step[c];
-        }
-        if q.iter().any(|v| !v.is_finite()) {
-            return None;
-        }
-    }
-    None
-}
+#[path = "common/scan.rs"]
+mod scan;
+use scan::trace;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -72,24 +38,20 @@ fn main() {
         .par_iter()
         .map(|hole| {
             let (mut best, mut valid) = (f64::INFINITY, 0);
-            // Branch seeds for the five solved joints: 54 seeded draws uniform in the limits.
+            // Branch seeds for the five solved joints: 200 seeded draws uniform in the limits.
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-            let seeds: Vec<Vec<f64>> = (0..54).map(|_| robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()).collect();
-            for i3 in 0..=116 {
-                let q3 = -2.8973 + i3 as f64 * 0.05;
-                for i7 in 0..=28 {
-                    let q7 = -2.8973 + i7 as f64 * 0.2;
-                    for seed in &seeds {
-                        let mut q = seed.clone();
-                        q[2] = q3;
-                        q[6] = q7;
-                        if let Some(q) = solve(robot, hole, q) {
-                            if world.is_valid(robot, &q) {
-                                valid += 1;
-                                best = best.min(d(&q));
-                            }
-                        }
+            let seeds: Vec<Vec<f64>> = (0..200).map(|_| robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()).collect();
+            let (lo7, hi7) = (robot.joints[6].lower, robot.joints[6].upper);
+            for base in trace(robot, world.world_from_base(), hole, &seeds, 0.01, 20_000) {
+                let mut q7 = lo7;
+                while q7 <= hi7 {
+                    let mut q = base.clone();
+                    q[6] = q7;
+                    if world.is_valid(robot, &q) {
+                        valid += 1;
+                        best = best.min(d(&q));
                     }
+                    q7 += 0.04;
                 }
             }
             let lib = library["holes"].as_array().unwrap().iter().find(|h| h["id"] == hole.id.as_str()).unwrap();

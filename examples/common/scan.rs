@@ -1,0 +1,165 @@
+//! The slow twins' own task solver (no code shared with `rivet::ik`): Newton on joints 1, 2, 4,
+//! 5, 6 for the tip position and the tool axis with joints 3 and 7 held, and the continuation of
+//! a solution along the hole's solution curve in joints 1–6.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+use rivet::kinematics::{forward_kinematics_from, tip_jacobian};
+use rivet::math::Pose;
+use rivet::model::Robot;
+use rivet::task::Hole;
+
+pub const FREE: [usize; 5] = [0, 1, 3, 4, 5];
+
+/// Five equations: the position, and the axis' two components perpendicular to the target.
+/// Within 0.01 mm and 0.01°, inside the joint limits, or nothing.
+#[allow(dead_code)]
+pub fn solve(robot: &Robot, world_from_base: &Pose, hole: &Hole, q: Vec<f64>) -> Option<Vec<f64>> {
+    solve_anywhere(robot, world_from_base, hole, q).filter(|q| robot.within_limits(q))
+}
+
+/// [`solve`] without the joint limits.
+fn solve_anywhere(robot: &Robot, world_from_base: &Pose, hole: &Hole, mut q: Vec<f64>) -> Option<Vec<f64>> {
+    let t = -hole.normal;
+    let e1 = t.cross(&if t.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).normalize();
+    let e2 = t.cross(&e1);
+    for _ in 0..40 {
+        let kin = forward_kinematics_from(robot, &q, world_from_base);
+        let dp = kin.tip_position() - hole.position;
+        let z = kin.tool_axis();
+        let r = DVector::from_vec(vec![dp.x, dp.y, dp.z, z.dot(&e1), z.dot(&e2)]);
+        if dp.norm() < 1e-5 && z.dot(&t) > (0.01f64).to_radians().cos() {
+            return Some(q);
+        }
+        let jac = tip_jacobian(&kin);
+        let mut a = DMatrix::zeros(5, 5);
+        for (c, &j) in FREE.iter().enumerate() {
+            let w = jac.fixed_view::<3, 1>(3, j).into_owned();
+            let dz = w.cross(&z);
+            for k in 0..3 {
+                a[(k, c)] = jac[(k, j)];
+            }
+            a[(3, c)] = dz.dot(&e1);
+            a[(4, c)] = dz.dot(&e2);
+        }
+        let step = a.lu().solve(&r)?;
+        let scale = (0.3 / step.norm()).min(1.0);
+        for (c, &j) in FREE.iter().enumerate() {
+            q[j] -= scale * step[c];
+        }
+        if q.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+    }
+    None
+}
+
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+}
+
+/// The five task residuals at `q` (position; the axis' two components perpendicular to the
+/// target) and their 5×6 Jacobian in joints 1–6 (joint 7 moves neither).
+fn residual(robot: &Robot, world_from_base: &Pose, hole: &Hole, q: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
+    let t = -hole.normal;
+    let e1 = t.cross(&if t.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).normalize();
+    let e2 = t.cross(&e1);
+    let kin = forward_kinematics_from(robot, q, world_from_base);
+    let dp = kin.tip_position() - hole.position;
+    let z = kin.tool_axis();
+    let jac = tip_jacobian(&kin);
+    let mut a = DMatrix::zeros(5, 6);
+    for j in 0..6 {
+        let w = jac.fixed_view::<3, 1>(3, j).into_owned();
+        let dz = w.cross(&z);
+        for k in 0..3 {
+            a[(k, j)] = jac[(k, j)];
+        }
+        a[(3, j)] = dz.dot(&e1);
+        a[(4, j)] = dz.dot(&e2);
+    }
+    (DVector::from_vec(vec![dp.x, dp.y, dp.z, z.dot(&e1), z.dot(&e2)]), a)
+}
+
+/// The unit vector spanning the null space of the 5×6 task Jacobian, on the side of `along`.
+fn tangent(a: &DMatrix<f64>, along: Option<&DVector<f64>>) -> Option<DVector<f64>> {
+    let svd = a.transpose().svd(true, false);
+    // The left singular vector of Aᵀ (6×5) missing from its five: the complement of its column space.
+    let u = svd.u?;
+    let mut t = DVector::from_element(6, 0.0);
+    // Gram–Schmidt of each unit vector against the five columns; keep the largest residual.
+    for k in 0..6 {
+        let mut e = DVector::from_element(6, 0.0);
+        e[k] = 1.0;
+        for c in 0..5 {
+            let col = u.column(c);
+            e -= &col * col.dot(&e);
+        }
+        if e.norm() > t.norm() {
+            t = e;
+        }
+    }
+    let mut t = t.normalize();
+    if let Some(v) = along
+        && t.dot(v) < 0.0
+    {
+        t = -t;
+    }
+    t.iter().all(|x| x.is_finite()).then_some(t)
+}
+
+/// Points every `h` rad (joint-space arc length in joints 1–6) along every branch of the
+/// hole's solution curve in joints 1–6 that a seed reaches (joint 7 at 0), inside the joint
+/// limits: each seed is solved with joint 3 held (limits ignored), and a point not already on
+/// a traced branch is followed both ways by pseudo-arclength continuation (predict along the
+/// tangent, correct by Newton with the step's length held) through and beyond the limits (up to
+/// ±2π per joint) until it closes on itself or after `max` points each way.
+pub fn trace(robot: &Robot, world_from_base: &Pose, hole: &Hole, seeds: &[Vec<f64>], h: f64, max: usize) -> Vec<Vec<f64>> {
+    let mut visited: Vec<Vec<f64>> = Vec::new();
+    for seed in seeds {
+        let mut q = seed.clone();
+        q[6] = 0.0;
+        let Some(start) = solve_anywhere(robot, world_from_base, hole, q) else { continue };
+        if visited.iter().any(|p| distance(p, &start) < 3.0 * h) {
+            continue;
+        }
+        visited.push(start.clone());
+        let Some(t0) = tangent(&residual(robot, world_from_base, hole, &start).1, None) else { continue };
+        for sign in [1.0, -1.0] {
+            let (mut x, mut t) = (DVector::from_column_slice(&start[..6]), &t0 * sign);
+            for step in 0..max {
+                let mut y = &x + &t * h;
+                let mut converged = false;
+                for _ in 0..12 {
+                    let mut q = y.as_slice().to_vec();
+                    q.push(0.0);
+                    let (r, a) = residual(robot, world_from_base, hole, &q);
+                    let arc = t.dot(&(&y - &x)) - h;
+                    if r.norm() < 1e-10 && arc.abs() < 1e-10 {
+                        converged = true;
+                        break;
+                    }
+                    let mut m = DMatrix::zeros(6, 6);
+                    m.view_mut((0, 0), (5, 6)).copy_from(&a);
+                    m.row_mut(5).copy_from(&t.transpose());
+                    let rhs = DVector::from_iterator(6, r.iter().copied().chain(std::iter::once(arc)));
+                    let Some(dy) = m.lu().solve(&rhs) else { break };
+                    y -= dy;
+                }
+                let mut q = y.as_slice().to_vec();
+                q.push(0.0);
+                if !converged || q.iter().any(|v| v.abs() > std::f64::consts::TAU) {
+                    break;
+                }
+                if step > 3 && distance(&q, &start) < 0.5 * h {
+                    break; // closed on itself
+                }
+                let Some(next) = tangent(&residual(robot, world_from_base, hole, &q).1, Some(&t)) else { break };
+                visited.push(q);
+                x = y;
+                t = next;
+            }
+        }
+    }
+    visited.retain(|q| robot.within_limits(q));
+    visited
+}
