@@ -3,7 +3,9 @@
 //! joints 1–6) × (joint 7 over its range): every branch of the curve that 200 seeded starts
 //! reach is followed by pseudo-arclength continuation in 0.01 rad steps (own Newton,
 //! `common/scan.rs`, no code shared with `rivet::ik`) and crossed with joint 7 every 0.04 rad.
-//! Prints, per hole, the scan's best valid `d` and the library's best After `d`.
+//! Prints, per hole, the scan's best valid `d`, its best floor `d` (a grid point whose grid
+//! neighbours are all valid and within 1.5 × its `d`: not one of the needles the light damping
+//! puts where `d` drops for a hundredth of a radian) and the library's best After `d`.
 //!
 //! `cargo run --release --example manifold_scan -- LIBRARY.json [omega]`
 
@@ -19,6 +21,12 @@ use rivet::vibration::impact;
 mod scan;
 use scan::trace;
 
+/// rad of arc length along a branch in joints 1–6, and of joint 7.
+const CURVE_STEP: f64 = 0.01;
+const ROLL_STEP: f64 = 0.04;
+/// A floor point's grid neighbours are within this factor of its d.
+const NEEDLE: f64 = 1.5;
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let library: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&args[1]).expect("library")).expect("json");
@@ -32,41 +40,79 @@ fn main() {
         let kin = forward_kinematics(robot, q);
         impact(&model, &kin, &tip_jacobian(&kin), &mass_matrix(robot, &kin), omega).unwrap().0
     };
-    let rows: Vec<(String, f64, f64, usize)> = task
+    let rows: Vec<(String, f64, f64, f64, usize)> = task
         .scene
         .holes
         .par_iter()
         .map(|hole| {
-            let (mut best, mut valid) = (f64::INFINITY, 0);
             // Branch seeds for the five solved joints: 200 seeded draws uniform in the limits.
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
             let seeds: Vec<Vec<f64>> = (0..200).map(|_| robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()).collect();
             let (lo7, hi7) = (robot.joints[6].lower, robot.joints[6].upper);
-            for base in trace(robot, world.world_from_base(), hole, &seeds, 0.01, 20_000) {
-                let mut q7 = lo7;
-                while q7 <= hi7 {
-                    let mut q = base.clone();
-                    q[6] = q7;
-                    if world.is_valid(robot, &q) {
-                        valid += 1;
-                        best = best.min(d(&q));
+            let rolls: Vec<f64> = (0..).map(|k| lo7 + ROLL_STEP * k as f64).take_while(|&q7| q7 <= hi7).collect();
+            let curve = trace(robot, world.world_from_base(), hole, &seeds, CURVE_STEP, 20_000);
+            // d[i][k] at curve point i and roll k; +∞ where invalid.
+            let grid: Vec<Vec<f64>> = curve
+                .iter()
+                .map(|base| {
+                    rolls.iter().map(|&q7| {
+                        let mut q = base.clone();
+                        q[6] = q7;
+                        if world.is_valid(robot, &q) { d(&q) } else { f64::INFINITY }
+                    }).collect()
+                })
+                .collect();
+            let valid = grid.iter().flatten().filter(|v| v.is_finite()).count();
+            let best = grid.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+            // A floor point: its neighbours on the grid (the adjacent curve points, the adjacent
+            // rolls) are all valid and within NEEDLE × its d, which leaves out the needles that
+            // the light damping puts where d drops for a hundredth of a radian.
+            let adjacent = |i: usize, j: usize| j < curve.len() && scan_distance(&curve[i], &curve[j]) < 1.5 * CURVE_STEP;
+            let mut floor = f64::INFINITY;
+            for i in 0..curve.len() {
+                for k in 0..rolls.len() {
+                    let v = grid[i][k];
+                    if !(v < floor) {
+                        continue;
                     }
-                    q7 += 0.04;
+                    let mut neighbours: Vec<f64> = Vec::new();
+                    for j in [i.wrapping_sub(1), i + 1] {
+                        if adjacent(i, j) {
+                            neighbours.push(grid[j][k]);
+                        }
+                    }
+                    for l in [k.wrapping_sub(1), k + 1] {
+                        if l < rolls.len() {
+                            neighbours.push(grid[i][l]);
+                        }
+                    }
+                    if neighbours.len() >= 3 && neighbours.iter().all(|&n| n <= NEEDLE * v) {
+                        floor = v;
+                    }
                 }
             }
             let lib = library["holes"].as_array().unwrap().iter().find(|h| h["id"] == hole.id.as_str()).unwrap();
             let after = lib["solutions"][&key]["after"].as_array().unwrap().iter().map(|a| a["d"].as_f64().unwrap()).fold(f64::INFINITY, f64::min);
-            (hole.id.clone(), best, after, valid)
+            (hole.id.clone(), best, floor, after, valid)
         })
         .collect();
-    println!("{:<8} {:>14} {:>14} {:>9} {:>8}", "hole", "scan best mm", "after best mm", "ratio", "valid");
-    let mut worst = (String::new(), 0.0f64);
-    for (id, scan, after, valid) in &rows {
-        let ratio = after / scan;
+    println!("{:<8} {:>12} {:>12} {:>12} {:>9} {:>9} {:>8}", "hole", "scan best", "scan floor", "After best", "/ best", "/ floor", "valid");
+    let (mut worst, mut worst_floor) = ((String::new(), 0.0f64), (String::new(), 0.0f64));
+    for (id, scan, floor, after, valid) in &rows {
+        let (ratio, ratio_floor) = (after / scan, after / floor);
         if ratio > worst.1 {
             worst = (id.clone(), ratio);
         }
-        println!("{id:<8} {:>14.4} {:>14.4} {:>9.4} {valid:>8}", scan * 1e3, after * 1e3, ratio);
+        if ratio_floor > worst_floor.1 {
+            worst_floor = (id.clone(), ratio_floor);
+        }
+        println!("{id:<8} {:>12.4} {:>12.4} {:>12.4} {:>9.4} {:>9.4} {valid:>8}", scan * 1e3, floor * 1e3, after * 1e3, ratio, ratio_floor);
     }
-    println!("worst hole: {} (best After / best scan = {:.4})", worst.0, worst.1);
+    let over = |f: &dyn Fn(&(String, f64, f64, f64, usize)) -> f64| rows.iter().filter(|r| f(r) > 1.02).count();
+    println!("d in mm; best After over 1.02 × the scan's best at {} holes, over 1.02 × its best floor at {} holes", over(&|r| r.3 / r.1), over(&|r| r.3 / r.2));
+    println!("worst hole: {} (best After / best scan = {:.4}); against the floors: {} ({:.4})", worst.0, worst.1, worst_floor.0, worst_floor.1);
+}
+
+fn scan_distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
 }

@@ -16,6 +16,8 @@ const DESCENT_SEEDS: usize = 12;
 /// Minimum joint-space distance between descent seeds (rad).
 const SEED_SPACING: f64 = 0.5;
 const DESCENT_ITERATIONS: usize = 40;
+/// The best After points descended to their basin's floor at the end.
+const POLISHED: usize = 12;
 
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
@@ -164,6 +166,14 @@ pub fn after_set(
             }
         }
         chosen.push((q, d));
+    }
+    // The lattice samples a basin's floor only to within its spacing: the best points descend
+    // to the floor where that keeps them distinct from the rest.
+    for k in 0..chosen.len().min(POLISHED) {
+        let Some((q, d)) = descend(hp, &chosen[k].0, chosen[k].1, omega).pop() else { continue };
+        if chosen.iter().enumerate().all(|(j, (c, _))| j == k || distance(c, &q) > distinct) {
+            chosen[k] = (q, d);
+        }
     }
     // Pair the k-th best After with the k-th of the worst `chosen.len()` Befores.
     let mut order: Vec<usize> = (0..before.len()).collect();
