@@ -1,4 +1,5 @@
-//! RRT-Connect (Kuffner and LaValle, 2000) in joint space, with every edge checked by the
+//! RRT-Connect (Kuffner and LaValle, 2000) in joint space, the smaller tree extended toward each
+//! random sample and the other connecting to it, with every edge checked by the
 //! collision world's motion check, and shortcut smoothing that never lengthens a path.
 
 use std::time::Instant;
@@ -201,8 +202,13 @@ impl Search<'_> {
                     }
                 }
             }
-            std::mem::swap(&mut a, &mut b);
-            a_is_start = !a_is_start;
+            // The smaller tree grows next: where one end sits in a narrow passage (a bar in a
+            // hole between shelves) its tree is trapped for many draws while the other grows,
+            // and alternating would spend half the draws on the tree that needs none.
+            if a.nodes.len() > b.nodes.len() {
+                std::mem::swap(&mut a, &mut b);
+                a_is_start = !a_is_start;
+            }
         }
         Err(format!("no path found within {iterations} iterations"))
     }
