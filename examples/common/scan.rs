@@ -8,7 +8,7 @@ use rivet::math::Pose;
 use rivet::model::Robot;
 use rivet::task::Hole;
 
-pub const FREE: [usize; 5] = [0, 1, 3, 4, 5];
+const FREE: [usize; 5] = [0, 1, 3, 4, 5];
 
 /// Five equations: the position, and the axis' two components perpendicular to the target.
 /// Within 0.01 mm and 0.01°, inside the joint limits, or nothing.
@@ -19,28 +19,12 @@ pub fn solve(robot: &Robot, world_from_base: &Pose, hole: &Hole, q: Vec<f64>) ->
 
 /// [`solve`] without the joint limits.
 fn solve_anywhere(robot: &Robot, world_from_base: &Pose, hole: &Hole, mut q: Vec<f64>) -> Option<Vec<f64>> {
-    let t = -hole.normal;
-    let e1 = t.cross(&if t.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).normalize();
-    let e2 = t.cross(&e1);
     for _ in 0..40 {
-        let kin = forward_kinematics_from(robot, &q, world_from_base);
-        let dp = kin.tip_position() - hole.position;
-        let z = kin.tool_axis();
-        let r = DVector::from_vec(vec![dp.x, dp.y, dp.z, z.dot(&e1), z.dot(&e2)]);
-        if dp.norm() < 1e-5 && z.dot(&t) > (0.01f64).to_radians().cos() {
+        let (r, jac, along) = residual(robot, world_from_base, hole, &q);
+        if r.fixed_rows::<3>(0).norm() < 1e-5 && along > (0.01f64).to_radians().cos() {
             return Some(q);
         }
-        let jac = tip_jacobian(&kin);
-        let mut a = DMatrix::zeros(5, 5);
-        for (c, &j) in FREE.iter().enumerate() {
-            let w = jac.fixed_view::<3, 1>(3, j).into_owned();
-            let dz = w.cross(&z);
-            for k in 0..3 {
-                a[(k, c)] = jac[(k, j)];
-            }
-            a[(3, c)] = dz.dot(&e1);
-            a[(4, c)] = dz.dot(&e2);
-        }
+        let a = DMatrix::from_fn(5, 5, |row, c| jac[(row, FREE[c])]);
         let step = a.lu().solve(&r)?;
         let scale = (0.3 / step.norm()).min(1.0);
         for (c, &j) in FREE.iter().enumerate() {
@@ -58,8 +42,9 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// The five task residuals at `q` (position; the axis' two components perpendicular to the
-/// target) and their 5×6 Jacobian in joints 1–6 (joint 7 moves neither).
-fn residual(robot: &Robot, world_from_base: &Pose, hole: &Hole, q: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
+/// target), their 5×6 Jacobian in joints 1–6 (joint 7 moves neither), and the cosine between
+/// the tool axis and the target axis.
+fn residual(robot: &Robot, world_from_base: &Pose, hole: &Hole, q: &[f64]) -> (DVector<f64>, DMatrix<f64>, f64) {
     let t = -hole.normal;
     let e1 = t.cross(&if t.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).normalize();
     let e2 = t.cross(&e1);
@@ -77,7 +62,7 @@ fn residual(robot: &Robot, world_from_base: &Pose, hole: &Hole, q: &[f64]) -> (D
         a[(3, j)] = dz.dot(&e1);
         a[(4, j)] = dz.dot(&e2);
     }
-    (DVector::from_vec(vec![dp.x, dp.y, dp.z, z.dot(&e1), z.dot(&e2)]), a)
+    (DVector::from_vec(vec![dp.x, dp.y, dp.z, z.dot(&e1), z.dot(&e2)]), a, z.dot(&t))
 }
 
 /// The unit vector spanning the null space of the 5×6 task Jacobian, on the side of `along`.
@@ -132,7 +117,7 @@ pub fn trace(robot: &Robot, world_from_base: &Pose, hole: &Hole, seeds: &[Vec<f6
                 for _ in 0..12 {
                     let mut q = y.as_slice().to_vec();
                     q.push(0.0);
-                    let (r, a) = residual(robot, world_from_base, hole, &q);
+                    let (r, a, _) = residual(robot, world_from_base, hole, &q);
                     let arc = t.dot(&(&y - &x)) - h;
                     if r.norm() < 1e-10 && arc.abs() < 1e-10 {
                         converged = true;
