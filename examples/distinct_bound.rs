@@ -15,28 +15,15 @@
 //!
 //! `cargo run --release --example distinct_bound -- LIBRARY.json [M]`
 
-use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use rivet::collision::CollisionWorld;
-use rivet::dynamics::mass_matrix;
-use rivet::kinematics::{forward_kinematics, tip_jacobian};
 use rivet::task::default_task;
-use rivet::vibration::impact;
 
 #[path = "common/scan.rs"]
 mod scan;
-use scan::trace;
+use scan::{distance, scan};
 
-/// rad of arc length along a branch in joints 1–6.
-const CURVE_STEP: f64 = 0.01;
-const JOINT_7_STEP: f64 = 0.04;
 const DISTINCT: f64 = 0.1;
-/// Seeded branch starts.
-const SEEDS: usize = 200;
-
-fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
-}
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -54,30 +41,20 @@ fn main() {
     let model = task.vibration.resolve(7).unwrap();
     let keys: Vec<String> = library["holes"][0]["solutions"].as_object().unwrap().keys().cloned().collect();
     let omegas: Vec<f64> = keys.iter().map(|k| k.parse().unwrap()).collect();
-    let (lo7, hi7) = (robot.joints[6].lower, robot.joints[6].upper);
     // Per hole: per ω, (best d, the M greedily taken d's).
     let rows: Vec<(String, String, Vec<(f64, Vec<f64>)>)> = task
         .scene
         .holes
         .par_iter()
         .map(|hole| {
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-            let seeds: Vec<Vec<f64>> = (0..SEEDS).map(|_| robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()).collect();
-            let families = trace(robot, world.world_from_base(), hole, &seeds, CURVE_STEP, 20_000);
+            let grid = scan(robot, &world, &model, hole, &omegas);
             // (d per ω, q) of every valid grid point.
             let mut points: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
-            for base in &families {
-                let mut q7 = lo7;
-                while q7 <= hi7 {
-                    let mut q = base.clone();
-                    q[6] = q7;
-                    if world.is_valid(robot, &q) {
-                        let kin = forward_kinematics(robot, &q);
-                        let (jac, mass) = (tip_jacobian(&kin), mass_matrix(robot, &kin));
-                        let d: Vec<f64> = omegas.iter().map(|&w| impact(&model, &kin, &jac, &mass, w).unwrap().0).collect();
-                        points.push((d, q));
+            for (i, row) in grid.d.iter().enumerate() {
+                for (k, d) in row.iter().enumerate() {
+                    if let Some(d) = d {
+                        points.push((d.clone(), grid.configuration(i, k)));
                     }
-                    q7 += JOINT_7_STEP;
                 }
             }
             let per_omega = (0..omegas.len())

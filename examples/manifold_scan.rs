@@ -9,21 +9,14 @@
 //!
 //! `cargo run --release --example manifold_scan -- LIBRARY.json [omega]`
 
-use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use rivet::collision::CollisionWorld;
-use rivet::dynamics::mass_matrix;
-use rivet::kinematics::{forward_kinematics, tip_jacobian};
 use rivet::task::default_task;
-use rivet::vibration::impact;
 
 #[path = "common/scan.rs"]
 mod scan;
-use scan::trace;
+use scan::{distance, scan, Grid, CURVE_STEP};
 
-/// rad of arc length along a branch in joints 1–6, and of joint 7.
-const CURVE_STEP: f64 = 0.01;
-const ROLL_STEP: f64 = 0.04;
 /// A floor point's grid neighbours are within this factor of its d.
 const NEEDLE: f64 = 1.5;
 
@@ -36,38 +29,20 @@ fn main() {
     let robot = &task.robot;
     let world = CollisionWorld::new(robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
-    let d = |q: &[f64]| {
-        let kin = forward_kinematics(robot, q);
-        impact(&model, &kin, &tip_jacobian(&kin), &mass_matrix(robot, &kin), omega).unwrap().0
-    };
     let rows: Vec<(String, f64, f64, f64, usize)> = task
         .scene
         .holes
         .par_iter()
         .map(|hole| {
-            // Branch seeds for the five solved joints: 200 seeded draws uniform in the limits.
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-            let seeds: Vec<Vec<f64>> = (0..200).map(|_| robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()).collect();
-            let (lo7, hi7) = (robot.joints[6].lower, robot.joints[6].upper);
-            let rolls: Vec<f64> = (0..).map(|k| lo7 + ROLL_STEP * k as f64).take_while(|&q7| q7 <= hi7).collect();
-            let curve = trace(robot, world.world_from_base(), hole, &seeds, CURVE_STEP, 20_000);
-            // d[i][k] at curve point i and roll k; +∞ where invalid.
-            let grid: Vec<Vec<f64>> = curve
-                .iter()
-                .map(|base| {
-                    rolls.iter().map(|&q7| {
-                        let mut q = base.clone();
-                        q[6] = q7;
-                        if world.is_valid(robot, &q) { d(&q) } else { f64::INFINITY }
-                    }).collect()
-                })
-                .collect();
+            let Grid { curve, rolls, d } = scan(robot, &world, &model, hole, &[omega]);
+            // d at curve point i and roll k; +∞ where invalid.
+            let grid: Vec<Vec<f64>> = d.into_iter().map(|row| row.into_iter().map(|d| d.map_or(f64::INFINITY, |d| d[0])).collect()).collect();
             let valid = grid.iter().flatten().filter(|v| v.is_finite()).count();
             let best = grid.iter().flatten().copied().fold(f64::INFINITY, f64::min);
             // A floor point: its neighbours on the grid (the adjacent curve points, the adjacent
             // rolls) are all valid and within NEEDLE × its d, which leaves out the needles that
             // the light damping puts where d drops for a hundredth of a radian.
-            let adjacent = |i: usize, j: usize| j < curve.len() && scan_distance(&curve[i], &curve[j]) < 1.5 * CURVE_STEP;
+            let adjacent = |i: usize, j: usize| j < curve.len() && distance(&curve[i], &curve[j]) < 1.5 * CURVE_STEP;
             let mut floor = f64::INFINITY;
             for i in 0..curve.len() {
                 for k in 0..rolls.len() {
@@ -113,6 +88,3 @@ fn main() {
     println!("worst hole: {} (best After / best scan = {:.4}); against the floors: {} ({:.4})", worst.0, worst.1, worst_floor.0, worst_floor.1);
 }
 
-fn scan_distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
-}

@@ -3,22 +3,68 @@
 //! a solution along the hole's solution curve in joints 1–6.
 
 use nalgebra::{DMatrix, DVector, Vector3};
-use rivet::kinematics::{forward_kinematics_from, tip_jacobian};
+use rand::{Rng, SeedableRng};
+use rivet::collision::CollisionWorld;
+use rivet::dynamics::mass_matrix;
+use rivet::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobian};
+use rivet::vibration::{impact, VibrationModel};
 use rivet::math::Pose;
 use rivet::model::Robot;
 use rivet::task::Hole;
 
 const FREE: [usize; 5] = [0, 1, 3, 4, 5];
+/// rad of arc length along a branch in joints 1–6, and of joint 7, between grid points.
+pub const CURVE_STEP: f64 = 0.01;
+pub const ROLL_STEP: f64 = 0.04;
+/// Seeded branch starts per hole.
+const SEEDS: usize = 200;
 
-/// Five equations: the position, and the axis' two components perpendicular to the target.
-/// Within 0.01 mm and 0.01°, inside the joint limits, or nothing.
-#[allow(dead_code)]
-pub fn solve(robot: &Robot, world_from_base: &Pose, hole: &Hole, q: Vec<f64>) -> Option<Vec<f64>> {
-    solve_anywhere(robot, world_from_base, hole, q).filter(|q| robot.within_limits(q))
+/// A hole's scan: the points of every branch of its solution curve that [`trace`] reaches from
+/// 200 seeded starts, crossed with joint 7 every [`ROLL_STEP`] over its range.
+pub struct Grid {
+    /// In tracing order (neighbours along a branch are neighbours here), joint 7 at 0.
+    pub curve: Vec<Vec<f64>>,
+    pub rolls: Vec<f64>,
+    /// `d[i][k]`: the impact metric at each ω asked, at curve point `i` and roll `k`; `None`
+    /// where the configuration is outside the limits or in collision.
+    pub d: Vec<Vec<Option<Vec<f64>>>>,
 }
 
-/// [`solve`] without the joint limits.
-fn solve_anywhere(robot: &Robot, world_from_base: &Pose, hole: &Hole, mut q: Vec<f64>) -> Option<Vec<f64>> {
+impl Grid {
+    pub fn configuration(&self, i: usize, k: usize) -> Vec<f64> {
+        let mut q = self.curve[i].clone();
+        q[6] = self.rolls[k];
+        q
+    }
+}
+
+pub fn scan(robot: &Robot, world: &CollisionWorld, model: &VibrationModel, hole: &Hole, omegas: &[f64]) -> Grid {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let seeds: Vec<Vec<f64>> = (0..SEEDS).map(|_| robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()).collect();
+    let (lo7, hi7) = (robot.joints[6].lower, robot.joints[6].upper);
+    let rolls: Vec<f64> = (0..).map(|k| lo7 + ROLL_STEP * k as f64).take_while(|&q7| q7 <= hi7).collect();
+    let curve = trace(robot, world.world_from_base(), hole, &seeds, CURVE_STEP, 20_000);
+    let mut grid = Grid { curve, rolls, d: Vec::new() };
+    grid.d = (0..grid.curve.len())
+        .map(|i| {
+            (0..grid.rolls.len())
+                .map(|k| {
+                    let q = grid.configuration(i, k);
+                    world.is_valid(robot, &q).then(|| {
+                        let kin = forward_kinematics(robot, &q);
+                        let (jac, mass) = (tip_jacobian(&kin), mass_matrix(robot, &kin));
+                        omegas.iter().map(|&w| impact(model, &kin, &jac, &mass, w).unwrap().0).collect()
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    grid
+}
+
+/// Five equations: the position, and the axis' two components perpendicular to the target.
+/// Within 0.01 mm and 0.01°, or nothing (the joint limits are not looked at).
+fn solve(robot: &Robot, world_from_base: &Pose, hole: &Hole, mut q: Vec<f64>) -> Option<Vec<f64>> {
     for _ in 0..40 {
         let (r, jac, along) = residual(robot, world_from_base, hole, &q);
         if r.fixed_rows::<3>(0).norm() < 1e-5 && along > (0.01f64).to_radians().cos() {
@@ -37,7 +83,7 @@ fn solve_anywhere(robot: &Robot, world_from_base: &Pose, hole: &Hole, mut q: Vec
     None
 }
 
-fn distance(a: &[f64], b: &[f64]) -> f64 {
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
 }
 
@@ -103,7 +149,7 @@ pub fn trace(robot: &Robot, world_from_base: &Pose, hole: &Hole, seeds: &[Vec<f6
     for seed in seeds {
         let mut q = seed.clone();
         q[6] = 0.0;
-        let Some(start) = solve_anywhere(robot, world_from_base, hole, q) else { continue };
+        let Some(start) = solve(robot, world_from_base, hole, q) else { continue };
         if visited.iter().any(|p| distance(p, &start) < 3.0 * h) {
             continue;
         }
