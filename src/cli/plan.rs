@@ -86,7 +86,7 @@ pub struct ReplanArgs {
 
 /// What planning needs of a library file (at most `m` After entries per hole and ω, SPEC §7's
 /// sub-library; no Before entries), checked against the task: made for the same holes, with
-/// configurations of the robot's length.
+/// configurations of the robot's length (checked while reading).
 pub fn read_library(path: &PathBuf, task: &Task, m: Option<usize>) -> Result<(Value, Vec<HoleResult>), Failure> {
     if m == Some(0) {
         return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
@@ -110,11 +110,6 @@ pub fn read_library(path: &PathBuf, task: &Task, m: Option<usize>) -> Result<(Va
     for h in &holes {
         if !ours.contains(&h.id.as_str()) {
             return Err(Failure::Failed(anyhow!("{file}: hole `{}` is not a hole of the task ({}): the library comes from another task", h.id, task.source)));
-        }
-        for s in &h.solutions {
-            if let Some(n) = s.after.iter().map(|a| a.q.len()).find(|&n| n != task.robot.dof()) {
-                return Err(Failure::Failed(anyhow!("{file}: hole `{}`: a configuration has {n} joint values, the robot {}", h.id, task.robot.dof())));
-            }
         }
     }
     Ok((recorded, holes))

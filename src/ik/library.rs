@@ -164,28 +164,36 @@ fn joint_count<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<(), 
             while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
                 n += 1;
             }
-            if self.0 != 0 && n != self.0 {
-                return Err(serde::de::Error::custom(format!("a configuration has {n} joint values, the robot {}", self.0)));
-            }
-            Ok(())
+            joints_of_the_robot(n, self.0)
         }
     }
     deserializer.deserialize_seq(Count(PLANNING_READ.with(|r| r.get().dof)))
 }
 
+/// A configuration's number of values against the robot's (0: not checked).
+fn joints_of_the_robot<E: serde::de::Error>(n: usize, dof: usize) -> Result<(), E> {
+    if dof != 0 && n != dof {
+        return Err(E::custom(format!("a configuration has {n} joint values, the robot {dof}")));
+    }
+    Ok(())
+}
+
 /// The first [`PlanningRead::afters`] entries of a list of After entries; the rest by shape.
 fn first_afters<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Vec<After>, D::Error> {
-    struct Afters(usize);
+    struct Afters(PlanningRead);
     impl<'de> serde::de::Visitor<'de> for Afters {
         type Value = Vec<After>;
         fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
             f.write_str("a list of After entries")
         }
         fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<After>, A::Error> {
-            let mut out = Vec::new();
-            while out.len() < self.0 {
-                match seq.next_element()? {
-                    Some(a) => out.push(a),
+            let mut out: Vec<After> = Vec::new();
+            while out.len() < self.0.afters {
+                match seq.next_element::<After>()? {
+                    Some(a) => {
+                        joints_of_the_robot::<A::Error>(a.q.len(), self.0.dof).map_err(|e| serde::de::Error::custom(format!("entry {}: {e}", out.len())))?;
+                        out.push(a);
+                    }
                     None => return Ok(out),
                 }
             }
@@ -193,7 +201,7 @@ fn first_afters<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Vec
             Ok(out)
         }
     }
-    deserializer.deserialize_seq(Afters(PLANNING_READ.with(|r| r.get().afters)))
+    deserializer.deserialize_seq(Afters(PLANNING_READ.with(|r| r.get())))
 }
 
 #[derive(Deserialize)]
@@ -225,9 +233,9 @@ pub fn parse_library(text: &str) -> Result<(Value, Vec<HoleResult>), LibraryErro
 }
 
 /// What planning needs of a library: at most the first `m` After entries per hole and ω (SPEC
-/// §7's sub-library), and no Before entries (their lists are left empty). The rest of the file
-/// is checked for its shape (every configuration has `dof` values, 0: not checked) but its
-/// numbers are not converted, so a large library is read several times faster.
+/// §7's sub-library), and no Before entries (their lists are left empty). Every configuration
+/// is checked to have `dof` values (0: not checked); beyond the entries kept only the shape is
+/// checked and numbers are not converted, so a large library is read several times faster.
 pub fn parse_library_for_planning(text: &str, m: Option<usize>, dof: usize) -> Result<(Value, Vec<HoleResult>), LibraryError> {
     let previous = PLANNING_READ.with(|r| r.replace(PlanningRead { afters: m.unwrap_or(usize::MAX), dof }));
     let raw: Result<LibraryJson<PlanningSolutionsJson>, _> = deserialize(text);
@@ -317,6 +325,12 @@ mod tests {
         holes[0].solutions[0].after[6].q.pop();
         let e = parse_library_for_planning(&library(&holes), Some(2), 3).unwrap_err();
         assert_eq!(e.path, "holes[0].solutions.70.after[6].q");
+        // And one of the entries it keeps.
+        let mut holes = vec![hole("a", 9, 3)];
+        holes[0].solutions[0].after[1].q.push(0.5);
+        let e = parse_library_for_planning(&library(&holes), Some(2), 3).unwrap_err();
+        assert_eq!(e.path, "holes[0].solutions.70.after");
+        assert!(e.message.contains("entry 1: a configuration has 4 joint values, the robot 3"), "{e}");
         // Not JSON beyond the first entries: refused too.
         let good = library(&[hole("a", 9, 3)]);
         let at = good.rfind("\"d\": ").unwrap();
