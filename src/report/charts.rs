@@ -112,7 +112,7 @@ impl Frame {
     }
 
     fn x_labels(&mut self, categories: &[String]) {
-        let slot = (W - LEFT - RIGHT) / categories.len().max(1) as f64;
+        let slot = Columns::new(categories.len(), 1).slot;
         for (i, c) in categories.iter().enumerate() {
             let x = LEFT + slot * (i as f64 + 0.5);
             for (k, line) in c.split('\n').enumerate() {
@@ -141,6 +141,26 @@ impl Frame {
     }
 }
 
+/// Places side by side: one slot per category across the plot, its middle 80 % shared by the
+/// series' items.
+struct Columns {
+    slot: f64,
+    /// Of one item.
+    width: f64,
+}
+
+impl Columns {
+    fn new(categories: usize, series: usize) -> Columns {
+        let slot = (W - LEFT - RIGHT) / categories.max(1) as f64;
+        Columns { slot, width: slot * 0.8 / series.max(1) as f64 }
+    }
+
+    /// The left edge of item `s` of category `c`.
+    fn x(&self, c: usize, s: usize) -> f64 {
+        LEFT + self.slot * c as f64 + self.slot * 0.1 + self.width * s as f64
+    }
+}
+
 fn scale_linear(top: f64) -> impl Fn(f64) -> f64 {
     move |v| H - BOTTOM - (v / top) * (H - BOTTOM - TOP - 4.0)
 }
@@ -153,12 +173,12 @@ pub fn grouped_bars(title: &str, figure: &str, y_label: &str, categories: &[Stri
     let y = scale_linear(top);
     let mut f = Frame::new(title, figure);
     f.y_axis(&ticks.iter().map(|t| (y(*t), tick_label(*t))).collect::<Vec<_>>(), y_label);
-    let slot = (W - LEFT - RIGHT) / categories.len().max(1) as f64;
-    let bar = slot * 0.8 / series.len().max(1) as f64;
+    let columns = Columns::new(categories.len(), series.len());
+    let bar = columns.width;
     for (c, row) in values.iter().enumerate() {
         for (s, v) in row.iter().enumerate() {
             let Some(v) = v else { continue };
-            let x = LEFT + slot * c as f64 + slot * 0.1 + bar * s as f64;
+            let x = columns.x(c, s);
             let _ = write!(
                 f.svg,
                 "<rect x=\"{x:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"{}\"><title>{}: {}</title></rect><text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\" font-size=\"9\">{}</text>",
@@ -186,7 +206,7 @@ pub fn stacked_bars(title: &str, figure: &str, y_label: &str, categories: &[Stri
     let y = scale_linear(top);
     let mut f = Frame::new(title, figure);
     f.y_axis(&ticks.iter().map(|t| (y(*t), tick_label(*t))).collect::<Vec<_>>(), y_label);
-    let slot = (W - LEFT - RIGHT) / categories.len().max(1) as f64;
+    let slot = Columns::new(categories.len(), 1).slot;
     for (c, row) in values.iter().enumerate() {
         let x = LEFT + slot * c as f64 + slot * 0.2;
         let mut base = 0.0;
@@ -225,12 +245,12 @@ pub fn spreads(title: &str, figure: &str, y_label: &str, categories: &[String], 
     }
     let mut f = Frame::new(title, figure);
     f.y_axis(&ticks, y_label);
-    let slot = (W - LEFT - RIGHT) / categories.len().max(1) as f64;
-    let width = slot * 0.8 / series.len().max(1) as f64;
+    let columns = Columns::new(categories.len(), series.len());
+    let width = columns.width;
     for (c, row) in values.iter().enumerate() {
         for (s, spread) in row.iter().enumerate() {
             let Some(p) = spread else { continue };
-            let x = LEFT + slot * c as f64 + slot * 0.1 + width * s as f64;
+            let x = columns.x(c, s);
             let mid = x + width / 2.0;
             let color = series[s].color;
             let _ = write!(
