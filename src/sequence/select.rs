@@ -213,7 +213,8 @@ mod tests {
         let layers: Vec<Vec<(Vec<f64>, f64)>> = (0..5).map(|_| vec![node.clone(); 19]).collect();
         let s = select(&layers, Some(&node.0), EdgeCost::Paper { lambda: 10.0 });
         assert_eq!(s.indices, vec![0; 5]);
-        // One copy in lane 3 of the second block is cheaper by its d.
+        // Two copies, lane 3 of the second block and lane 1 of the third, are cheaper by their
+        // d: the lower index wins.
         let mut layers = layers;
         layers[2][11].1 -= 0.5;
         layers[2][17].1 -= 0.5;
