@@ -109,7 +109,8 @@ fn null_basis(hp: &HoleProblem, q: &[f64]) -> Vec<nalgebra::DVector<f64>> {
 /// a candidate; the lowest candidate not within `distinct` of a chosen one is chosen, and its
 /// neighbours one step (1.02 × `distinct`) away in six directions of the null space's plane, projected and
 /// valid, become candidates. The chosen set is the M lowest distinct points reachable from the
-/// basins, which fills the low-`d` regions before it climbs out of them.
+/// basins, which fills the low-`d` regions before it climbs out of them; its best points then
+/// descend to their floor where they stay distinct.
 pub fn after_set(
     hp: &HoleProblem,
     before: &[(Vec<f64>, f64)],
