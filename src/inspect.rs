@@ -34,6 +34,8 @@ pub enum InspectError {
     Configuration(#[from] ConfigurationError),
     #[error(transparent)]
     Vibration(#[from] VibrationError),
+    #[error("the mass matrix is singular: joint `{0}` has no mass or inertia behind it (the natural frequencies need M⁻¹)")]
+    MassSingular(String),
     #[error("omega: expected positive finite frequencies in rad/s, found {0}")]
     Omega(f64),
 }
@@ -46,7 +48,10 @@ pub fn inspect(robot: &Robot, model: &VibrationModel, q: &[f64], omegas: &[f64])
     let kin = forward_kinematics(robot, q);
     let jacobian = tip_jacobian(&kin);
     let mass = mass_matrix(robot, &kin);
-    let natural = natural_frequencies(&mass, &model.stiffness)?;
+    let natural = natural_frequencies(&mass, &model.stiffness).map_err(|e| match e {
+        VibrationError::MassSingular { joint: Some(j) } => InspectError::MassSingular(robot.joints[j].name.clone()),
+        other => InspectError::Vibration(other),
+    })?;
     let harmonics = model.coefficients.len();
     let displacement = omegas
         .iter()

@@ -93,6 +93,35 @@ fn arm_with(inertial: &str) -> PathBuf {
     scratch(&format!("arm{}.urdf", inertial.len()), &ARM.replace("MASS", inertial))
 }
 
+/// The Panda written as franka_description writes it: frame links with `<mass value="0"/>`
+/// and a fixed `panda_joint8` with a zero axis.
+fn franka_description_style() -> String {
+    let urdf = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/panda_bucking_bar.urdf")).unwrap();
+    let frame = r#"<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>"#;
+    let urdf = urdf.replace("<link name=\"bar_tip\"/>", &format!("<link name=\"bar_tip\">{frame}</link>"));
+    let at = urdf.find("name=\"panda_joint8\"").expect("the URDF has panda_joint8");
+    let end = at + urdf[at..].find("</joint>").unwrap();
+    let joint8 = &urdf[at..end];
+    assert!(joint8.contains("type=\"fixed\""), "{joint8}");
+    let with_axis = joint8.replacen(">", "><axis xyz=\"0 0 0\"/>", 1);
+    let urdf = format!("{}{}{}", &urdf[..at], with_axis, &urdf[end..]);
+    let meshes = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/panda/");
+    scratch("franka-style.urdf", &urdf.replace("filename=\"panda/", &format!("filename=\"{meshes}"))).display().to_string()
+}
+
+#[test]
+fn a_urdf_written_like_franka_description_is_loaded_and_inspected_like_ours() {
+    let path = franka_description_style();
+    let theirs = rivet(&["inspect", "--robot", &path, "--q", READY, "--json"]);
+    let ours = rivet(&["inspect", "--q", READY, "--json"]);
+    assert!(theirs.status.success(), "{}", String::from_utf8_lossy(&theirs.stderr));
+    let (a, b): (serde_json::Value, serde_json::Value) = (serde_json::from_slice(&theirs.stdout).unwrap(), serde_json::from_slice(&ours.stdout).unwrap());
+    let c = |v: &serde_json::Value| v["configurations"][0].clone();
+    for key in ["tip_position", "mass_matrix", "natural_frequencies", "displacement"] {
+        assert_eq!(c(&a)[key], c(&b)[key], "{key}: massless frame links change nothing");
+    }
+}
+
 #[test]
 fn bad_urdfs_are_refused_with_file_line_and_element() {
     let missing = rivet(&["inspect", "--robot", "/nonexistent/robot.urdf", "--q", "0"]);
@@ -101,11 +130,15 @@ fn bad_urdfs_are_refused_with_file_line_and_element() {
     let malformed = scratch("malformed.urdf", "<robot name='x'><link name='a'></robot>");
     assert_refused(&rivet(&["inspect", "--robot", malformed.to_str().unwrap(), "--q", "0"]), 1, &["malformed.urdf", "malformed XML"]);
 
-    let zero_mass = arm_with(r#"<inertial><mass value="0"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#);
-    assert_refused(&rivet(&["inspect", "--robot", zero_mass.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["link `arm` > inertial > mass @value", "positive mass", ":3:"]);
+    // A massless frame link is accepted; the analysis fails only where the mass matrix it needs
+    // is singular, naming the joint.
+    let frame = arm_with(r#"<inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>"#);
+    assert_refused(&rivet(&["inspect", "--robot", frame.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["mass matrix is singular", "joint `j`"]);
+    let negative = arm_with(r#"<inertial><mass value="-1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#);
+    assert_refused(&rivet(&["inspect", "--robot", negative.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["link `arm` > inertial > mass @value", "non-negative mass", ":3:"]);
 
     let bad_inertia = arm_with(r#"<inertial><mass value="1"/><inertia ixx="1" ixy="2" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#);
-    assert_refused(&rivet(&["inspect", "--robot", bad_inertia.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["inertia", "positive definite"]);
+    assert_refused(&rivet(&["inspect", "--robot", bad_inertia.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["inertia", "positive semi-definite"]);
 
     let nan = arm_with(r#"<inertial><mass value="NaN"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#);
     assert_refused(&rivet(&["inspect", "--robot", nan.to_str().unwrap(), "--tip", "arm", "--q", "0"]), 1, &["mass @value", "finite number", "NaN"]);

@@ -30,7 +30,7 @@ fn planar_2r(fixed_tool_mass: Option<f64>) -> String {
         r#"<robot name="planar">
   <link name="base"/>
   <link name="link1"><inertial><origin xyz="0.4 0 0"/><mass value="2.0"/>
-    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.07"/></inertial></link>
+    <inertia ixx="0.03" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.07"/></inertial></link>
   <link name="link2"><inertial><origin xyz="0.25 0 0"/><mass value="1.5"/>
     <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.04"/></inertial></link>
   <link name="tip"/>
@@ -87,7 +87,7 @@ fn prismatic_then_revolute_arm_has_its_closed_form_mass_matrix() {
     let text = r#"<robot name="pr">
       <link name="rail"/>
       <link name="carriage"><inertial><mass value="3"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
-      <link name="arm"><inertial><origin xyz="0.3 0 0"/><mass value="1.2"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.05"/></inertial></link>
+      <link name="arm"><inertial><origin xyz="0.3 0 0"/><mass value="1.2"/><inertia ixx="0.03" ixy="0" ixz="0" iyy="0.04" iyz="0" izz="0.05"/></inertial></link>
       <link name="end"/>
       <joint name="slide" type="prismatic"><parent link="rail"/><child link="carriage"/><axis xyz="2 0 0"/>
         <limit lower="-0.5" upper="0.5" effort="100" velocity="1"/></joint>

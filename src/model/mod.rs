@@ -71,10 +71,9 @@ impl BodyInertia {
     /// The union of two rigidly joined inertias, both in the same frame.
     pub fn merge(&self, other: &BodyInertia) -> BodyInertia {
         let mass = self.mass + other.mass;
-        if mass == 0.0 {
-            return BodyInertia::MASSLESS;
-        }
-        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        // Without mass, rotational inertia alone (as a URDF with a zero mass may give) is the
+        // same about every point: no parallel-axis term, any centre.
+        let com = if mass == 0.0 { self.com } else { (self.com * self.mass + other.com * other.mass) / mass };
         let shifted = |b: &BodyInertia| {
             let d = b.com - com;
             b.inertia_com + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * b.mass

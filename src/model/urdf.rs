@@ -2,7 +2,7 @@
 //!
 //! Written on `roxmltree` rather than `urdf-rs` so that every error carries the line and the
 //! element it is about (`urdf-rs` reports serde paths without positions), and so that an absent
-//! `<inertial>` (massless link) is told apart from a zero mass (an error).
+//! `<inertial>` and a zero mass both make a massless link.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -149,24 +149,35 @@ impl Reader<'_, '_> {
         let origin = self.read_origin(node, here)?;
         let mass_node = self.child(node, "mass", here)?;
         let mass = self.number(mass_node, "value", &format!("{here} > mass"))?;
-        if mass <= 0.0 {
-            return Err(self.invalid(
-                mass_node,
-                &format!("{here} > mass @value"),
-                format!("expected a positive mass in kg, found {mass} (leave out <inertial> for a massless link)"),
-            ));
+        // A zero mass is a massless frame link (vendors write them so), as Pinocchio reads it.
+        if mass < 0.0 {
+            return Err(self.invalid(mass_node, &format!("{here} > mass @value"), format!("expected a non-negative mass in kg, found {mass}")));
         }
         let i_node = self.child(node, "inertia", here)?;
         let at = format!("{here} > inertia");
         let get = |a: &str| self.number(i_node, a, &at);
         let (ixx, ixy, ixz, iyy, iyz, izz) = (get("ixx")?, get("ixy")?, get("ixz")?, get("iyy")?, get("iyz")?, get("izz")?);
         let inertia = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
-        let smallest = SymmetricEigen::new(inertia).eigenvalues.min();
-        if smallest <= 0.0 {
+        // Physical: positive semi-definite, and its principal moments obey the triangle
+        // inequality (each at most the sum of the other two), both to rounding.
+        let mut moments: Vec<f64> = SymmetricEigen::new(inertia).eigenvalues.iter().copied().collect();
+        moments.sort_by(f64::total_cmp);
+        let tolerance = 1e-6 * moments[2].abs().max(1e-12);
+        if moments[0] < -tolerance {
             return Err(self.invalid(
                 i_node,
                 &at,
-                format!("expected a positive definite inertia matrix (kg m^2), found smallest eigenvalue {smallest:e}"),
+                format!("expected a positive semi-definite inertia matrix (kg m^2), found principal moment {:e}", moments[0]),
+            ));
+        }
+        if moments[2] > moments[0] + moments[1] + tolerance {
+            return Err(self.invalid(
+                i_node,
+                &at,
+                format!(
+                    "expected principal moments that obey the triangle inequality (each at most the sum of the others), found {:e}, {:e}, {:e}",
+                    moments[0], moments[1], moments[2]
+                ),
             ));
         }
         let in_link = BodyInertia { mass, com: Vector3::zeros(), inertia_com: inertia };
@@ -224,6 +235,8 @@ impl Reader<'_, '_> {
         let origin = self.read_origin(node, &here)?;
         let axis_node = node.children().find(|c| c.has_tag_name("axis"));
         let axis = match axis_node {
+            // A fixed joint's axis means nothing (franka_description writes `0 0 0`).
+            Some(_) if kind == "fixed" => Vector3::x(),
             Some(a) => {
                 let v = Vector3::from(self.vector(a, "xyz", &format!("{here} > axis"))?.unwrap_or([1.0, 0.0, 0.0]));
                 if v.norm() < 1e-12 {

@@ -20,8 +20,10 @@ pub use settings::{Gains, Metric, SettingsError, VibrationModel, VibrationSettin
 /// A numerical failure of the model at one configuration.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum VibrationError {
-    #[error("the mass matrix is not positive definite (a joint moves no mass)")]
-    MassNotPositiveDefinite,
+    /// The mass matrix is singular: `joint` (an index; `None` when no single joint is to blame)
+    /// has no mass or inertia behind it.
+    #[error("the mass matrix is singular{}", match joint { Some(j) => format!(": joint {j} (0-based) moves no mass or inertia"), None => String::new() })]
+    MassSingular { joint: Option<usize> },
     #[error("K − ω²M + jωC is singular at harmonic {harmonic} of ω = {omega} rad/s")]
     Singular { harmonic: usize, omega: f64 },
 }
