@@ -47,7 +47,7 @@ fn main() {
         .holes
         .par_iter()
         .map(|hole| {
-            let grid = scan(robot, &world, &model, hole, &omegas);
+            let grid = scan(robot, &world, &model, &hole.contact(task.collision.rivet_tail), &omegas);
             // (d per ω, q) of every valid grid point.
             let mut points: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
             for (i, row) in grid.d.iter().enumerate() {

@@ -34,7 +34,7 @@ fn main() {
         .holes
         .par_iter()
         .map(|hole| {
-            let Grid { curve, rolls, d } = scan(robot, &world, &model, hole, &[omega]);
+            let Grid { curve, rolls, d } = scan(robot, &world, &model, &hole.contact(task.collision.rivet_tail), &[omega]);
             // d at curve point i and roll k; +∞ where invalid.
             let grid: Vec<Vec<f64>> = d.into_iter().map(|row| row.into_iter().map(|d| d.map_or(f64::INFINITY, |d| d[0])).collect()).collect();
             let valid = grid.iter().flatten().filter(|v| v.is_finite()).count();

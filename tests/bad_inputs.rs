@@ -56,6 +56,9 @@ fn library() -> &'static PathBuf {
     })
 }
 
+/// A plan of the library's task, at R-T02 halfway.
+const PLAN: &str = r#"{"order": ["R-T01", "R-T02", "R-T03"], "selected": [{"hole": "R-T02", "index": 0, "q": [0, -0.785, 0, -2.356, 0, 1.571, 0.785], "d": 0.001}], "omega": 70, "lambda": 10, "selector": "robotsp", "edge_cost": "paper", "seed": 0, "standoff": 0.02}"#;
+
 fn cases() -> Vec<Case> {
     let lib = library().display().to_string();
     let lib_task = library().with_file_name("task.toml").display().to_string();
@@ -86,7 +89,9 @@ fn cases() -> Vec<Case> {
         urdf("urdf not XML", "this is not a robot", &["r.urdf"]),
         urdf("urdf unknown parent link", &URDF_OK.replace("<parent link=\"base\"/>", "<parent link=\"nowhere\"/>"), &["r.urdf", "nowhere"]),
         urdf("urdf NaN in an origin", &URDF_OK.replace("xyz=\"0.5 0 0\"", "xyz=\"0.5 NaN 0\""), &["r.urdf", "xyz"]),
-        urdf("urdf negative mass", &URDF_OK.replace("mass value=\"1\"", "mass value=\"-1\""), &["r.urdf", "mass"]),
+        urdf("urdf negative mass", &URDF_OK.replace("mass value=\"1\"", "mass value=\"-1\""), &["r.urdf", "mass", "non-negative"]),
+        urdf("urdf inertia against the triangle inequality", &URDF_OK.replace("izz=\"0.1\"", "izz=\"0.5\""), &["r.urdf", "inertia", "triangle inequality"]),
+        urdf("urdf inertia not positive semi-definite", &URDF_OK.replace("ixx=\"0.1\"", "ixx=\"-0.1\""), &["r.urdf", "inertia", "semi-definite"]),
         urdf("urdf revolute joint without limits", &URDF_OK.replace("<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>", ""), &["r.urdf", "limit"]),
         urdf("urdf duplicate link", &URDF_OK.replace("<link name=\"tip\"/>", "<link name=\"l1\"/>"), &["r.urdf", "l1"]),
         urdf("urdf zero joint axis", &URDF_OK.replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 0 0\"/>"), &["r.urdf", "axis"]),
@@ -125,6 +130,9 @@ fn cases() -> Vec<Case> {
         toml("task unknown pair to ignore", "[collision]\nignore_pairs = [[\"panda_link9\", \"floor\"]]\n", &["t.toml", "panda_link9"]),
         toml("task unknown selector", "[plan]\nselector = \"greedy\"\n", &["t.toml", "selector"]),
         toml("task unknown mode", "[optimize]\nmode = \"slow\"\n", &["t.toml", "mode"]),
+        toml("task order with a hole twice", "[plan]\norder = [\"R-T01\", \"R-T01\"]\n", &["t.toml", "plan.order", "twice"]),
+        toml("task negative standoff", "[cell]\nstandoff = -0.01\n", &["t.toml", "cell.standoff"]),
+        toml("task negative rivet tail", "[collision]\nrivet_tail = -0.001\n", &["t.toml", "rivet_tail"]),
         toml("task zero configurations per hole", "[optimize]\nconfigs_per_hole = 0\n", &["t.toml", "configs_per_hole"]),
         toml("task truncated", "[vibration\n", &["t.toml", "line"]),
         // Configurations
@@ -147,7 +155,17 @@ fn cases() -> Vec<Case> {
         case("unknown hole in the order", &[], &format!("plan --task {lib_task} --library {lib} --order R-T01,X-99 --out {{dir}}/plan.json"), 2, &["X-99"]),
         case("unknown selector flag value", &[], &format!("plan --library {lib} --selector greedy --out {{dir}}/plan.json"), 2, &["greedy"]),
         case("start in collision", &[], &format!("plan --task {lib_task} --library {lib} --start 0,1.7,0,-0.1,0,0.5,0 --out {{dir}}/plan.json"), 2, &["--start"]),
-        case("replan at a hole not in the plan", &[("p.json", r#"{"selected": [], "omega": 70}"#)], &format!("replan --task {lib_task} --plan {{dir}}/p.json --library {lib} --at Z-1 --order R-T01 --out {{dir}}/r.json"), 2, &["Z-1"]),
+        case("replan at a hole not in the plan", &[("p.json", PLAN)], &format!("replan --task {lib_task} --plan {{dir}}/p.json --library {lib} --at Z-1 --order R-T01 --out {{dir}}/r.json"), 2, &["Z-1"]),
+        case("replan of a plan with an unknown selector", &[("p.json", &PLAN.replace("robotsp", "greedy"))], &format!("replan --task {lib_task} --plan {{dir}}/p.json --library {lib} --at R-T02 --order R-T03 --out {{dir}}/r.json"), 1, &["p.json", "selector", "greedy"]),
+        case("replan of a plan without its seed", &[("p.json", &PLAN.replace("\"seed\": 0, ", ""))], &format!("replan --task {lib_task} --plan {{dir}}/p.json --library {lib} --at R-T02 --order R-T03 --out {{dir}}/r.json"), 1, &["p.json", "seed"]),
+        case("replan order with a hole twice", &[("p.json", PLAN)], &format!("replan --task {lib_task} --plan {{dir}}/p.json --library {lib} --at R-T02 --order R-T03,R-T03 --out {{dir}}/r.json"), 2, &["--order", "R-T03", "twice"]),
+        case("replan order with a hole already done", &[("p.json", PLAN)], &format!("replan --task {lib_task} --plan {{dir}}/p.json --library {lib} --at R-T02 --order R-T03,R-T01 --out {{dir}}/r.json"), 2, &["--order", "R-T01", "visited before"]),
+        case("plan order with a hole twice", &[], &format!("plan --task {lib_task} --library {lib} --order R-T01,R-T02,R-T01 --out {{dir}}/plan.json"), 2, &["--order", "R-T01", "twice"]),
+        case("NaN λ", &[], &format!("plan --task {lib_task} --library {lib} --lambda NaN --out {{dir}}/plan.json"), 2, &["--lambda", "NaN"]),
+        case("negative λ", &[], &format!("plan --task {lib_task} --library {lib} --lambda -1 --out {{dir}}/plan.json"), 2, &["--lambda", "-1"]),
+        case("infinite λ", &[], &format!("plan --task {lib_task} --library {lib} --lambda inf --out {{dir}}/plan.json"), 2, &["--lambda", "inf"]),
+        case("negative ω to inspect", &[], "inspect --omega -70 --q 0,-0.785,0,-2.356,0,1.571,0.785", 2, &["--omega", "expected positive frequencies", "-70"]),
+        case("library made before the rivet tail", &[("old.json", &library_text.replace("\"rivet_tail\"", "\"tip_allowance\""))], &format!("plan --task {lib_task} --library {{dir}}/old.json --out {{dir}}/plan.json"), 1, &["old.json", "rivet_tail", "re-run"]),
         case("unknown command", &[], "fly", 2, &["fly"]),
         // Output paths
         case("library into a missing folder", &[], "optimize --configs-per-hole 1 --out {dir}/missing/l.json", 1, &["missing"]),

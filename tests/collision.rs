@@ -1,5 +1,5 @@
 //! Collision checking on the default panel: configurations through a shelf or the rib, free
-//! configurations against an independent mesh distance, the tip allowance, the margin, motions.
+//! configurations against an independent mesh distance, the margin, motions.
 
 mod common;
 
@@ -129,24 +129,6 @@ fn free_configurations_have_the_clearance_of_the_raw_meshes() {
         compared += 1;
     }
     assert!(compared >= 5, "only {compared} configurations compared");
-}
-
-#[test]
-fn the_tip_may_press_into_the_skin_by_less_than_the_allowance() {
-    let mut task = default_task();
-    let h = hole(&task, "R-T05").clone();
-    // 2 mm into the skin along −n.
-    let pressed = Hole { position: h.position - h.normal * 0.002, ..h.clone() };
-    let configs = on_hole(&task, &pressed, 200, 34);
-    let w = world(&task);
-    let valid: Vec<_> = configs.iter().filter(|q| w.is_valid(&task.robot, q)).collect();
-    assert!(!valid.is_empty(), "some configuration presses the hole without other contact");
-    task.collision.tip_allowance = 0.0;
-    let strict = world(&task);
-    for q in valid {
-        let check = strict.check(&task.robot, q);
-        assert!(check.collisions.iter().any(|[l, o]| l == "bucking_bar" && o.starts_with("skin_")), "{:?}", check.collisions);
-    }
 }
 
 #[test]

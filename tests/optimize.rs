@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use common::{holes_csv, rivet, scratch, timeless};
 use rivet::collision::CollisionWorld;
 use rivet::dynamics::mass_matrix;
-use rivet::ik::{distance, median, optimize_holes, table_one, HoleResult, Mode, Problem, RunSettings};
+use rivet::ik::{distance, median, optimize_holes, table_one, HoleResult, HoleStatus, Mode, OriginKind, Problem, RunSettings};
 use rivet::kinematics::{forward_kinematics, tip_jacobian};
 use rivet::task::{default_task, Hole, Task};
 use rivet::vibration::{impact, Metric};
@@ -21,7 +21,7 @@ fn run(mode: Mode, m: usize, omegas: &[f64]) -> RunSettings {
 fn solve(task: &Task, holes: &[Hole], settings: &RunSettings, threads: usize) -> Vec<HoleResult> {
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
-    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact);
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, task.collision.rivet_tail);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| optimize_holes(&problem, holes, settings, &|_| None, &AtomicBool::new(false), &|_| {})).into_iter().map(Option::unwrap).collect()
 }
@@ -34,8 +34,8 @@ fn check_constraints(task: &Task, results: &[HoleResult], m: usize, distinct_aft
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
     for r in results {
-        assert_eq!(r.status, "ok", "{}", r.id);
-        let hole = task.scene.holes.iter().find(|h| h.id == r.id).unwrap();
+        assert_eq!(r.status, HoleStatus::Ok, "{}", r.id);
+        let hole = task.scene.holes.iter().find(|h| h.id == r.id).unwrap().contact(task.collision.rivet_tail);
         for s in &r.solutions {
             assert!(!s.after.is_empty() && s.after.len() <= m && s.before.len() <= m);
             for (i, a) in s.after.iter().enumerate() {
@@ -47,7 +47,19 @@ fn check_constraints(task: &Task, results: &[HoleResult], m: usize, distinct_aft
                 assert!(a.clearance >= 0.0);
                 let d = impact(&model, &kin, &tip_jacobian(&kin), &mass_matrix(&task.robot, &kin), s.omega).unwrap().0;
                 assert!((d - a.d).abs() <= 1e-12 * d, "{}: the reported d is the model's", r.id);
-                assert!(a.d <= s.before[a.before_index].d, "{}: d_after ≤ d_before", r.id);
+                // The origin is where the chain really started: a chain of no steps is its
+                // origin itself; a Before origin is named by `before_index` with its d.
+                let origin = a.origin.expect("an origin is recorded");
+                match origin.kind {
+                    OriginKind::Before => {
+                        assert_eq!(a.before_index, Some(origin.index));
+                        assert_eq!(s.before[origin.index].d, origin.d, "{}: the origin's d", r.id);
+                        if origin.chain == 0 {
+                            assert_eq!(a.q, s.before[origin.index].q, "{}: a chain of no steps ends where it started", r.id);
+                        }
+                    }
+                    OriginKind::Cover => assert_eq!(a.before_index, None),
+                }
                 for b in &s.after[..i] {
                     assert!(!distinct_after || distance(&a.q, &b.q) > 0.1, "{}: After entries are distinct", r.id);
                 }
@@ -63,15 +75,36 @@ fn check_constraints(task: &Task, results: &[HoleResult], m: usize, distinct_aft
 }
 
 #[test]
-fn fast_mode_meets_the_constraints_and_never_worsens_a_configuration() {
+fn fast_mode_meets_the_constraints_and_records_where_each_after_came_from() {
     let task = default_task();
     let holes = some_holes(&task);
     let results = solve(&task, &holes, &run(Mode::Fast, 12, &[70.0, 100.0]), 2);
     check_constraints(&task, &results, 12, true);
     // The optimisation lowers the group medians.
     for cell in table_one(&results) {
-        assert!(cell.after_median <= cell.before_median, "{cell:?}");
+        assert!(cell.after_median.unwrap() <= cell.before_median.unwrap(), "{cell:?}");
+        assert_eq!(cell.with_origin, cell.after_count);
     }
+    // Some After configurations come from the extra cover, some from Befores, and chains of
+    // descent and expansion have steps.
+    let afters: Vec<_> = results.iter().flat_map(|r| r.solutions.iter().flat_map(|s| s.after.iter())).collect();
+    assert!(afters.iter().any(|a| a.origin.unwrap().chain > 0));
+    assert!(afters.iter().any(|a| a.origin.unwrap().kind == OriginKind::Before));
+}
+
+#[test]
+fn fast_mode_reaches_at_least_faithful_modes_median_on_a_few_holes() {
+    let task = default_task();
+    let holes = some_holes(&task);
+    let fast = solve(&task, &holes, &run(Mode::Fast, 6, &[70.0]), 2);
+    let faithful = solve(&task, &holes, &run(Mode::Faithful, 6, &[70.0]), 2);
+    let pooled = |results: &[HoleResult]| median(&mut results.iter().flat_map(|h| h.solutions[0].after.iter().map(|a| a.d)).collect::<Vec<_>>()).unwrap();
+    // The same Before population in both modes.
+    for (a, b) in fast.iter().zip(&faithful) {
+        assert_eq!(a.solutions[0].before, b.solutions[0].before);
+    }
+    let (f, a) = (pooled(&fast), pooled(&faithful));
+    assert!(f <= a, "fast median After {f} > faithful's {a}");
 }
 
 #[test]
@@ -104,8 +137,9 @@ fn an_unreachable_hole_is_reported_and_the_others_succeed() {
     let mut holes = some_holes(&task)[..1].to_vec();
     holes.push(Hole { id: "far".into(), position: nalgebra::Vector3::new(2.5, 0.0, 0.5), normal: -nalgebra::Vector3::x(), group: "top".into(), cluster: String::new() });
     let results = solve(&task, &holes, &run(Mode::Fast, 3, &[70.0]), 2);
-    assert_eq!(results[0].status, "ok");
-    assert!(results[1].status.starts_with("unreachable"), "{}", results[1].status);
+    assert_eq!(results[0].status, HoleStatus::Ok);
+    assert_eq!(results[1].status, HoleStatus::Unreachable, "{}", results[1].reason);
+    assert!(results[1].reason.contains("starts reached"), "{}", results[1].reason);
     assert!(results[1].solutions.is_empty());
     assert!(results[1].dropped.not_converged > 0);
 }
@@ -120,7 +154,8 @@ fn table_one_pools_every_configuration_of_a_group() {
         let mut after: Vec<f64> = results.iter().filter(|h| h.group == cell.group).flat_map(|h| h.solutions[0].after.iter().map(|a| a.d)).collect();
         assert_eq!(cell.before_median, median(&mut before));
         assert_eq!(cell.after_median, median(&mut after));
-        assert!((cell.reduction_percent - 100.0 * (1.0 - cell.after_median / cell.before_median)).abs() < 1e-12);
+        let (b, a) = (cell.before_median.unwrap(), cell.after_median.unwrap());
+        assert!((cell.reduction_percent.unwrap() - 100.0 * (1.0 - a / b)).abs() < 1e-12);
     }
 }
 

@@ -180,7 +180,7 @@ fn rrt_connect_and_shortcut_give_valid_paths_on_the_panel() {
                     assert!(world.motion_valid(robot, &w[0], &w[1]));
                 }
             }
-            SegmentOutcome::Failed { reason, .. } => panic!("no path between free configurations: {reason}"),
+            SegmentOutcome::Failed { failure, .. } => panic!("no path between free configurations: {failure}"),
         }
     }
     // A start in collision is refused, not planned.
@@ -228,10 +228,37 @@ fn plan_and_replan_end_to_end() {
     assert!(sub["selected"].as_array().unwrap().iter().all(|s| s["index"].as_u64().unwrap() < 2));
 
     let replanned = scratch("replan.json", "");
-    let out = rivet(&["replan", "--task", task.to_str().unwrap(), "--plan", plan.to_str().unwrap(), "--library", library.to_str().unwrap(), "--at", "R-T06", "--order", "R-M04,R-T07,R-T05", "--out", replanned.to_str().unwrap()]);
+    let out = rivet(&["replan", "--task", task.to_str().unwrap(), "--plan", plan.to_str().unwrap(), "--library", library.to_str().unwrap(), "--at", "R-T06", "--order", "R-M04,R-T07", "--out", replanned.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let re: Value = serde_json::from_str(&std::fs::read_to_string(&replanned).unwrap()).unwrap();
-    assert_eq!(re["order"], serde_json::json!(["R-M04", "R-T07", "R-T05"]));
+    assert_eq!(re["order"], serde_json::json!(["R-M04", "R-T07"]));
+    // The replan takes the plan's settings, not the task's of today.
+    for key in ["seed", "edge_cost", "lambda", "selector", "standoff"] {
+        assert_eq!(re[key], doc[key], "{key}");
+    }
+    // Every visit: the approach ends at the chosen contact configuration, from a standoff on
+    // the hole's axis, and the next segment's retreat is the same line back out.
+    let t = rivet::task::load_task_file(&task).unwrap();
+    let segments = doc["segments"].as_array().unwrap();
+    let as_q = |v: &Value| v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<f64>>();
+    for (k, s) in segments.iter().enumerate() {
+        let approach: Vec<Vec<f64>> = s["approach"].as_array().unwrap().iter().map(as_q).collect();
+        let selected = &doc["selected"][k];
+        assert_eq!(s["to"], selected["hole"]);
+        assert_eq!(approach.last().unwrap(), &as_q(&selected["q"]), "the approach ends in contact");
+        let hole = t.scene.holes.iter().find(|h| h.id == s["to"].as_str().unwrap()).unwrap();
+        let tip = |q: &[f64]| rivet::kinematics::forward_kinematics_from(&t.robot, q, &t.scene.world_from_base).tip_position();
+        let standoff = hole.position + hole.normal * (t.collision.rivet_tail + t.cell.standoff);
+        assert!((tip(&approach[0]) - standoff).norm() < 2e-4, "the approach starts at the standoff");
+        for q in &approach {
+            let off_axis = (tip(q) - hole.position).cross(&hole.normal).norm();
+            assert!(off_axis < 2e-4, "on the hole's axis ({off_axis} m off)");
+        }
+        if let Some(next) = segments.get(k + 1) {
+            let retreat: Vec<Vec<f64>> = next["retreat"].as_array().unwrap().iter().map(as_q).collect();
+            assert_eq!(retreat, approach.iter().rev().cloned().collect::<Vec<_>>(), "the same line back out");
+        }
+    }
     assert!(re["replan"]["replan_s"].is_number());
     let at = doc["selected"].as_array().unwrap().iter().find(|s| s["hole"] == "R-T06").unwrap();
     assert_eq!(re["path"][0], at["q"], "replanning starts where the robot is");
@@ -249,6 +276,9 @@ fn plan_and_replan_end_to_end() {
     let o = o.to_str().unwrap();
     refused(&["plan", "--task", t, "--library", l, "--order", "R-T05,nope", "--out", o], 2, "nope");
     refused(&["plan", "--task", t, "--library", l, "--start", "0,0,0,-1.5,0,1.5,0", "--out", o], 2, "--start");
+    let p = plan.to_str().unwrap();
+    refused(&["replan", "--task", t, "--plan", p, "--library", l, "--at", "R-T06", "--order", "R-M04,R-T07,R-T05", "--out", o], 2, "visited before");
+    refused(&["replan", "--task", t, "--plan", p, "--library", l, "--at", "R-T06", "--order", "R-M04,R-M04", "--out", o], 2, "twice");
 
 }
 
@@ -267,10 +297,10 @@ fn hole_configurations(task: &rivet::task::Task, world: &CollisionWorld, ids: &[
     let robot = &task.robot;
     ids.iter()
         .map(|id| {
-            let hole = task.scene.holes.iter().find(|h| h.id == *id).unwrap();
+            let hole = task.scene.holes.iter().find(|h| h.id == *id).unwrap().contact(task.collision.rivet_tail);
             random_configurations(robot, 400, 7)
                 .into_iter()
-                .filter_map(|q0| project_to_hole(robot, &task.scene.world_from_base, hole, &q0, &ProjectSettings::default()))
+                .filter_map(|q0| project_to_hole(robot, &task.scene.world_from_base, &hole, &q0, &ProjectSettings::default()))
                 .find(|q| world.is_valid(robot, q))
                 .unwrap_or_else(|| panic!("no valid configuration found at {id}"))
         })
@@ -303,7 +333,7 @@ fn the_retreat_backs_the_tool_out_along_its_axis() {
 
 #[test]
 fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
-    use rivet::ik::{After, HoleResult, OmegaSolutions};
+    use rivet::ik::{After, HoleResult, HoleStatus, OmegaSolutions};
     use rivet::plan::{plan_tour, SegmentCache, Selector, TourRequest};
     let task = default_task();
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
@@ -315,11 +345,12 @@ fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
             id: id.to_string(),
             group: String::new(),
             cluster: String::new(),
-            status: "ok".into(),
+            status: HoleStatus::Ok,
+            reason: String::new(),
             solutions: vec![OmegaSolutions {
                 omega: 70.0,
                 before: Vec::new(),
-                after: vec![After { q, d: 1e-3, before_index: 0, position_error: 0.0, axis_error: 0.0, clearance: 0.0 }],
+                after: vec![After { q, d: 1e-3, before_index: None, origin: None, position_error: 0.0, axis_error: 0.0, clearance: 0.0 }],
             }],
             dropped: Default::default(),
             evaluations: 0,
@@ -332,9 +363,12 @@ fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
         omega_key: "70".into(),
         selector: Selector::MinDisplacement,
         start: None,
+        start_hole: None,
+        standoff: task.cell.standoff,
         planner: PlannerSettings::default(),
         seed: 3,
         cache,
+        stop: None,
     };
     let fresh = plan_tour(&task.robot, &world, &request(None));
     assert!(!fresh.partial() && fresh.valid, "bottom → middle → top → the other wing: every segment solved and valid");
@@ -365,14 +399,15 @@ fn a_failed_segment_keeps_the_rest_of_the_plan_and_exits_3() {
     assert_eq!(doc["metrics"]["valid"], false);
     for s in &failed {
         let f = &s["failure"];
-        assert!(f["reason"].as_str().unwrap().contains("iterations"), "{f}");
+        assert_eq!(f["reason"], "no-path", "{f}");
+        assert!(f["message"].as_str().unwrap().contains("iterations"), "{f}");
         assert_eq!(f["from_q"].as_array().unwrap().len(), 7);
         assert_eq!(f["to_q"].as_array().unwrap().len(), 7);
         assert!(stderr.contains(&format!("segment {} → {} failed", s["from"].as_str().unwrap(), s["to"].as_str().unwrap())), "{stderr}");
     }
-    // The solved segments are kept: their waypoints are in the path, and their lengths add up
-    // to the trajectory.
-    let total: f64 = solved.iter().map(|s| s["length"].as_f64().unwrap()).sum();
+    // The solved segments are kept: their waypoints are in the path, and the lengths of every
+    // segment (a failed one still has its retreat and approach) add up to the trajectory.
+    let total: f64 = segments.iter().map(|s| s["length"].as_f64().unwrap()).sum();
     assert!((doc["metrics"]["trajectory_length"].as_f64().unwrap() - total).abs() < 1e-12);
     let waypoints: usize = solved.iter().map(|s| s["waypoints"].as_u64().unwrap() as usize).sum();
     assert!(doc["path"].as_array().unwrap().len() >= waypoints);

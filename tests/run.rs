@@ -35,8 +35,16 @@ fn quick_run_writes_consistent_outputs() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
     let results = read(&out.join("results.json"));
-    let partial = results["fig6"]["robotsp"]["failed_segments"].as_u64().unwrap() + results["fig6"]["baseline"]["failed_segments"].as_u64().unwrap() > 0;
-    assert_eq!(o.status.code(), Some(if partial { 3 } else { 0 }), "{stderr}");
+    // On the default task a failed segment or a motion the final validation rejects is a bug.
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    for key in ["robotsp", "baseline"] {
+        assert_eq!(results["fig6"][key]["failed_segments"], 0, "{key}");
+        assert_eq!(results["fig6"][key]["valid"], true, "{key}");
+    }
+    assert_eq!(results["replan"]["metrics"]["valid"], true);
+    assert!(results["fig7"].as_array().unwrap().iter().all(|r| r["valid"] == true), "every tour of the sweep valid");
+    assert_eq!(results["plan_seed"], 0);
+    assert_eq!(results["mode"], "fast");
     assert_eq!(results["configs_per_hole"], 50);
     assert_eq!(results["software"]["version"], env!("CARGO_PKG_VERSION"));
 
@@ -57,11 +65,21 @@ fn quick_run_writes_consistent_outputs() {
                     .collect()
             };
             let (before, after) = (pool("before"), pool("after"));
+            // After entries worse than the configuration their chain started from, counted
+            // from the library's own records.
+            let worse = holes
+                .iter()
+                .filter(|h| h["group"] == group)
+                .flat_map(|h| h["solutions"][omega]["after"].as_array().unwrap().iter())
+                .filter(|a| a["d"].as_f64().unwrap() > a["origin"]["d"].as_f64().unwrap())
+                .count();
             assert!(after.len() <= 50 * holes.iter().filter(|h| h["group"] == group).count());
             let cell = table.iter().find(|c| c["group"] == group && c["omega"].as_f64() == omega.parse().ok()).unwrap();
             assert_eq!(cell["before_median"].as_f64().unwrap(), median(before.clone()), "{omega} {group}");
             assert_eq!(cell["after_median"].as_f64().unwrap(), median(after.clone()), "{omega} {group}");
             assert_eq!(cell["after_count"].as_u64().unwrap() as usize, after.len());
+            assert_eq!(cell["worse_than_origin"].as_u64().unwrap() as usize, worse, "{omega} {group}");
+            assert_eq!(cell["with_origin"].as_u64().unwrap() as usize, after.len());
             let reduction = 100.0 * (1.0 - median(after) / median(before));
             assert!((cell["reduction_percent"].as_f64().unwrap() - reduction).abs() < 1e-9);
         }
@@ -75,10 +93,11 @@ fn quick_run_writes_consistent_outputs() {
             assert_eq!(plan["metrics"][metric], results["fig6"][key][metric], "{key}.{metric}");
         }
         let path: Vec<Vec<f64>> = plan["path"].as_array().unwrap().iter().map(numbers).collect();
-        if !partial {
-            assert!((joint_path_length(&path) - plan["metrics"]["trajectory_length"].as_f64().unwrap()).abs() < 1e-9);
-            assert_eq!(plan["metrics"]["valid"], true, "{key}: the final path valid at the checker's resolution");
-        }
+        assert!((joint_path_length(&path) - plan["metrics"]["trajectory_length"].as_f64().unwrap()).abs() < 1e-9);
+        assert_eq!(plan["metrics"]["valid"], true, "{key}: every motion certified by the final validation");
+        assert_eq!(plan["seed"], 0);
+        assert_eq!(plan["edge_cost"], "paper");
+        assert_eq!(plan["task"], "embedded:default");
         let d: Vec<f64> = plan["selected"].as_array().unwrap().iter().map(|s| s["d"].as_f64().unwrap()).collect();
         assert!((d.iter().sum::<f64>() / d.len() as f64 - plan["metrics"]["mean_displacement"].as_f64().unwrap()).abs() < 1e-15);
     }
@@ -148,4 +167,33 @@ fn an_output_folder_that_cannot_be_made_is_reported_before_any_work() {
     let o = rivet(&["run", "--out", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not a folder"));
+}
+
+#[test]
+fn run_obeys_the_task_and_its_seed_reaches_planning() {
+    let csv = scratch("obey-holes.csv", &common::panel_holes_csv(&["R-T05", "R-T06", "R-M04"]));
+    let task = scratch(
+        "obey-task.toml",
+        &format!("holes = \"{}\"\n[vibration]\nomegas = [70.0]\n[optimize]\nmode = \"faithful\"\n[plan]\norder = [\"R-M04\", \"R-T06\", \"R-T05\"]\nseed = 11\n", csv.display()),
+    );
+    let out = std::env::temp_dir().join(format!("rivet-run-obey-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = |seed: Option<&str>| {
+        let mut args = vec!["run", "--task", task.to_str().unwrap(), "--configs-per-hole", "3", "--force", "--out", out.to_str().unwrap()];
+        if let Some(s) = seed {
+            args.extend(["--seed", s]);
+        }
+        let o = rivet(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        (read(&out.join("results.json")), read(&out.join("plan_robotsp.json")), read(&out.join("library_70.json")))
+    };
+    let (results, plan, library) = run(None);
+    assert_eq!(library["mode"], "faithful", "[optimize] mode is obeyed");
+    assert_eq!(results["mode"], "faithful");
+    assert_eq!(plan["order"], serde_json::json!(["R-M04", "R-T06", "R-T05"]), "[plan] order is obeyed");
+    assert_eq!((results["plan_seed"].clone(), plan["seed"].clone()), (serde_json::json!(11), serde_json::json!(11)));
+    let (results, plan, library) = run(Some("4"));
+    assert_eq!((results["seed"].clone(), library["seed"].clone()), (serde_json::json!(4), serde_json::json!(4)));
+    assert_eq!((results["plan_seed"].clone(), plan["seed"].clone()), (serde_json::json!(4), serde_json::json!(4)), "--seed reaches planning");
+    std::fs::remove_dir_all(&out).unwrap();
 }

@@ -1,6 +1,8 @@
 //! Task files, scenes and hole lists: the defaults, every documented field, relative paths,
 //! and the errors that name the file, line and field.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use rivet::collision::CollisionWorld;
@@ -91,7 +93,9 @@ fn the_default_task_is_the_panda_and_the_panel() {
     assert_eq!(task.scene.obstacles.len(), 80);
     assert_eq!(task.scene.holes[0].id, "R-T01");
     assert_eq!(task.collision.ignore_pairs, vec![("panda_link1".to_string(), "floor".to_string())]);
-    assert_eq!(task.collision.tip_allowance, 0.005);
+    assert_eq!(task.collision.rivet_tail, 0.005);
+    assert_eq!(task.cell.standoff, 0.02);
+    assert!(task.warnings.is_empty());
     assert_eq!(task.optimize.configs_per_hole, 500);
     assert_eq!(task.plan.lambda, 10.0);
     assert!(task.omegas.is_none());
@@ -141,7 +145,7 @@ seed = 7
 distinct = 0.2
 
 [collision]
-tip_allowance = 0.004
+rivet_tail = 0.004
 margin = 0.001
 ignore_pairs = [["panda_link7", "wall"], ["panda_link2", "panda_link6"]]
 motion_resolution = 0.01
@@ -155,6 +159,9 @@ seed = 3
 start = [0, -0.785, 0, -2.356, 0, 1.571, 0.785]
 segment_time_budget = 2.0
 iterations = 1000
+
+[cell]
+standoff = 0.03
 "#,
     );
     let task = load_task_file(&task_path).unwrap();
@@ -167,8 +174,13 @@ iterations = 1000
     assert_eq!(task.vibration.rows, 6);
     assert_eq!(task.vibration.metric, rivet::vibration::Metric::Peak);
     assert_eq!(task.omegas, Some(vec![72.5]));
-    assert_eq!(task.optimize.mode, "faithful");
+    assert_eq!(task.optimize.mode, rivet::ik::Mode::Faithful);
     assert_eq!(task.collision.margin, 0.001);
+    assert_eq!(task.collision.rivet_tail, 0.004);
+    assert_eq!(task.cell.standoff, 0.03);
+    assert_eq!(task.plan.selector, rivet::plan::SelectorKind::MinDisplacement);
+    assert_eq!(task.plan.edge_cost, rivet::sequence::EdgeCostKind::Authors);
+    assert!(task.warnings.is_empty());
     assert_eq!(task.plan.order, Order::Ids(vec!["H2".into(), "H1".into()]));
     assert_eq!(task.plan.iterations, Some(1000));
     match &task.scene.obstacles[3].shape {
@@ -281,4 +293,21 @@ fn hole_csv_errors_name_the_line_and_column() {
     assert!(e.contains("line 2") && e.contains("expected 7 fields"), "{e}");
     let e = err("id,x,y,z,nx,ny,nz\n");
     assert!(e.contains("at least one hole"), "{e}");
+}
+
+#[test]
+fn tip_allowance_is_read_as_the_rivet_tail_with_a_warning() {
+    let d = dir("allowance");
+    let path = write(&d, "task.toml", "[collision]\ntip_allowance = 0.004\n");
+    let task = load_task_file(&path).unwrap();
+    assert_eq!(task.collision.rivet_tail, 0.004);
+    assert_eq!(task.warnings.len(), 1);
+    assert!(task.warnings[0].contains("collision.tip_allowance") && task.warnings[0].contains("rivet_tail"), "{:?}", task.warnings);
+    // Both names at once: refused, naming the field.
+    let both = write(&d, "both.toml", "[collision]\ntip_allowance = 0.004\nrivet_tail = 0.005\n");
+    let e = load_task_file(&both).unwrap_err().to_string();
+    assert!(e.contains("collision.tip_allowance"), "{e}");
+    // The binary prints the warning.
+    let o = common::rivet(&["check", "--task", path.to_str().unwrap(), "--configs", write(&d, "q.json", "[[0, -0.785, 0, -2.356, 0, 1.571, 0.785]]").to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("warning: ") && String::from_utf8_lossy(&o.stderr).contains("tip_allowance"));
 }

@@ -36,6 +36,14 @@ pub fn finite(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A finite number ≥ 0.
+pub fn non_negative(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a finite number ≥ 0, found `{text}`")),
+    }
+}
+
 /// Three finite numbers `x,y,z`.
 pub fn vector3(text: &str) -> Result<[f64; 3], String> {
     match parse_floats(text)?.as_slice() {

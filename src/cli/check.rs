@@ -28,11 +28,16 @@ pub struct CheckArgs {
     json: bool,
 }
 
+/// The task (the embedded default without a path), its warnings printed on stderr.
 pub fn load_task(path: Option<&PathBuf>) -> anyhow::Result<Task> {
-    Ok(match path {
+    let task = match path {
         None => default_task(),
         Some(p) => load_task_file(p)?,
-    })
+    };
+    for w in &task.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(task)
 }
 
 fn check_json(q: &[f64], check: &ConfigurationCheck) -> Value {

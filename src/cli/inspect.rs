@@ -29,7 +29,7 @@ pub struct InspectArgs {
     #[arg(long, value_name = "FILE.json")]
     configs: Option<PathBuf>,
     /// Fundamental frequencies of the hammer, rad/s.
-    #[arg(long, value_name = "w,…", value_parser = float_list, default_value = "70,100,150")]
+    #[arg(long, value_name = "w,…", value_parser = float_list, default_value = "70,100,150", allow_hyphen_values = true)]
     omega: FloatList,
     /// Joint stiffness, N·m/rad: one value per joint, or one for all [default: 1e5].
     #[arg(long, value_name = "k1,…|k", value_parser = float_list, allow_hyphen_values = true)]
@@ -44,10 +44,10 @@ pub struct InspectArgs {
     #[arg(long, value_parser = finite, default_value = "0.08", allow_hyphen_values = true)]
     duty: f64,
     /// Number of harmonics of the force.
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, default_value_t = 9, allow_negative_numbers = true)]
     harmonics: usize,
     /// Response rows: 3 = tip position, 6 = position and rotation.
-    #[arg(long, default_value_t = 3, value_parser = rows_parser)]
+    #[arg(long, default_value_t = 3, value_parser = rows_parser, allow_negative_numbers = true)]
     rows: usize,
     /// Force direction in world axes [default: the tip frame's +z, the tool axis].
     #[arg(long, value_name = "x,y,z", value_parser = vector3, allow_hyphen_values = true)]

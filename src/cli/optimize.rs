@@ -16,7 +16,7 @@ use super::args::thread_pool;
 use super::check::load_task;
 use super::Failure;
 use rivet::collision::CollisionWorld;
-use rivet::ik::{omega_key, optimize_holes, parse_library, paper_reduction, table_one, HoleResult, Mode, Problem, RunSettings};
+use rivet::ik::{omega_key, optimize_holes, parse_library, paper_reduction, table_one, HoleResult, HoleStatus, Mode, Problem, RunSettings};
 use rivet::output::{check_writable, write_atomically};
 use rivet::task::Task;
 use rivet::vibration::{Metric, VibrationModel};
@@ -27,7 +27,7 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "T")]
     task: Option<PathBuf>,
     /// M: distinct configurations kept per hole [default: the task's, 500].
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     configs_per_hole: Option<usize>,
     /// Fundamental frequencies, rad/s [default: the task's, else 70].
     #[arg(long, value_name = "w,…", value_parser = float_list, allow_hyphen_values = true)]
@@ -39,10 +39,10 @@ pub struct OptimizeArgs {
     #[arg(long, value_parser = ["impact", "peak"])]
     metric: Option<String>,
     /// Random seed [default: the task's, 0].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
     /// Worker threads [default: all cores]; the output does not depend on it.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     threads: Option<usize>,
     /// Output library (JSON).
     #[arg(long, value_name = "LIBRARY.json")]
@@ -67,7 +67,7 @@ pub fn settings_json(task: &Task, model: &VibrationModel, run: &RunSettings, met
             "metric": metric.name(), "force_direction": v.force_direction,
         },
         "optimize": {"configs_per_hole": run.configs_per_hole, "mode": run.mode.name(), "seed": run.seed, "distinct": run.distinct, "omegas": run.omegas},
-        "collision": {"tip_allowance": task.collision.tip_allowance, "margin": task.collision.margin,
+        "collision": {"rivet_tail": task.collision.rivet_tail, "margin": task.collision.margin,
                       "ignore_pairs": task.collision.ignore_pairs, "motion_resolution": task.collision.motion_resolution},
     })
 }
@@ -82,9 +82,9 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     if let Some(w) = omegas.iter().find(|w| w.is_nan() || **w <= 0.0) {
         return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
     }
-    let mode = match args.mode.as_deref().unwrap_or(task.optimize.mode.as_str()) {
-        "faithful" => Mode::Faithful,
-        _ => Mode::Fast,
+    let mode = match args.mode.as_deref() {
+        Some(name) => name.parse::<Mode>().map_err(|m| Failure::Usage(anyhow!("--mode: {m}")))?,
+        None => task.optimize.mode,
     };
     let metric = match args.metric.as_deref() {
         Some("peak") => Metric::Peak,
@@ -108,7 +108,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     };
     let (pool, threads) = thread_pool(args.threads)?;
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
-    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric);
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric, task.collision.rivet_tail);
 
     let stop = interrupt_flag();
     let bar = progress_bar(task.scene.holes.len(), format!("optimize ({}, M = {}, ω = {:?})", mode.name(), configs_per_hole, run.omegas));
@@ -122,7 +122,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let kept: usize = completed.iter().flat_map(|h| h.solutions.iter().map(|s| s.after.len())).sum();
     write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
     print!("{}", render_table(&completed));
-    let unreachable: Vec<String> = completed.iter().filter(|h| h.status != "ok").map(|h| format!("  {}: {}", h.id, h.status)).collect();
+    let unreachable: Vec<String> = completed.iter().filter(|h| h.status != HoleStatus::Ok).map(|h| format!("  {}: {}: {}", h.id, h.status.name(), h.reason)).collect();
     if !unreachable.is_empty() {
         println!("holes without a configuration:\n{}", unreachable.join("\n"));
     }
@@ -200,16 +200,18 @@ fn resume(path: &PathBuf, settings: &Value, count: usize) -> Result<Vec<Option<H
 
 pub fn render_table(holes: &[HoleResult]) -> String {
     let mut out = String::from("Table I: median d (mm) of every configuration per group, Before → After, and the reduction\n");
-    out += &format!("{:>8}  {:<10} {:>12} {:>12} {:>10} {:>8}\n", "ω rad/s", "group", "before [mm]", "after [mm]", "reduction", "paper");
+    out += &format!("{:>8}  {:<10} {:>12} {:>12} {:>10} {:>8}  {}\n", "ω rad/s", "group", "before [mm]", "after [mm]", "reduction", "paper", "After worse than its origin");
+    let mm = |m: Option<f64>| m.map(|v| format!("{:.3}", v * 1e3)).unwrap_or_else(|| "—".into());
     for c in table_one(holes) {
         let paper = paper_reduction(&c.group, c.omega).map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into());
+        let worse = if c.with_origin == 0 { "(not recorded)".to_string() } else { format!("{} of {}", c.worse_than_origin, c.with_origin) };
         out += &format!(
-            "{:>8}  {:<10} {:>12.3} {:>12.3} {:>8.1} % {:>8}\n",
+            "{:>8}  {:<10} {:>12} {:>12} {:>10} {:>8}  {worse}\n",
             omega_key(c.omega),
             if c.group.is_empty() { "(none)" } else { &c.group },
-            c.before_median * 1e3,
-            c.after_median * 1e3,
-            c.reduction_percent,
+            mm(c.before_median),
+            mm(c.after_median),
+            c.reduction_percent.map(|r| format!("{r:.1} %")).unwrap_or_else(|| "—".into()),
             paper
         );
     }

@@ -8,15 +8,17 @@ use anyhow::{anyhow, Context};
 use clap::Args;
 use serde_json::{json, Value};
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use super::args::thread_pool;
 use super::check::load_task;
 use super::optimize::{interrupt_flag, library_doc, progress_bar, render_table, settings_json};
-use super::plan::{edge_cost, metrics_json, planner, summary, tour_json};
+use super::plan::{metrics_json, ordered, planner, report_problems, selector, summary, tour_json, visit_order, PlanRecord};
 use super::Failure;
 use rivet::collision::CollisionWorld;
 use rivet::ik::{omega_key, optimize_holes, paper_reduction, table_one, HoleResult, Mode, OmegaSolutions, Problem, RunSettings};
 use rivet::output::{check_writable, write_atomically};
-use rivet::plan::{plan_tour, PlannerSettings, SegmentCache, Selector, Tour, TourRequest};
+use rivet::plan::{plan_tour, PlannerSettings, SegmentCache, Selector, SelectorKind, Tour, TourRequest};
 use rivet::report::{self, Animation, Picture, Report, SweepRow};
 use rivet::task::Task;
 
@@ -29,19 +31,23 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR", default_value = "rivet-out")]
     out: PathBuf,
     /// M, configurations per hole [default: the task's, 500; 50 with --quick].
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     configs_per_hole: Option<usize>,
+    /// `fast` or `faithful` (the authors' Adam; minutes) [default: the task's, fast].
+    #[arg(long, value_parser = ["fast", "faithful"])]
+    mode: Option<String>,
     /// M = 50 and the sweep over M ∈ {1, 10, 50}: a demonstration in seconds.
     #[arg(long)]
     quick: bool,
     /// Write into an existing output folder.
     #[arg(long)]
     force: bool,
-    /// Random seed of optimisation and planning [default: the task's].
-    #[arg(long)]
+    /// Random seed of optimisation and planning [default: the task's `[optimize] seed` and
+    /// `[plan] seed`].
+    #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
     /// Worker threads [default: all cores]; the outputs do not depend on it.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     threads: Option<usize>,
 }
 
@@ -112,25 +118,39 @@ fn at_omega(holes: &[HoleResult], omega: f64, m: usize) -> Vec<HoleResult> {
         .collect()
 }
 
+/// The holes in `order` that have a configuration at the ω of `key`.
+fn ordered_holes<'a>(holes: &'a [HoleResult], order: &[String], key: &str) -> Vec<&'a HoleResult> {
+    ordered(holes, order, key).map(|(v, _)| v).unwrap_or_default()
+}
+
 /// Whether the hole has a configuration to plan with (its one ω's After list is not empty).
 fn has_after(hole: &HoleResult) -> bool {
     hole.solutions.first().is_some_and(|s| !s.after.is_empty())
 }
 
-fn plannable(holes: &[HoleResult]) -> Vec<&HoleResult> {
-    holes.iter().filter(|h| has_after(h)).collect()
-}
-
 /// What every tour of the run shares.
-struct Requests {
+struct Requests<'a> {
     omega_key: String,
     planner: PlannerSettings,
     seed: u64,
+    standoff: f64,
+    stop: &'a AtomicBool,
 }
 
-impl Requests {
-    fn make<'a>(&self, holes: Vec<&'a HoleResult>, selector: Selector, cache: Option<&'a SegmentCache>, start: Option<Vec<f64>>) -> TourRequest<'a> {
-        TourRequest { holes, omega_key: self.omega_key.clone(), selector, start, planner: self.planner.clone(), seed: self.seed, cache }
+impl<'a> Requests<'a> {
+    fn make(&self, holes: Vec<&'a HoleResult>, selector: Selector, cache: Option<&'a SegmentCache>, start: Option<Vec<f64>>, start_hole: Option<String>) -> TourRequest<'a> {
+        TourRequest {
+            holes,
+            omega_key: self.omega_key.clone(),
+            selector,
+            start,
+            start_hole,
+            standoff: self.standoff,
+            planner: self.planner.clone(),
+            seed: self.seed,
+            cache,
+            stop: Some(self.stop),
+        }
     }
 }
 
@@ -169,6 +189,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let omegas = task.omegas.clone().unwrap_or(vec![70.0, 100.0, 150.0]);
     let plan_omega = omegas[0];
     let seed = args.seed.unwrap_or(task.optimize.seed);
+    let plan_seed = args.seed.unwrap_or(task.plan.seed);
+    let mode = match args.mode.as_deref() {
+        Some(name) => name.parse::<Mode>().map_err(|m| Failure::Usage(anyhow!("--mode: {m}")))?,
+        None => task.optimize.mode,
+    };
     let model = task.vibration.resolve(task.robot.dof()).map_err(|e| anyhow!("{}: vibration.{}", task.source, e))?;
     let metric = task.vibration.metric;
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
@@ -176,8 +201,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
 
     // 1. The libraries.
     stages.begin(&format!("optimize {} holes, M = {configs_per_hole}, ω = {}", task.scene.holes.len(), omegas.iter().map(|w| omega_key(*w)).collect::<Vec<_>>().join(", ")));
-    let run = RunSettings { configs_per_hole, mode: Mode::Fast, seed, distinct: task.optimize.distinct, omegas: omegas.clone(), starts_per_config: 30 };
-    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric);
+    let run = RunSettings { configs_per_hole, mode, seed, distinct: task.optimize.distinct, omegas: omegas.clone(), starts_per_config: 30 };
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric, task.collision.rivet_tail);
     let stop = interrupt_flag();
     let bar = progress_bar(task.scene.holes.len(), "optimize".into());
     let started = Instant::now();
@@ -206,24 +231,28 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let cells = table_one(&holes);
     stages.end();
 
-    // 3. RoboTSP against the baseline (Fig. 6), on the task's order.
+    // 3. RoboTSP against the baseline (Fig. 6), in the task's order.
     stages.begin(&format!("plan at ω = {}, λ = {}: robotsp and the min-displacement baseline", omega_key(plan_omega), task.plan.lambda));
     let library = at_omega(&holes, plan_omega, usize::MAX);
     let key = omega_key(plan_omega);
     let lambda = task.plan.lambda;
-    let robotsp = Selector::RoboTsp(edge_cost(&task, lambda));
+    let robotsp = selector(SelectorKind::RoboTsp, task.plan.edge_cost, lambda);
+    let order = visit_order(&task, &library, &task.plan.order, task.plan.start.as_deref());
     let cache = SegmentCache::default();
-    let requests = Requests { omega_key: key.clone(), planner: planner(&task, task.plan.start.as_ref()), seed: task.plan.seed };
+    let requests = Requests { omega_key: key.clone(), planner: planner(&task, task.plan.start.as_ref()), seed: plan_seed, standoff: task.cell.standoff, stop: &stop };
     let bar = progress_bar(2, "plans (tours)".into());
-    let plan_tsp = pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&library), robotsp, Some(&cache), task.plan.start.clone())));
+    let plan_tsp = pool.install(|| plan_tour(&task.robot, &world, &requests.make(ordered_holes(&library, &order, &key), robotsp, Some(&cache), task.plan.start.clone(), None)));
     bar.inc(1);
-    let plan_base = pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&library), Selector::MinDisplacement, Some(&cache), task.plan.start.clone())));
+    let plan_base = pool.install(|| plan_tour(&task.robot, &world, &requests.make(ordered_holes(&library, &order, &key), Selector::MinDisplacement, Some(&cache), task.plan.start.clone(), None)));
     bar.finish_and_clear();
     eprintln!("      {}", summary("robotsp", &plan_tsp));
     eprintln!("      {}", summary("min-displacement", &plan_base));
-    let skipped: Vec<String> = library.iter().filter(|h| !has_after(h)).map(|h| h.id.clone()).collect();
-    write_json(&args.out.join("plan_robotsp.json"), &tour_json(&plan_tsp, "robotsp", lambda, plan_omega, &skipped))?;
-    write_json(&args.out.join("plan_baseline.json"), &tour_json(&plan_base, "min-displacement", lambda, plan_omega, &skipped))?;
+    report_problems("robotsp", &plan_tsp);
+    report_problems("min-displacement", &plan_base);
+    let skipped: Vec<String> = order.iter().filter(|id| library.iter().any(|h| &h.id == *id && !has_after(h))).cloned().collect();
+    let record = |kind: SelectorKind| PlanRecord { selector: kind, edge_cost: task.plan.edge_cost, lambda, omega: plan_omega, seed: plan_seed, standoff: task.cell.standoff, task_source: &task.source };
+    write_json(&args.out.join("plan_robotsp.json"), &tour_json(&plan_tsp, &record(SelectorKind::RoboTsp), &skipped))?;
+    write_json(&args.out.join("plan_baseline.json"), &tour_json(&plan_base, &record(SelectorKind::MinDisplacement), &skipped))?;
     let names = task.robot.joint_names();
     let mut csv = names.join(",") + "\n";
     for q in &plan_tsp.path {
@@ -232,6 +261,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     }
     write(&args.out.join("trajectory.csv"), csv.as_bytes())?;
     stages.end();
+    if stop.load(Ordering::SeqCst) {
+        return Err(interrupted(&args.out, "the libraries and the plans so far"));
+    }
 
     // 4. The sweep over M (Fig. 7); segments already planned are reused, with their timings.
     let sweep: Vec<usize> = {
@@ -242,6 +274,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     };
     stages.begin(&format!("sweep over M = {}", sweep.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")));
     let mut rows = Vec::new();
+    let mut partial = plan_tsp.partial() || plan_base.partial() || !plan_tsp.valid || !plan_base.valid;
     let bar = progress_bar(2 * sweep.len(), "sweep (tours)".into());
     for &m in &sweep {
         let sub = at_omega(&holes, plan_omega, m);
@@ -249,16 +282,24 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             let tour = if m == configs_per_hole {
                 if name == "robotsp" { plan_tsp.clone() } else { plan_base.clone() }
             } else {
-                pool.install(|| plan_tour(&task.robot, &world, &requests.make(plannable(&sub), selector, Some(&cache), task.plan.start.clone())))
+                pool.install(|| plan_tour(&task.robot, &world, &requests.make(ordered_holes(&sub, &order, &key), selector, Some(&cache), task.plan.start.clone(), None)))
             };
+            bar.suspend(|| report_problems(&format!("sweep M = {m}, {name}"), &tour));
+            partial |= tour.partial() || !tour.valid;
             rows.push(sweep_row(m, name, &tour));
             bar.inc(1);
+        }
+        if stop.load(Ordering::SeqCst) {
+            break;
         }
         let last = &rows[rows.len() - 2..];
         bar.suspend(|| eprintln!("      M = {m:>3}: robotsp {:.1} rad, baseline {:.1} rad", last[0].trajectory_length, last[1].trajectory_length));
     }
     bar.finish_and_clear();
     stages.end();
+    if stop.load(Ordering::SeqCst) {
+        return Err(interrupted(&args.out, "the libraries and the plans"));
+    }
 
     // 5. Replanning: halfway through the tour, the operator reverses the remaining holes.
     stages.begin("replan halfway, remaining holes reversed");
@@ -266,16 +307,21 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let replan = plan_tsp.selected.get(half).map(|at| {
         let remaining: Vec<&HoleResult> = plan_tsp.selected[half + 1..].iter().rev().map(|s| library.iter().find(|h| h.id == s.hole).unwrap()).collect();
         let started = Instant::now();
-        let tour = pool.install(|| plan_tour(&task.robot, &world, &requests.make(remaining, robotsp, None, Some(at.q.clone()))));
+        let tour = pool.install(|| plan_tour(&task.robot, &world, &requests.make(remaining, robotsp, None, Some(at.q.clone()), Some(at.hole.clone()))));
         (at.hole.clone(), tour, started.elapsed().as_secs_f64())
     });
     if let Some((at, tour, seconds)) = &replan {
-        let mut doc = tour_json(tour, "robotsp", lambda, plan_omega, &[]);
+        report_problems("replan", tour);
+        partial |= tour.partial() || !tour.valid;
+        let mut doc = tour_json(tour, &record(SelectorKind::RoboTsp), &[]);
         doc["replan"] = json!({"at": at, "replan_s": seconds});
         write_json(&args.out.join("plan_replan.json"), &doc)?;
         eprintln!("      at {at}, {} holes: {seconds:.3} s", tour.selected.len());
     }
     stages.end();
+    if stop.load(Ordering::SeqCst) {
+        return Err(interrupted(&args.out, "the libraries and the plans"));
+    }
 
     // 6. results.json and the report.
     stages.begin("report");
@@ -285,6 +331,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         "software": {"name": "rivet", "version": env!("CARGO_PKG_VERSION")},
         "task": settings_json(&task, &model, &run, metric),
         "seed": seed,
+        "plan_seed": plan_seed,
+        "mode": mode,
+        "order": order,
         "quick": args.quick,
         "configs_per_hole": configs_per_hole,
         "threads": threads,
@@ -292,6 +341,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             "omega": c.omega, "group": c.group, "before_median": c.before_median, "after_median": c.after_median,
             "reduction_percent": c.reduction_percent, "paper_percent": paper_reduction(&c.group, c.omega),
             "before_count": c.before_count, "after_count": c.after_count,
+            "worse_than_origin": c.worse_than_origin, "with_origin": c.with_origin,
         })).collect::<Vec<_>>(),
         "fig6": {
             "omega": plan_omega, "lambda": lambda,
@@ -336,6 +386,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let stage = report::draw::Stage::new(&task.robot, &task.scene).with_context(|| format!("{}: geometry for the pictures", task.source))?;
     let pictures = pictures(&stage, &task, &plan_tsp);
     let animation = animation(&stage, &plan_tsp);
+    if stop.load(Ordering::SeqCst) {
+        return Err(interrupted(&args.out, "the libraries and the plans"));
+    }
     write(&args.out.join("report.html"), report::html(&report, &pictures, animation.as_ref()).as_bytes())?;
     stages.end();
     results["stages"] = json!(stages.done.iter().map(|(name, s)| json!({"name": name, "seconds": s})).collect::<Vec<_>>());
@@ -347,11 +400,17 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         plan_tsp.trajectory_length, fig6_ratio.0, plan_base.trajectory_length, fig6_ratio.1
     );
     eprintln!("finished in {:.1} s; outputs in {}/: results.json, {}, plan_robotsp.json, plan_baseline.json, plan_replan.json, trajectory.csv, report.html", total.elapsed().as_secs_f64(), args.out.display(), library_files.join(", "));
-    if plan_tsp.partial() || plan_base.partial() {
-        eprintln!("some segments failed: see the plans' `segments`");
+    if partial {
+        eprintln!("some tours have failed segments or motions the final validation rejects: see the plans' `segments` and results.json");
         return Err(Failure::Partial);
     }
     Ok(())
+}
+
+/// Ctrl-C: what is complete is written; the run stops with exit 130.
+fn interrupted(out: &Path, kept: &str) -> Failure {
+    eprintln!("interrupted: {kept} are saved in {}", out.display());
+    Failure::Interrupted
 }
 
 /// Views of the robot at the first hole of each group on the planned tour.

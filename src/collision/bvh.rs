@@ -4,6 +4,7 @@
 use nalgebra::Vector3;
 use parry3d_f64::bounding_volume::Aabb;
 
+#[derive(Clone)]
 struct Node {
     lo: Vector3<f64>,
     hi: Vector3<f64>,
@@ -14,6 +15,7 @@ struct Node {
     right: usize,
 }
 
+#[derive(Clone)]
 pub struct ObstacleTree {
     nodes: Vec<Node>,
 }

@@ -7,6 +7,7 @@
 use parry3d_f64::math::Vector;
 use parry3d_f64::shape::{ConvexPolyhedron, SupportMap};
 
+#[derive(Clone)]
 pub struct ClimbingHull {
     points: Vec<Vector>,
     /// Vertices sharing a face triangle with each vertex.
@@ -76,7 +77,7 @@ mod tests {
         let robot = crate::model::panda("bar_tip").unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut hulls = 0;
-        for s in crate::collision::robot_shapes(&robot, 0.005).unwrap() {
+        for s in crate::collision::robot_shapes(&robot).unwrap() {
             let Some(c) = s.shape.as_convex_polyhedron() else { continue };
             hulls += 1;
             let climbing = ClimbingHull::new(c);

@@ -1,7 +1,6 @@
-//! Building `parry3d-f64` shapes: the robot's links (with the tip allowance clipped away) and the
-//! scene's obstacles.
+//! Building `parry3d-f64` shapes: the robot's links, whole, and the scene's obstacles.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use parry3d_f64::math::{Matrix as Mat3, Pose as ParryPose, Rotation as Quat, Vector as Vec3};
 use parry3d_f64::shape::SharedShape;
 
@@ -86,23 +85,6 @@ fn outline(geometry: &Geometry, mesh_points: Option<&[[f64; 3]]>) -> Vec<Vector3
     }
 }
 
-/// The part of the convex hull of `points` (in the body frame) with `z_tip ≤ −allowance`:
-/// the points kept, plus where every segment between a kept and a removed point crosses the
-/// plane. Their hull is the clipped hull exactly.
-fn clip_points(points: &[Vector3<f64>], tip_from_body: &Pose, allowance: f64) -> Vec<Vector3<f64>> {
-    let height = |p: &Vector3<f64>| tip_from_body.transform_point(p).z + allowance;
-    let (kept, removed): (Vec<&Vector3<f64>>, Vec<&Vector3<f64>>) = points.iter().partition(|p| height(p) <= 0.0);
-    let mut out: Vec<Vector3<f64>> = kept.iter().map(|&&p| p).collect();
-    for a in &kept {
-        for b in &removed {
-            let (ha, hb) = (height(a), height(b));
-            let t = ha / (ha - hb);
-            out.push(*a + (*b - *a) * t);
-        }
-    }
-    out
-}
-
 fn bounding_sphere(points: &[Vector3<f64>]) -> (Vector3<f64>, f64) {
     let (lo, hi) = bounds(points);
     let center = (lo + hi) / 2.0;
@@ -115,10 +97,8 @@ fn hull(points: &[Vector3<f64>], link: &str) -> Result<SharedShape, CollisionErr
     SharedShape::convex_hull(&pts).ok_or_else(|| CollisionError::Geometry { link: link.into(), message: "its collision geometry has no volume (degenerate convex hull)".into() })
 }
 
-/// The robot's collision shapes, with the tip body's geometry clipped by the tip allowance.
-pub fn robot_shapes(robot: &Robot, tip_allowance: f64) -> Result<Vec<RobotShape>, CollisionError> {
-    let tip_body = robot.dof();
-    let tip_from_body = robot.body_from_tip.inverse();
+/// The robot's collision shapes, every one whole: no part of the robot is left out of a check.
+pub fn robot_shapes(robot: &Robot) -> Result<Vec<RobotShape>, CollisionError> {
     let mut shapes = Vec::new();
     for (li, link) in robot.links.iter().enumerate() {
         for s in &link.collision {
@@ -132,53 +112,17 @@ pub fn robot_shapes(robot: &Robot, tip_allowance: f64) -> Result<Vec<RobotShape>
             };
             let local = outline(&s.geometry, mesh_points.as_deref());
             let in_body: Vec<Vector3<f64>> = local.iter().map(|p| body_from_shape.transform_point(p)).collect();
-            let clipped = link.body == tip_body && in_body.iter().any(|p| tip_from_body.transform_point(p).z > -tip_allowance);
-            let (shape, body_from_shape, points) = if clipped {
-                let points = clip_points(&in_body, &tip_from_body, tip_allowance);
-                if points.len() < 4 {
-                    continue; // wholly inside the allowed tip region
-                }
-                match aligned_cylinder(&s.geometry, &body_from_shape, &tip_from_body, tip_allowance) {
-                    Some((shape, pose)) => (shape, pose, points),
-                    None => (hull(&points, &link.name)?, Pose::IDENTITY, points),
-                }
-            } else {
-                let shape = match &s.geometry {
-                    Geometry::Box { size } => SharedShape::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0),
-                    Geometry::Sphere { radius } => SharedShape::ball(*radius),
-                    Geometry::Cylinder { radius, length } => {
-                        let shape = SharedShape::cylinder(length / 2.0, *radius);
-                        let pose = body_from_shape.compose(&z_axis_to_y());
-                        shapes.push(finish(li, link.body, pose, shape, &in_body));
-                        continue;
-                    }
-                    Geometry::Capsule { radius, length } => SharedShape::capsule_z(length / 2.0, *radius),
-                    Geometry::Mesh { .. } => hull(&local, &link.name)?,
-                };
-                (shape, body_from_shape, in_body.clone())
+            let (shape, body_from_shape) = match &s.geometry {
+                Geometry::Box { size } => (SharedShape::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0), body_from_shape),
+                Geometry::Sphere { radius } => (SharedShape::ball(*radius), body_from_shape),
+                Geometry::Cylinder { radius, length } => (SharedShape::cylinder(length / 2.0, *radius), body_from_shape.compose(&z_axis_to_y())),
+                Geometry::Capsule { radius, length } => (SharedShape::capsule_z(length / 2.0, *radius), body_from_shape),
+                Geometry::Mesh { .. } => (hull(&local, &link.name)?, body_from_shape),
             };
-            shapes.push(finish(li, link.body, body_from_shape, shape, &points));
+            shapes.push(finish(li, link.body, body_from_shape, shape, &in_body));
         }
     }
     Ok(shapes)
-}
-
-/// A cylinder whose axis is the tool axis, clipped exactly (a shorter cylinder).
-fn aligned_cylinder(geometry: &Geometry, body_from_shape: &Pose, tip_from_body: &Pose, allowance: f64) -> Option<(SharedShape, Pose)> {
-    let Geometry::Cylinder { radius, length } = geometry else { return None };
-    let tip_from_shape = tip_from_body.compose(body_from_shape);
-    let axis = tip_from_shape.rotation.column(2);
-    if (axis.z.abs() - 1.0).abs() > 1e-9 {
-        return None;
-    }
-    let center = tip_from_shape.translation.z;
-    let (lo, hi) = (center - length / 2.0, (center + length / 2.0).min(-allowance));
-    if hi <= lo {
-        return None;
-    }
-    let shift = ((lo + hi) / 2.0 - center) * axis.z; // along the shape's own z
-    let pose = body_from_shape.compose(&Pose::new(Matrix3::identity(), Vector3::new(0.0, 0.0, shift))).compose(&z_axis_to_y());
-    Some((SharedShape::cylinder((hi - lo) / 2.0, *radius), pose))
 }
 
 fn finish(link: usize, body: usize, body_from_shape: Pose, shape: SharedShape, points_in_body: &[Vector3<f64>]) -> RobotShape {

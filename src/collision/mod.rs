@@ -1,8 +1,9 @@
 //! Collision checking of the robot against the structure and itself, with `parry3d-f64`.
 //!
 //! The robot's collision model comes from the URDF: meshes as their convex hulls, primitives as
-//! they are; the geometry of the tip's body is clipped by the plane `tip_allowance` behind the
-//! tip (so the bar's end may press on the skin). Obstacles are the scene's boxes, cylinders,
+//! they are, every part of every link whole (the bar's end included: at a hole the tip stands
+//! on the rivet's tail, `rivet_tail` out of the surface, so it never needs to touch the
+//! structure). Obstacles are the scene's boxes, cylinders,
 //! spheres and triangle meshes. Queries: a configuration's validity (limits and collisions),
 //! every colliding pair, the minimum clearance and its pair, and a motion's validity checked at
 //! a step that moves no point of the robot more than `motion_resolution`.
@@ -14,9 +15,11 @@ mod bvh;
 mod climb;
 mod geometry;
 mod obb;
+mod validate;
 mod world;
 
 pub use geometry::{obstacle_shape, parry_pose, parry_rotation, robot_shapes, RobotShape};
+pub use validate::{validate_motion, MotionValidation};
 pub use world::{Clearance, CollisionWorld, ConfigurationCheck, MotionCollision, Pair};
 
 use crate::model::Robot;
@@ -25,9 +28,9 @@ use crate::task::Scene;
 /// `[collision]` of the task file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CollisionSettings {
-    /// Length (m) of the tip body's geometry, behind the tip along the tool axis, that may touch
-    /// the structure. Default 0.005.
-    pub tip_allowance: f64,
+    /// How far (m) the rivet's tail stands out of the surface: at a hole the tip's target is
+    /// `position + rivet_tail · normal`. Default 0.005.
+    pub rivet_tail: f64,
     /// Safety margin (m): shapes closer than this count as colliding. Default 0.
     pub margin: f64,
     /// Robot–robot or robot–obstacle name pairs never checked, beside the defaults.
@@ -38,7 +41,7 @@ pub struct CollisionSettings {
 
 impl Default for CollisionSettings {
     fn default() -> Self {
-        CollisionSettings { tip_allowance: 0.005, margin: 0.0, ignore_pairs: Vec::new(), motion_resolution: 0.005 }
+        CollisionSettings { rivet_tail: 0.005, margin: 0.0, ignore_pairs: Vec::new(), motion_resolution: 0.005 }
     }
 }
 
@@ -48,7 +51,7 @@ impl CollisionSettings {
         let non_negative = |v: f64, field: &str| {
             if v.is_finite() && v >= 0.0 { Ok(()) } else { Err((field.to_string(), format!("expected a non-negative length in m, found {v}"))) }
         };
-        non_negative(self.tip_allowance, "tip_allowance")?;
+        non_negative(self.rivet_tail, "rivet_tail")?;
         non_negative(self.margin, "margin")?;
         if !(self.motion_resolution.is_finite() && self.motion_resolution > 0.0) {
             return Err(("motion_resolution".into(), format!("expected a positive length in m, found {}", self.motion_resolution)));

@@ -19,6 +19,7 @@ use crate::task::{ObstacleShape, Scene};
 /// A pair of names: `[robot link, obstacle]` or `[link, link]`.
 pub type Pair = [String; 2];
 
+#[derive(Clone)]
 struct WorldObstacle {
     name: String,
     pose: ParryPose,
@@ -43,6 +44,7 @@ impl Placed {
 }
 
 /// Everything a configuration check needs, built once per robot, scene and settings.
+#[derive(Clone)]
 pub struct CollisionWorld {
     shapes: Vec<RobotShape>,
     /// Per robot shape, its hull's hill-climbing support map (for the intersection tests).
@@ -60,6 +62,9 @@ pub struct CollisionWorld {
     /// Per joint, an upper bound of the distance from its axis of any point it moves (m per rad;
     /// 1 for a prismatic joint).
     reach: Vec<f64>,
+    /// `shape_reach[s][i]`: the same bound for the points of shape `s` alone (0 for joints
+    /// that do not move it).
+    shape_reach: Vec<Vec<f64>>,
 }
 
 /// Validity of one configuration, with every colliding pair.
@@ -111,7 +116,7 @@ fn support<'a>(shape: &'a SharedShape, climbing: Option<&'a ClimbingHull>) -> Op
 
 impl CollisionWorld {
     pub fn new(robot: &Robot, scene: &Scene, settings: &CollisionSettings) -> Result<CollisionWorld, CollisionError> {
-        let shapes = robot_shapes(robot, settings.tip_allowance)?;
+        let shapes = robot_shapes(robot)?;
         let link_names: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
         let ignored = |a: &str, b: &str| settings.ignore_pairs.iter().any(|(x, y)| (x == a && y == b) || (x == b && y == a));
         let mut obstacles = Vec::with_capacity(scene.obstacles.len());
@@ -152,7 +157,8 @@ impl CollisionWorld {
                 }
             }
         }
-        let reach = joint_reach(robot, &shapes);
+        let shape_reach = shape_reach(robot, &shapes);
+        let reach = (0..robot.dof()).map(|i| shape_reach.iter().map(|r| r[i]).fold(0.0, f64::max)).collect();
         let climbing = shapes.iter().map(|s| s.shape.as_convex_polyhedron().map(ClimbingHull::new)).collect();
         Ok(CollisionWorld {
             shapes,
@@ -166,6 +172,7 @@ impl CollisionWorld {
             margin: settings.margin,
             resolution: settings.motion_resolution,
             reach,
+            shape_reach,
         })
     }
 
@@ -365,12 +372,77 @@ impl CollisionWorld {
         })
     }
 
-    /// Names of the robot links that carry collision geometry.
+    /// The same world with motions checked at another resolution (m).
+    pub fn with_resolution(&self, resolution: f64) -> CollisionWorld {
+        CollisionWorld { resolution, ..self.clone() }
+    }
+
+    /// m: the largest motion of any robot point between two checks of a motion.
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    /// Per robot shape and joint, the bound on the distance of its points from the joint's axis.
+    pub(super) fn shape_reach(&self) -> &[Vec<f64>] {
+        &self.shape_reach
+    }
+
+    pub(super) fn margin(&self) -> f64 {
+        self.margin
+    }
+
+    /// Every robot shape's world pose, bounding-sphere centre (world) and radius at `q`, and the
+    /// joints' unit twists there.
+    pub(super) fn shape_poses(&self, robot: &Robot, q: &[f64]) -> (Vec<(ParryPose, Vector3<f64>, f64)>, Vec<crate::math::Motion>) {
+        let kin = forward_kinematics_from(robot, q, &self.world_from_base);
+        let poses = self
+            .shapes
+            .iter()
+            .map(|s| {
+                let world_from_body = &kin.world_from_body[s.body];
+                (parry_pose(&world_from_body.compose(&s.body_from_shape)), world_from_body.transform_point(&s.center), s.radius)
+            })
+            .collect();
+        (poses, kin.joint_motion)
+    }
+
+    /// The body each robot shape is on, and whether each joint is prismatic.
+    pub(super) fn shape_body(&self, i: usize) -> usize {
+        self.shapes[i].body
+    }
+
+    pub(super) fn checked_obstacles(&self, shape: usize) -> impl Iterator<Item = usize> + '_ {
+        (0..self.obstacles.len()).filter(move |&o| self.checked[shape][o])
+    }
+
+    /// A lower bound of the distance from a sphere to obstacle `o` (its bounding box).
+    pub(super) fn obstacle_sphere_distance(&self, o: usize, center: &Vector3<f64>, radius: f64) -> f64 {
+        sphere_aabb_distance(center, radius, &self.obstacles[o].aabb)
+    }
+
+    pub(super) fn self_pair_list(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.self_pairs.iter().copied()
+    }
+
+    pub(super) fn shape(&self, i: usize) -> &SharedShape {
+        &self.shapes[i].shape
+    }
+
+    pub(super) fn shape_link_name(&self, i: usize) -> &str {
+        &self.link_names[self.shapes[i].link]
+    }
+
+    pub(super) fn obstacle(&self, o: usize) -> (&ParryPose, &SharedShape, &str) {
+        let ob = &self.obstacles[o];
+        (&ob.pose, &ob.shape, &ob.name)
+    }
+
     /// Where the robot's root sits in the world.
     pub fn world_from_base(&self) -> &Pose {
         &self.world_from_base
     }
 
+    /// Names of the robot links that carry collision geometry.
     pub fn links_with_geometry(&self) -> Vec<&str> {
         let mut names: Vec<&str> = self.shapes.iter().map(|s| self.link_names[s.link].as_str()).collect();
         names.dedup();
@@ -392,10 +464,10 @@ impl CollisionWorld {
     }
 }
 
-/// Per joint, a bound on how far any robot point is from the joint's axis (revolute), or 1
-/// (prismatic): the distances along the chain from the joint to each body, plus the body's
-/// shapes' bounding spheres.
-fn joint_reach(robot: &Robot, shapes: &[RobotShape]) -> Vec<f64> {
+/// Per robot shape and joint, a bound on how far any of the shape's points is from the joint's
+/// axis (revolute; 1 for prismatic, 0 for a joint that does not move it): the distances along
+/// the chain from the joint to the shape's body, plus its bounding sphere.
+fn shape_reach(robot: &Robot, shapes: &[RobotShape]) -> Vec<Vec<f64>> {
     let n = robot.dof();
     // hop[k]: the largest distance from body k's origin to body k+1's origin.
     let hop: Vec<f64> = robot
@@ -403,20 +475,21 @@ fn joint_reach(robot: &Robot, shapes: &[RobotShape]) -> Vec<f64> {
         .iter()
         .map(|j| j.parent_from_joint.translation.norm() + if j.kind == JointKind::Prismatic { j.lower.abs().max(j.upper.abs()) } else { 0.0 })
         .collect();
-    (0..n)
-        .map(|i| {
-            if robot.joints[i].kind == JointKind::Prismatic {
-                return 1.0;
-            }
-            shapes
-                .iter()
-                .filter(|s| s.body > i)
-                .map(|s| {
-                    // Joint i's origin is body i+1's origin (plus nothing: revolute).
-                    let chain: f64 = hop[i + 1..s.body].iter().sum();
-                    chain + s.center.norm() + s.radius
+    shapes
+        .iter()
+        .map(|s| {
+            (0..n)
+                .map(|i| {
+                    if s.body <= i {
+                        0.0
+                    } else if robot.joints[i].kind == JointKind::Prismatic {
+                        1.0
+                    } else {
+                        // Joint i's origin is body i+1's origin (plus nothing: revolute).
+                        hop[i + 1..s.body].iter().sum::<f64>() + s.center.norm() + s.radius
+                    }
                 })
-                .fold(0.0, f64::max)
+                .collect()
         })
         .collect()
 }

@@ -8,7 +8,7 @@
 //! valid and lower) reaches their floors; the M lowest distinct points of everything visited
 //! are the After set.
 
-use super::library::Dropped;
+use super::library::{Dropped, Origin, OriginKind};
 use super::problem::HoleProblem;
 
 /// Seeds descended per hole and ω.
@@ -58,10 +58,12 @@ pub fn descend(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64) -> Vec<(Vec<f6
     path
 }
 
-/// A candidate in the best-first expansion, ordered by `d` (lowest first).
+/// A candidate in the best-first expansion, ordered by `d` (lowest first), with the origin of
+/// the chain that reached it.
 struct Candidate {
     d: f64,
     q: Vec<f64>,
+    origin: Origin,
 }
 
 impl PartialEq for Candidate {
@@ -102,8 +104,12 @@ fn null_basis(hp: &HoleProblem, q: &[f64]) -> Vec<nalgebra::DVector<f64>> {
     basis
 }
 
-/// The After set: `(q, d, before_index)` for up to `m` distinct configurations, each paired
-/// with a Before entry whose `d` is at least its own.
+/// A point of the search: configuration, `d`, and where its chain started.
+type Point = (Vec<f64>, f64, Origin);
+
+/// The After set: up to `m` distinct configurations with `d` and the origin of each: the
+/// Before or cover point where the chain of descent and expansion steps that reached it began,
+/// and the chain's length. Points whose `d` is not finite are never candidates.
 ///
 /// Best-first expansion over the manifold: every point of the cover and every basin floor is
 /// a candidate; the lowest candidate not within `distinct` of a chosen one is chosen, and its
@@ -119,29 +125,37 @@ pub fn after_set(
     m: usize,
     distinct: f64,
     dropped: &mut Dropped,
-) -> Vec<(Vec<f64>, f64, usize)> {
-    let mut pool: Vec<(Vec<f64>, f64)> = before.to_vec();
-    pool.extend(cover.iter().map(|q| (q.clone(), hp.d(q, omega))));
+) -> Vec<(Vec<f64>, f64, Origin)> {
+    let origin = |kind, index, d| Origin { kind, index, d, chain: 0 };
+    let mut pool: Vec<Point> = before.iter().enumerate().map(|(i, (q, d))| (q.clone(), *d, origin(OriginKind::Before, i, *d))).collect();
+    for (j, q) in cover.iter().enumerate() {
+        let d = hp.d(q, omega);
+        if d.is_finite() {
+            pool.push((q.clone(), d, origin(OriginKind::Cover, j, d)));
+        } else {
+            dropped.no_displacement += 1;
+        }
+    }
     pool.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let mut seeds: Vec<(Vec<f64>, f64)> = Vec::new();
-    for (q, d) in &pool {
+    let mut seeds: Vec<Point> = Vec::new();
+    for p in &pool {
         if seeds.len() == DESCENT_SEEDS {
             break;
         }
-        if seeds.iter().all(|(s, _)| distance(s, q) >= SEED_SPACING) {
-            seeds.push((q.clone(), *d));
+        if seeds.iter().all(|(s, _, _)| distance(s, &p.0) >= SEED_SPACING) {
+            seeds.push(p.clone());
         }
     }
-    for (q, d) in &seeds {
-        pool.extend(descend(hp, q, *d, omega));
+    for (q, d, o) in &seeds {
+        pool.extend(descend(hp, q, *d, omega).into_iter().enumerate().map(|(k, (q, d))| (q, d, Origin { chain: o.chain + k + 1, ..*o })));
     }
-    let mut generated: Vec<Vec<f64>> = pool.iter().map(|(q, _)| q.clone()).collect();
-    let mut queue: std::collections::BinaryHeap<Candidate> = pool.into_iter().map(|(q, d)| Candidate { d, q }).collect();
+    let mut generated: Vec<Vec<f64>> = pool.iter().map(|(q, _, _)| q.clone()).collect();
+    let mut queue: std::collections::BinaryHeap<Candidate> = pool.into_iter().map(|(q, d, origin)| Candidate { d, q, origin }).collect();
     let step = 1.02 * distinct.max(1e-3);
-    let mut chosen: Vec<(Vec<f64>, f64)> = Vec::with_capacity(m);
+    let mut chosen: Vec<Point> = Vec::with_capacity(m);
     while chosen.len() < m {
-        let Some(Candidate { d, q }) = queue.pop() else { break };
-        if chosen.iter().any(|(c, _)| distance(c, &q) <= distinct) {
+        let Some(Candidate { d, q, origin }) = queue.pop() else { break };
+        if chosen.iter().any(|(c, _, _)| distance(c, &q) <= distinct) {
             continue;
         }
         let basis = null_basis(hp, &q);
@@ -156,40 +170,30 @@ pub fn after_set(
             basis.iter().flat_map(|b| [b.clone(), -b]).collect()
         };
         for direction in directions {
-            {
-                let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
-                if let Ok(qn) = hp.accept(&trial)
-                    && generated.iter().all(|g| distance(g, &qn) > 0.5 * distinct) {
-                        let dn = hp.d(&qn, omega);
-                        generated.push(qn.clone());
-                        queue.push(Candidate { d: dn, q: qn });
+            let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
+            if let Ok(qn) = hp.accept(&trial)
+                && generated.iter().all(|g| distance(g, &qn) > 0.5 * distinct) {
+                    let dn = hp.d(&qn, omega);
+                    generated.push(qn.clone());
+                    if dn.is_finite() {
+                        queue.push(Candidate { d: dn, q: qn, origin: Origin { chain: origin.chain + 1, ..origin } });
+                    } else {
+                        dropped.no_displacement += 1;
                     }
-            }
+                }
         }
-        chosen.push((q, d));
+        chosen.push((q, d, origin));
     }
     // The lattice samples a basin's floor only to within its spacing: the best points descend
     // to the floor where that keeps them distinct from the rest.
     for k in 0..chosen.len().min(POLISHED) {
-        let Some((q, d)) = descend(hp, &chosen[k].0, chosen[k].1, omega).pop() else { continue };
-        if chosen.iter().enumerate().all(|(j, (c, _))| j == k || distance(c, &q) > distinct) {
-            chosen[k] = (q, d);
+        let steps = descend(hp, &chosen[k].0, chosen[k].1, omega);
+        let chain = steps.len();
+        let Some((q, d)) = steps.into_iter().last() else { continue };
+        if chosen.iter().enumerate().all(|(j, (c, _, _))| j == k || distance(c, &q) > distinct) {
+            let origin = Origin { chain: chosen[k].2.chain + chain, ..chosen[k].2 };
+            chosen[k] = (q, d, origin);
         }
     }
-    // Pair the k-th best After with the k-th of the worst `chosen.len()` Befores.
-    let mut order: Vec<usize> = (0..before.len()).collect();
-    order.sort_by(|&a, &b| before[a].1.total_cmp(&before[b].1));
-    let offset = before.len().saturating_sub(chosen.len());
-    let mut out: Vec<(Vec<f64>, f64, usize)> = Vec::with_capacity(chosen.len());
-    for (k, (q, d)) in chosen.into_iter().enumerate() {
-        let Some(&b) = order.get(offset + k) else { break };
-        if d <= before[b].1 {
-            out.push((q, d, b));
-        } else if out.iter().all(|(c, _, _)| distance(c, &before[b].0) > distinct) {
-            out.push((before[b].0.clone(), before[b].1, b));
-        } else {
-            dropped.duplicate += 1;
-        }
-    }
-    out
+    chosen
 }

@@ -12,13 +12,39 @@ pub struct Solution {
     pub d: f64,
 }
 
-/// An optimised configuration, with the Before entry it came from.
+/// Where the chain of descent and expansion that reached an After configuration started.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OriginKind {
+    /// A Before configuration (`index` into the hole's `before` list for the same ω).
+    Before,
+    /// A point of fast mode's extra manifold cover (`index` into the cover, which the library
+    /// does not keep).
+    Cover,
+}
+
+/// An After configuration's origin: the configuration its chain started from, that one's `d`,
+/// and the chain's length (accepted descent steps plus expansion steps; for faithful mode the
+/// Adam iterations, 0 when the Before itself was kept).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+pub struct Origin {
+    pub kind: OriginKind,
+    pub index: usize,
+    pub d: f64,
+    pub chain: usize,
+}
+
+/// An optimised configuration, with where it came from.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 pub struct After {
     pub q: Vec<f64>,
     pub d: f64,
-    /// Index into the hole's `before` list for the same ω.
-    pub before_index: usize,
+    /// Index into the hole's `before` list for the same ω of the Before from which the chain
+    /// that reached this configuration started; `None` when it started at a cover point.
+    pub before_index: Option<usize>,
+    /// `None` in libraries written before origins were recorded.
+    #[serde(default)]
+    pub origin: Option<Origin>,
     /// m.
     pub position_error: f64,
     /// rad.
@@ -43,6 +69,32 @@ pub struct Dropped {
     pub joint_limits: usize,
     pub not_converged: usize,
     pub duplicate: usize,
+    /// Configurations whose displacement cannot be computed (a singular frequency response).
+    pub no_displacement: usize,
+}
+
+/// Whether a hole has configurations, and if not, why.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HoleStatus {
+    Ok,
+    /// No start reached the hole within the tolerances inside the joint limits.
+    Unreachable,
+    /// Every configuration that reaches the hole collides.
+    InCollision,
+    /// No configuration that reaches it has a displacement that can be computed.
+    NoDisplacement,
+}
+
+impl HoleStatus {
+    pub fn name(self) -> &'static str {
+        match self {
+            HoleStatus::Ok => "ok",
+            HoleStatus::Unreachable => "unreachable",
+            HoleStatus::InCollision => "in-collision",
+            HoleStatus::NoDisplacement => "no-displacement",
+        }
+    }
 }
 
 /// The result for one hole.
@@ -51,8 +103,9 @@ pub struct HoleResult {
     pub id: String,
     pub group: String,
     pub cluster: String,
-    /// `ok`, or why the hole has no configuration.
-    pub status: String,
+    pub status: HoleStatus,
+    /// Why the hole has no configuration, in words (empty when it has).
+    pub reason: String,
     pub solutions: Vec<OmegaSolutions>,
     pub dropped: Dropped,
     /// Evaluations of `d` (with or without its gradient), all ω.
@@ -75,17 +128,19 @@ impl HoleResult {
                 json!({
                     "before": s.before.iter().map(|b| json!({"q": b.q, "d": b.d})).collect::<Vec<_>>(),
                     "after": s.after.iter().map(|a| json!({
-                        "q": a.q, "d": a.d, "before_index": a.before_index, "position_error": a.position_error,
-                        "axis_error": a.axis_error, "clearance": a.clearance,
+                        "q": a.q, "d": a.d, "before_index": a.before_index,
+                        "origin": a.origin.map(|o| json!({"kind": o.kind, "index": o.index, "d": o.d, "chain": o.chain})),
+                        "position_error": a.position_error, "axis_error": a.axis_error, "clearance": a.clearance,
                     })).collect::<Vec<_>>(),
                 }),
             );
         }
         json!({
-            "id": self.id, "group": self.group, "cluster": self.cluster, "status": self.status,
+            "id": self.id, "group": self.group, "cluster": self.cluster, "status": self.status, "reason": self.reason,
             "solutions": solutions,
             "dropped": {"collision": self.dropped.collision, "joint_limits": self.dropped.joint_limits,
-                        "not_converged": self.dropped.not_converged, "duplicate": self.dropped.duplicate},
+                        "not_converged": self.dropped.not_converged, "duplicate": self.dropped.duplicate,
+                        "no_displacement": self.dropped.no_displacement},
             "evaluations": self.evaluations,
             "seconds": self.seconds,
         })
@@ -101,7 +156,9 @@ struct HoleJson<S> {
     group: String,
     #[serde(default)]
     cluster: String,
-    status: String,
+    status: HoleStatus,
+    #[serde(default)]
+    reason: String,
     #[serde(default = "BTreeMap::new")]
     solutions: BTreeMap<String, S>,
     #[serde(default)]
@@ -272,7 +329,7 @@ fn assemble<S>(raw: LibraryJson<S>, lists: impl Fn(S) -> (Vec<Solution>, Vec<Aft
             solutions.push(OmegaSolutions { omega, before, after });
         }
         solutions.sort_by(|a, b| a.omega.total_cmp(&b.omega));
-        holes.push(HoleResult { id: h.id, group: h.group, cluster: h.cluster, status: h.status, solutions, dropped: h.dropped, evaluations: h.evaluations, seconds: h.seconds });
+        holes.push(HoleResult { id: h.id, group: h.group, cluster: h.cluster, status: h.status, reason: h.reason, solutions, dropped: h.dropped, evaluations: h.evaluations, seconds: h.seconds });
     }
     Ok((raw.task, holes))
 }
@@ -285,10 +342,10 @@ mod tests {
         let q = |k: usize| (0..dof).map(|j| 0.1 * (k * dof + j) as f64 + 1.0 / 3.0).collect::<Vec<f64>>();
         let before: Vec<Solution> = (0..entries).map(|k| Solution { q: q(k), d: 1e-3 * (k + 1) as f64 }).collect();
         let after = (0..entries)
-            .map(|k| After { q: q(k + 100), d: 1e-4 * (k + 1) as f64, before_index: k, position_error: 1e-6, axis_error: 1e-5, clearance: 0.01 })
+            .map(|k| After { q: q(k + 100), d: 1e-4 * (k + 1) as f64, before_index: Some(k), origin: Some(Origin { kind: OriginKind::Before, index: k, d: 1e-3 * (k + 1) as f64, chain: k }), position_error: 1e-6, axis_error: 1e-5, clearance: 0.01 })
             .collect();
         let solutions = vec![OmegaSolutions { omega: 70.0, before: before.clone(), after }, OmegaSolutions { omega: 72.5, before, after: Vec::new() }];
-        HoleResult { id: id.into(), group: "top".into(), cluster: "left".into(), status: "ok".into(), solutions, dropped: Dropped::default(), evaluations: 7, seconds: 0.5 }
+        HoleResult { id: id.into(), group: "top".into(), cluster: "left".into(), status: HoleStatus::Ok, reason: String::new(), solutions, dropped: Dropped::default(), evaluations: 7, seconds: 0.5 }
     }
 
     fn library(holes: &[HoleResult]) -> String {

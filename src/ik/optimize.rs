@@ -10,12 +10,13 @@ use rayon::prelude::*;
 
 use super::faithful::adam_after;
 use super::fast::{after_set, distance};
-use super::library::{After, Dropped, HoleResult, OmegaSolutions, Solution};
+use super::library::{After, Dropped, HoleResult, HoleStatus, OmegaSolutions, Origin, OriginKind, Solution};
 use super::problem::{HoleProblem, Problem, Rejection};
 use crate::task::Hole;
 
 /// `fast` (ours) or `faithful` (the authors').
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Mode {
     Fast,
     Faithful,
@@ -26,6 +27,17 @@ impl Mode {
         match self {
             Mode::Fast => "fast",
             Mode::Faithful => "faithful",
+        }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Mode, String> {
+        match s {
+            "fast" => Ok(Mode::Fast),
+            "faithful" => Ok(Mode::Faithful),
+            other => Err(format!("expected \"fast\" or \"faithful\", found \"{other}\"")),
         }
     }
 }
@@ -66,18 +78,20 @@ fn count(dropped: &mut Dropped, r: Rejection) {
 }
 
 /// Why a hole has no configuration, from what its starts gave.
-fn reason(dropped: &Dropped, starts: usize) -> String {
+fn reason(dropped: &Dropped, starts: usize) -> (HoleStatus, String) {
     if dropped.not_converged + dropped.joint_limits == starts {
-        format!("unreachable: none of {starts} starts reached the hole within 0.1 mm and 0.1° inside the joint limits (out of reach?)")
+        (HoleStatus::Unreachable, format!("none of {starts} starts reached the hole within 0.1 mm and 0.1° inside the joint limits (out of reach?)"))
+    } else if dropped.collision > 0 {
+        (HoleStatus::InCollision, format!("every one of the {} configurations that reach the hole collides with the structure or the robot", dropped.collision))
     } else {
-        format!("in collision: every one of the {} configurations that reach the hole collides with the structure or the robot", dropped.collision)
+        (HoleStatus::NoDisplacement, format!("the displacement of none of the {} configurations that reach the hole can be computed (a singular response)", dropped.no_displacement))
     }
 }
 
 /// Optimises one hole. Its random stream depends on the seed and the hole's index only.
 pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSettings) -> HoleResult {
     let started = Instant::now();
-    let hp = HoleProblem { problem, hole, evaluations: Cell::new(0) };
+    let hp = HoleProblem { problem, hole: hole.contact(problem.rivet_tail), evaluations: Cell::new(0) };
     let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
     rng.set_stream(index as u64);
     let m = run.configs_per_hole;
@@ -97,14 +111,15 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
         id: hole.id.clone(),
         group: hole.group.clone(),
         cluster: hole.cluster.clone(),
-        status: "ok".into(),
+        status: HoleStatus::Ok,
+        reason: String::new(),
         solutions: Vec::new(),
         dropped,
         evaluations: 0,
         seconds: 0.0,
     };
     if before_q.is_empty() {
-        result.status = reason(&result.dropped, starts);
+        (result.status, result.reason) = reason(&result.dropped, starts);
         result.seconds = started.elapsed().as_secs_f64();
         return result;
     }
@@ -120,21 +135,27 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
         }
     }
     for &omega in &run.omegas {
-        let before: Vec<(Vec<f64>, f64)> = before_q.iter().map(|q| (q.clone(), hp.d(q, omega))).collect();
-        let after: Vec<(Vec<f64>, f64, usize)> = match run.mode {
+        // A configuration whose d cannot be computed is dropped (JSON has no infinity).
+        let before: Vec<(Vec<f64>, f64)> = before_q.iter().map(|q| (q.clone(), hp.d(q, omega))).filter(|(_, d)| d.is_finite()).collect();
+        result.dropped.no_displacement += before_q.len() - before.len();
+        let after: Vec<(Vec<f64>, f64, Origin)> = match run.mode {
             Mode::Fast => after_set(&hp, &before, &cover, omega, m, run.distinct, &mut result.dropped),
             Mode::Faithful => faithful_after(&hp, &before, omega, run.distinct, &mut result.dropped),
         };
         let after = after
             .into_iter()
-            .map(|(q, d, before_index)| {
+            .map(|(q, d, origin)| {
                 let (position_error, axis_error) = hp.errors(&q);
                 let clearance = problem.world.clearance(problem.robot, &q).distance;
-                After { q, d, before_index, position_error, axis_error, clearance }
+                let before_index = (origin.kind == OriginKind::Before).then_some(origin.index);
+                After { q, d, before_index, origin: Some(origin), position_error, axis_error, clearance }
             })
             .collect();
         let before = before.into_iter().map(|(q, d)| Solution { q, d }).collect();
         result.solutions.push(OmegaSolutions { omega, before, after });
+    }
+    if result.solutions.iter().all(|s| s.before.is_empty()) {
+        (result.status, result.reason) = reason(&result.dropped, starts);
     }
     result.evaluations = hp.evaluations.get();
     result.seconds = started.elapsed().as_secs_f64();
@@ -143,21 +164,21 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
 
 /// Adam from each Before, projected, kept when valid and no worse; otherwise the Before itself.
 /// As the authors ran it, near-duplicates are kept (their number is counted in `dropped`).
-fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, distinct: f64, dropped: &mut Dropped) -> Vec<(Vec<f64>, f64, usize)> {
-    let mut out: Vec<(Vec<f64>, f64, usize)> = Vec::with_capacity(before.len());
+fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, distinct: f64, dropped: &mut Dropped) -> Vec<(Vec<f64>, f64, Origin)> {
+    let mut out: Vec<(Vec<f64>, f64, Origin)> = Vec::with_capacity(before.len());
     for (i, (qb, db)) in before.iter().enumerate() {
         let candidate = hp.accept(&adam_after(hp, qb, omega)).ok().map(|q| {
             let d = hp.d(&q, omega);
             (q, d)
         });
-        let (q, d) = match candidate {
-            Some((q, d)) if d <= *db => (q, d),
-            _ => (qb.clone(), *db),
+        let (q, d, chain) = match candidate {
+            Some((q, d)) if d <= *db => (q, d, super::faithful::ITERATIONS),
+            _ => (qb.clone(), *db, 0),
         };
         if out.iter().any(|(c, _, _)| distance(c, &q) <= distinct) {
             dropped.duplicate += 1;
         }
-        out.push((q, d, i));
+        out.push((q, d, Origin { kind: OriginKind::Before, index: i, d: *db, chain }));
     }
     out
 }

@@ -23,6 +23,8 @@ pub struct Problem<'a> {
     pub model: VibrationModel,
     pub metric: Metric,
     pub project: ProjectSettings,
+    /// m: the tip's target at a hole is its contact point, this far out along the normal.
+    pub rivet_tail: f64,
 }
 
 /// Why a start gave no configuration.
@@ -36,15 +38,16 @@ pub enum Rejection {
 /// One hole's view of the problem, counting evaluations.
 pub struct HoleProblem<'a, 'p> {
     pub problem: &'p Problem<'a>,
-    pub hole: &'p Hole,
+    /// The hole's contact target (the surface hole moved out by the rivet's tail).
+    pub hole: Hole,
     pub evaluations: Cell<u64>,
 }
 
 impl<'a> Problem<'a> {
-    pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric) -> Problem<'a> {
+    pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric, rivet_tail: f64) -> Problem<'a> {
         let mut model = model.clone();
         model.force_direction = model.force_direction.map(|u| world_from_base.rotation.transpose() * u);
-        Problem { robot, world, world_from_base, model, metric, project: ProjectSettings::default() }
+        Problem { robot, world, world_from_base, model, metric, project: ProjectSettings::default(), rivet_tail }
     }
 }
 
@@ -73,7 +76,7 @@ impl HoleProblem<'_, '_> {
     /// Projects a start onto the hole and checks it: a valid configuration or why not.
     pub fn accept(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
         let p = self.problem;
-        match project_to_hole(p.robot, &p.world_from_base, self.hole, q0, &p.project) {
+        match project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project) {
             None => Err(Rejection::NotConverged),
             Some(q) if !p.robot.within_limits(&q) => Err(Rejection::JointLimits),
             Some(q) if !p.world.is_valid(p.robot, &q) => Err(Rejection::Collision),
@@ -83,7 +86,7 @@ impl HoleProblem<'_, '_> {
 
     /// `(position error m, axis error rad)`.
     pub fn errors(&self, q: &[f64]) -> (f64, f64) {
-        hole_error(self.problem.robot, &self.problem.world_from_base, self.hole, q)
+        hole_error(self.problem.robot, &self.problem.world_from_base, &self.hole, q)
     }
 
     /// The projector onto the null space of the 5-DoF task at `q`: `I − Aᵀ (A Aᵀ + μ² I)⁻¹ A`

@@ -41,3 +41,25 @@ pub fn retreat(robot: &Robot, world: &CollisionWorld, q: &[f64], settings: &Retr
     }
     out
 }
+
+/// Step (m) of the straight line from contact out to the standoff pose.
+pub const STANDOFF_STEP: f64 = 0.002;
+
+/// The visit's straight line at a hole: from the contact configuration `q` (included) out along
+/// the tool axis to `standoff` m beyond it (included), each step a valid straight joint motion;
+/// the approach is the same line reversed. `None` when the line is blocked before the standoff.
+pub fn standoff_line(robot: &Robot, world: &CollisionWorld, q: &[f64], standoff: f64) -> Option<Vec<Vec<f64>>> {
+    if standoff <= 0.0 {
+        return Some(vec![q.to_vec()]);
+    }
+    let steps = (standoff / STANDOFF_STEP).ceil().max(1.0) as usize;
+    let settings = RetreatSettings { distance: standoff, step: standoff / steps as f64 };
+    let out = retreat(robot, world, q, &settings);
+    if out.len() < steps {
+        return None;
+    }
+    let mut line = Vec::with_capacity(steps + 1);
+    line.push(q.to_vec());
+    line.extend(out);
+    Some(line)
+}

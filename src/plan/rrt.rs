@@ -35,11 +35,55 @@ impl Default for PlannerSettings {
     }
 }
 
+/// Why a segment has no path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FailureKind {
+    /// The configuration it starts from is in collision or outside the limits.
+    StartInvalid,
+    /// The configuration it goes to is in collision or outside the limits.
+    GoalInvalid,
+    /// The tool cannot back out of the hole it starts in along the hole's axis.
+    NoRetreat,
+    /// The iteration budget was spent without joining the trees.
+    NoPath,
+    /// The time budget (the safety net) cut the search: the plan depends on machine load.
+    TimeBudget,
+    /// Not planned: the run was stopped (Ctrl-C) before this segment began.
+    Interrupted,
+}
+
+impl FailureKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            FailureKind::StartInvalid => "start-invalid",
+            FailureKind::GoalInvalid => "goal-invalid",
+            FailureKind::NoRetreat => "no-retreat",
+            FailureKind::NoPath => "no-path",
+            FailureKind::TimeBudget => "time-budget",
+            FailureKind::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// A segment's failure: its kind and what happened, in words.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentFailure {
+    pub kind: FailureKind,
+    pub message: String,
+}
+
+impl std::fmt::Display for SegmentFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({})", self.message, self.kind.name())
+    }
+}
+
 /// The result of planning one segment.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SegmentOutcome {
     Solved { path: Vec<Vec<f64>>, planning_s: f64, shortcut_s: f64 },
-    Failed { reason: String, planning_s: f64 },
+    Failed { failure: SegmentFailure, planning_s: f64 },
 }
 
 pub fn path_length(path: &[Vec<f64>]) -> f64 {
@@ -102,9 +146,10 @@ fn extend(tree: &mut Tree, target: &[f64], robot: &Robot, world: &CollisionWorld
 /// directly with a quarter); the full budget direct.
 pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64], settings: &PlannerSettings, rng: &mut ChaCha8Rng) -> SegmentOutcome {
     let started = Instant::now();
-    for (q, which) in [(q0, "start"), (q1, "goal")] {
+    for (q, which, kind) in [(q0, "start", FailureKind::StartInvalid), (q1, "goal", FailureKind::GoalInvalid)] {
         if !world.is_valid(robot, q) {
-            return SegmentOutcome::Failed { reason: format!("the {which} configuration is in collision or outside the limits"), planning_s: 0.0 };
+            let failure = SegmentFailure { kind, message: format!("the {which} configuration is in collision or outside the limits") };
+            return SegmentOutcome::Failed { failure, planning_s: 0.0 };
         }
     }
     let search = Search { robot, world, step: settings.step, started, budget: settings.time_budget };
@@ -156,7 +201,7 @@ pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64
     }
     match search.connect(q0, q1, settings.iterations, rng) {
         Ok(path) => finish(path, rng),
-        Err(reason) => SegmentOutcome::Failed { reason, planning_s: started.elapsed().as_secs_f64() },
+        Err(failure) => SegmentOutcome::Failed { failure, planning_s: started.elapsed().as_secs_f64() },
     }
 }
 
@@ -171,7 +216,7 @@ struct Search<'a> {
 
 impl Search<'_> {
     /// The straight motion if valid, else RRT-Connect for at most `iterations`.
-    fn connect(&self, q0: &[f64], q1: &[f64], iterations: usize, rng: &mut ChaCha8Rng) -> Result<Vec<Vec<f64>>, String> {
+    fn connect(&self, q0: &[f64], q1: &[f64], iterations: usize, rng: &mut ChaCha8Rng) -> Result<Vec<Vec<f64>>, SegmentFailure> {
         let (robot, world) = (self.robot, self.world);
         if world.motion_valid(robot, q0, q1) {
             return Ok(vec![q0.to_vec(), q1.to_vec()]);
@@ -181,7 +226,8 @@ impl Search<'_> {
         let mut a_is_start = true;
         for iteration in 1..=iterations {
             if self.started.elapsed().as_secs_f64() > self.budget {
-                return Err(format!("time budget of {} s spent ({iteration} iterations into the last search)", self.budget));
+                let message = format!("the time budget of {} s was spent {iteration} iterations into the last search", self.budget);
+                return Err(SegmentFailure { kind: FailureKind::TimeBudget, message });
             }
             let sample = random_configuration(robot, rng);
             if let Extend::Reached(i) | Extend::Advanced(i) = extend(&mut a, &sample, robot, world, self.step) {
@@ -210,7 +256,7 @@ impl Search<'_> {
                 a_is_start = !a_is_start;
             }
         }
-        Err(format!("no path found within {iterations} iterations"))
+        Err(SegmentFailure { kind: FailureKind::NoPath, message: format!("no path found within {iterations} iterations") })
     }
 }
 

@@ -1,7 +1,9 @@
-//! A whole tour: selection over the library, then RRT-Connect and shortcutting per segment
-//! (in parallel, each with its own seeded stream), then validation of the final path.
+//! A whole tour: selection over the library, the straight line out of every chosen contact to
+//! its standoff, RRT-Connect and shortcutting per segment between standoffs (in parallel, each
+//! with its own seeded stream), then the continuous validation of every motion of the tour.
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -9,11 +11,42 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::rrt::{path_length, plan_segment, PlannerSettings, SegmentOutcome};
-use crate::collision::CollisionWorld;
+use super::retreat::standoff_line;
+use super::rrt::{path_length, plan_segment, FailureKind, PlannerSettings, SegmentFailure, SegmentOutcome};
+use crate::collision::{validate_motion, CollisionWorld};
 use crate::ik::{distance, HoleResult};
 use crate::model::Robot;
 use crate::sequence::{select, select_min_displacement, EdgeCost};
+
+/// `robotsp` (the layered-graph optimum) or `min-displacement` (the paper's baseline), as a
+/// task file and a plan name them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum SelectorKind {
+    #[serde(rename = "robotsp")]
+    RoboTsp,
+    #[serde(rename = "min-displacement")]
+    MinDisplacement,
+}
+
+impl SelectorKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            SelectorKind::RoboTsp => "robotsp",
+            SelectorKind::MinDisplacement => "min-displacement",
+        }
+    }
+}
+
+impl std::str::FromStr for SelectorKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<SelectorKind, String> {
+        match s {
+            "robotsp" => Ok(SelectorKind::RoboTsp),
+            "min-displacement" => Ok(SelectorKind::MinDisplacement),
+            other => Err(format!("expected \"robotsp\" or \"min-displacement\", found \"{other}\"")),
+        }
+    }
+}
 
 /// `robotsp` (the layered-graph optimum) or `min-displacement` (the paper's baseline).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,28 +62,41 @@ pub struct TourRequest<'a> {
     pub omega_key: String,
     pub selector: Selector,
     pub start: Option<Vec<f64>>,
+    /// The hole the start configuration is in contact with (a replan from a hole): the tour
+    /// then begins by backing out of it along its axis.
+    pub start_hole: Option<String>,
+    /// m beyond the contact, on the hole's axis, where visits start and end.
+    pub standoff: f64,
     pub planner: PlannerSettings,
     pub seed: u64,
-    /// Segments planned before with the same planner settings and seed, reused (sweeps over M
-    /// revisit many of the same pairs of configurations).
+    /// Segments planned before with the same settings and seed, reused (sweeps over M revisit
+    /// many of the same pairs of configurations). One cache serves one collision world.
     pub cache: Option<&'a SegmentCache>,
+    /// When set (e.g. by Ctrl-C), segments not yet begun are not planned: they come back
+    /// failed as `interrupted`.
+    pub stop: Option<&'a AtomicBool>,
 }
 
-/// Planned segments by their end configurations and seed. A segment's random stream is drawn
-/// from its ends and the seed alone, so a reused segment is the one that would be planned
-/// again (bar its timings, which are those of its first planning).
+/// Solved segments by everything they depend on (seed, planner settings, both ends), and the
+/// standoff lines of contact configurations. A segment's random stream is drawn from its key
+/// alone, so a reused segment is the one that would be planned again (bar its timings, which
+/// are those of its first planning). Failures are never kept.
 #[derive(Default)]
 pub struct SegmentCache {
     segments: Mutex<HashMap<Vec<u64>, SegmentOutcome>>,
+    lines: Mutex<HashMap<Vec<u64>, Option<Vec<Vec<f64>>>>>,
 }
 
 impl SegmentCache {
-    fn key(seed: u64, q0: &[f64], q1: &[f64]) -> Vec<u64> {
-        std::iter::once(seed).chain(q0.iter().chain(q1).map(|x| x.to_bits())).collect()
+    fn key(seed: u64, planner: &PlannerSettings, q0: &[f64], q1: &[f64]) -> Vec<u64> {
+        let mut key = vec![seed, planner.step.to_bits(), planner.iterations as u64, planner.time_budget.to_bits(), planner.shortcut_rounds as u64, planner.hubs.len() as u64];
+        key.extend(planner.hubs.iter().flatten().map(|x| x.to_bits()));
+        key.extend(q0.iter().chain(q1).map(|x| x.to_bits()));
+        key
     }
 }
 
-/// SplitMix64 over the seed and the bits of both ends: the segment's random stream.
+/// SplitMix64 over the key: the segment's random stream.
 fn segment_stream(key: &[u64]) -> u64 {
     let mut h: u64 = 0x9E37_79B9_7F4A_7C15;
     for &x in key {
@@ -72,21 +118,40 @@ pub struct Selected {
     pub d: f64,
 }
 
+/// One leg of the tour: out of the hole it starts at, the joint-space motion between standoffs,
+/// and into the next hole.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Segment {
     pub from: String,
     pub to: String,
+    /// Ends of the joint-space motion: the standoffs (or the start configuration).
     pub from_q: Vec<f64>,
     pub to_q: Vec<f64>,
-    /// The segment's waypoints, both ends included (empty when it failed).
+    /// From the `from` hole's contact out to its standoff, both included (empty from a start
+    /// configuration that is not at a hole).
+    pub retreat: Vec<Vec<f64>>,
+    /// The joint-space motion's waypoints, both ends included (empty when it failed).
     pub path: Vec<Vec<f64>>,
+    /// From the `to` hole's standoff in to contact, both included.
+    pub approach: Vec<Vec<f64>>,
+    /// rad, over retreat, motion and approach.
     pub length: f64,
     pub planning_s: f64,
     pub shortcut_s: f64,
     /// Why it failed, when it did.
-    pub failure: Option<String>,
+    pub failure: Option<SegmentFailure>,
     /// Taken from the request's cache (its timings are those of its first planning).
     pub reused: bool,
+    /// Planned again at a finer motion resolution after the final validation rejected the
+    /// motion the planner first found.
+    pub repaired: bool,
+    /// Every motion of the segment passed the continuous validation.
+    pub valid: bool,
+    /// Where the validation failed: the part (`retreat`, `path`, `approach`), the edge, the
+    /// fraction along it and the pair.
+    pub invalid_at: Option<(String, usize, f64, [String; 2])>,
+    /// Configurations whose exact distances the validation computed.
+    pub validation_checks: usize,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -95,16 +160,22 @@ pub struct Tour {
     pub segments: Vec<Segment>,
     /// All waypoints, start to end (a failed segment leaves a jump, reported in `segments`).
     pub path: Vec<Vec<f64>>,
+    /// Holes of the request left out, with the reason.
+    pub skipped: Vec<(String, String)>,
+    /// Chosen configurations whose line to the standoff was blocked, replaced by the next best.
+    pub unapproachable: usize,
     pub selection_s: f64,
     pub planning_s: f64,
     pub shortcut_s: f64,
+    /// Wall time of the continuous validation of the whole tour.
+    pub validation_s: f64,
     /// `Σ ‖q_i − q_{i+1}‖` over the final path, rad.
     pub trajectory_length: f64,
     /// Over the visited holes, m.
     pub mean_displacement: f64,
     /// `Σ ‖q_sel,i − q_sel,i+1‖` over the chosen configurations (start included), rad.
     pub selection_length: f64,
-    /// The final path re-validated at the checker's resolution.
+    /// Every segment solved and every motion certified free by the continuous validation.
     pub valid: bool,
 }
 
@@ -114,8 +185,86 @@ impl Tour {
     }
 }
 
+fn q_key(q: &[f64], standoff: f64) -> Vec<u64> {
+    std::iter::once(standoff.to_bits()).chain(q.iter().map(|x| x.to_bits())).collect()
+}
+
+/// The standoff line of `q`, from the cache when it has it.
+fn line_of(robot: &Robot, world: &CollisionWorld, q: &[f64], standoff: f64, cache: Option<&SegmentCache>) -> Option<Vec<Vec<f64>>> {
+    let key = q_key(q, standoff);
+    if let Some(line) = cache.and_then(|c| c.lines.lock().unwrap().get(&key).cloned()) {
+        return line;
+    }
+    let line = standoff_line(robot, world, q, standoff);
+    if let Some(c) = cache {
+        c.lines.lock().unwrap().insert(key, line.clone());
+    }
+    line
+}
+
+/// The selection, with every chosen configuration's line to its standoff: a configuration whose
+/// line is blocked is taken out and the selection made again, until every chosen one has its
+/// line. Returns per kept hole (index into `layers`) the chosen index and line, the holes left
+/// without any approachable configuration, and how many chosen ones were replaced.
+#[allow(clippy::type_complexity)]
+fn select_approachable(
+    robot: &Robot,
+    world: &CollisionWorld,
+    layers: &[Vec<(Vec<f64>, f64)>],
+    request: &TourRequest,
+    cache: &SegmentCache,
+    banned: &mut [Vec<bool>],
+) -> (Vec<(usize, usize, Vec<Vec<f64>>)>, Vec<usize>, usize) {
+    let mut lines: HashMap<(usize, usize), Option<Vec<Vec<f64>>>> = HashMap::new();
+    let mut replaced = 0;
+    loop {
+        let active: Vec<usize> = (0..layers.len()).filter(|&h| banned[h].iter().any(|b| !b)).collect();
+        let maps: Vec<Vec<usize>> = active.iter().map(|&h| (0..layers[h].len()).filter(|&i| !banned[h][i]).collect()).collect();
+        let filtered: Vec<Vec<(Vec<f64>, f64)>> = active.iter().zip(&maps).map(|(&h, m)| m.iter().map(|&i| layers[h][i].clone()).collect()).collect();
+        let indices = match request.selector {
+            Selector::RoboTsp(cost) => select(&filtered, request.start.as_deref(), cost).indices,
+            Selector::MinDisplacement => select_min_displacement(&filtered),
+        };
+        let chosen: Vec<(usize, usize)> = active.iter().zip(&maps).zip(&indices).map(|((&h, m), &i)| (h, m[i])).collect();
+        let missing: Vec<(usize, usize)> = chosen.iter().copied().filter(|c| !lines.contains_key(c)).collect();
+        let found: Vec<((usize, usize), Option<Vec<Vec<f64>>>)> =
+            missing.par_iter().map(|&(h, i)| ((h, i), line_of(robot, world, &layers[h][i].0, request.standoff, Some(cache)))).collect();
+        let mut blocked = false;
+        for (c, line) in found {
+            if line.is_none() {
+                banned[c.0][c.1] = true;
+                blocked = true;
+                replaced += 1;
+            }
+            lines.insert(c, line);
+        }
+        if !blocked {
+            let without: Vec<usize> = (0..layers.len()).filter(|h| !active.contains(h)).collect();
+            let kept = chosen.into_iter().map(|(h, i)| (h, i, lines[&(h, i)].clone().expect("approachable"))).collect();
+            return (kept, without, replaced);
+        }
+    }
+}
+
+/// A stop of the tour: a name, the contact configuration and its line out to the standoff.
+struct Stop {
+    name: String,
+    line: Vec<Vec<f64>>,
+}
+
+impl Stop {
+    fn standoff(&self) -> &[f64] {
+        self.line.last().expect("a line holds its contact")
+    }
+}
+
+/// The motion resolution of a segment planned again after the final validation rejected its
+/// motion: this fraction of the world's.
+const REPAIR_RESOLUTION: f64 = 0.125;
+/// Rounds of re-selection when the final validation rejects a standoff line.
+const LINE_ROUNDS: usize = 4;
+
 pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -> Tour {
-    let started = Instant::now();
     let layers: Vec<Vec<(Vec<f64>, f64)>> = request
         .holes
         .iter()
@@ -124,69 +273,227 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
             s.after.iter().map(|a| (a.q.clone(), a.d * 1e3)).collect()
         })
         .collect();
-    let indices = match request.selector {
-        Selector::RoboTsp(cost) => select(&layers, request.start.as_deref(), cost).indices,
-        Selector::MinDisplacement => select_min_displacement(&layers),
-    };
-    let selection_s = started.elapsed().as_secs_f64();
-    let selected: Vec<Selected> = request
-        .holes
-        .iter()
-        .zip(&indices)
-        .zip(&layers)
-        .map(|((h, &i), l)| Selected { hole: h.id.clone(), index: i, q: l[i].0.clone(), d: l[i].1 / 1e3 })
-        .collect();
-    let mut stops: Vec<(String, Vec<f64>)> = Vec::new();
-    if let Some(s) = &request.start {
-        stops.push(("start".into(), s.clone()));
-    }
-    stops.extend(selected.iter().map(|s| (s.hole.clone(), s.q.clone())));
-    let segments: Vec<Segment> = stops
-        .par_windows(2)
-        .map(|w| {
-            let (from, to) = (&w[0], &w[1]);
-            let key = SegmentCache::key(request.seed, &from.1, &to.1);
-            let cached = request.cache.and_then(|c| c.segments.lock().unwrap().get(&key).cloned());
-            let reused = cached.is_some();
-            let outcome = cached.unwrap_or_else(|| {
-                let mut rng = ChaCha8Rng::seed_from_u64(request.seed);
-                rng.set_stream(segment_stream(&key));
-                let outcome = plan_segment(robot, world, &from.1, &to.1, &request.planner, &mut rng);
-                if let Some(c) = request.cache {
-                    c.segments.lock().unwrap().insert(key, outcome.clone());
+    let local = SegmentCache::default();
+    let cache = request.cache.unwrap_or(&local);
+    let fine = world.with_resolution(world.resolution() * REPAIR_RESOLUTION);
+    let mut banned: Vec<Vec<bool>> = layers.iter().map(|l| vec![false; l.len()]).collect();
+    let (mut selection_s, mut validation_s, mut rejected_lines) = (0.0, 0.0, 0);
+    let mut round = 0;
+    loop {
+        round += 1;
+        let selection_started = Instant::now();
+        let (chosen, without, unapproachable) = select_approachable(robot, world, &layers, request, cache, &mut banned);
+        selection_s += selection_started.elapsed().as_secs_f64();
+        let stops = tour_stops(robot, world, request, &chosen, cache);
+        let start_blocked = request.start.is_some() && request.start_hole.is_some() && stops[0].line.len() == 1 && request.standoff > 0.0;
+        let free_start = request.start.is_some() && request.start_hole.is_none();
+        let legs: Vec<Segment> = stops
+            .par_windows(2)
+            .enumerate()
+            .map(|(k, w)| plan_leg(robot, world, request, cache, &w[0], &w[1], k == 0 && start_blocked, k == 0 && free_start, false))
+            .collect();
+        let validation_started = Instant::now();
+        let legs: Vec<Segment> = legs
+            .into_par_iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let s = validated(robot, world, s);
+                // A motion the planner's sampled check let through: planned again at a finer
+                // resolution, and validated again.
+                match &s.invalid_at {
+                    Some((part, ..)) if part == "path" => {
+                        let w = &stops[k..k + 2];
+                        validated(robot, world, plan_leg(robot, &fine, request, cache, &w[0], &w[1], false, k == 0 && free_start, true))
+                    }
+                    _ => s,
                 }
-                outcome
-            });
-            let (path, planning_s, shortcut_s, failure) = match outcome {
-                SegmentOutcome::Solved { path, planning_s, shortcut_s } => (path, planning_s, shortcut_s, None),
-                SegmentOutcome::Failed { reason, planning_s } => (Vec::new(), planning_s, 0.0, Some(reason)),
+            })
+            .collect();
+        validation_s += validation_started.elapsed().as_secs_f64();
+        // A standoff line the validation rejects: that configuration is taken out and the tour
+        // selected again (the segments already planned come from the cache).
+        let offset = usize::from(request.start.is_some());
+        let mut again = false;
+        for (k, s) in legs.iter().enumerate() {
+            let Some((part, ..)) = &s.invalid_at else { continue };
+            let stop = match part.as_str() {
+                "retreat" => k,
+                "approach" => k + 1,
+                _ => continue,
             };
-            Segment { from: from.0.clone(), to: to.0.clone(), from_q: from.1.clone(), to_q: to.1.clone(), length: path_length(&path), path, planning_s, shortcut_s, failure, reused }
-        })
+            if stop >= offset && round < LINE_ROUNDS {
+                let (h, i, _) = &chosen[stop - offset];
+                banned[*h][*i] = true;
+                rejected_lines += 1;
+                again = true;
+            }
+        }
+        if !again {
+            return finish_tour(request, &layers, chosen, without, unapproachable + rejected_lines, &stops, legs, selection_s, validation_s);
+        }
+    }
+}
+
+/// The start (backed out of its hole when it is at one) and the chosen configurations, each
+/// with its standoff line.
+fn tour_stops(robot: &Robot, world: &CollisionWorld, request: &TourRequest, chosen: &[(usize, usize, Vec<Vec<f64>>)], cache: &SegmentCache) -> Vec<Stop> {
+    let mut stops: Vec<Stop> = Vec::new();
+    if let Some(q) = &request.start {
+        let line = match &request.start_hole {
+            Some(_) => line_of(robot, world, q, request.standoff, Some(cache)),
+            None => Some(vec![q.clone()]),
+        };
+        stops.push(Stop { name: request.start_hole.clone().unwrap_or_else(|| "start".into()), line: line.unwrap_or_else(|| vec![q.clone()]) });
+    }
+    stops.extend(chosen.iter().map(|(h, _, line)| Stop { name: request.holes[*h].id.clone(), line: line.clone() }));
+    stops
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish_tour(
+    request: &TourRequest,
+    layers: &[Vec<(Vec<f64>, f64)>],
+    chosen: Vec<(usize, usize, Vec<Vec<f64>>)>,
+    without: Vec<usize>,
+    unapproachable: usize,
+    stops: &[Stop],
+    segments: Vec<Segment>,
+    selection_s: f64,
+    validation_s: f64,
+) -> Tour {
+    let skipped: Vec<(String, String)> = without
+        .iter()
+        .map(|&h| (request.holes[h].id.clone(), format!("none of its {} configurations can be approached along the hole's axis from the standoff", layers[h].len())))
         .collect();
+    let selected: Vec<Selected> =
+        chosen.iter().map(|(h, i, _)| Selected { hole: request.holes[*h].id.clone(), index: *i, q: layers[*h][*i].0.clone(), d: layers[*h][*i].1 / 1e3 }).collect();
     let mut path: Vec<Vec<f64>> = Vec::new();
-    for (k, s) in segments.iter().enumerate() {
-        let pieces: Vec<Vec<f64>> = if s.failure.is_some() { vec![s.from_q.clone(), s.to_q.clone()] } else { s.path.clone() };
-        let skip = if k == 0 { 0 } else { 1 };
-        path.extend(pieces.into_iter().skip(skip));
+    let mut push = |pieces: &[Vec<f64>]| {
+        for q in pieces {
+            if path.last() != Some(q) {
+                path.push(q.clone());
+            }
+        }
+    };
+    for s in &segments {
+        push(&s.retreat);
+        if s.failure.is_some() {
+            push(&[s.from_q.clone(), s.to_q.clone()]);
+        } else {
+            push(&s.path);
+        }
+        push(&s.approach);
     }
-    if path.is_empty() {
-        path.extend(stops.iter().map(|s| s.1.clone()));
+    if segments.is_empty() {
+        for s in stops {
+            push(&s.line[..1]);
+        }
     }
-    let valid = segments.iter().all(|s| s.failure.is_none())
-        && segments.iter().flat_map(|s| s.path.windows(2)).collect::<Vec<_>>().par_iter().all(|w| world.motion_valid(robot, &w[0], &w[1]));
+    let valid = segments.iter().all(|s| s.failure.is_none() && s.valid);
     let mean_displacement = if selected.is_empty() { 0.0 } else { selected.iter().map(|s| s.d).sum::<f64>() / selected.len() as f64 };
+    let mut firsts: Vec<&[f64]> = Vec::new();
+    if let Some(q) = &request.start {
+        firsts.push(q);
+    }
+    firsts.extend(selected.iter().map(|s| s.q.as_slice()));
     Tour {
         // Sums from +0 (an empty sum of f64 is −0).
-        selection_length: stops.windows(2).map(|w| distance(&w[0].1, &w[1].1)).fold(0.0, |a, b| a + b),
+        selection_length: firsts.windows(2).map(|w| distance(w[0], w[1])).fold(0.0, |a, b| a + b),
         trajectory_length: segments.iter().map(|s| s.length).fold(0.0, |a, b| a + b),
         planning_s: segments.iter().map(|s| s.planning_s).fold(0.0, |a, b| a + b),
         shortcut_s: segments.iter().map(|s| s.shortcut_s).fold(0.0, |a, b| a + b),
         selected,
         segments,
         path,
+        skipped,
+        unapproachable,
         selection_s,
+        validation_s,
         mean_displacement,
         valid,
     }
+}
+
+/// Plans one leg: out of `from` (unless it is a free start), joint space between standoffs,
+/// into `to`.
+#[allow(clippy::too_many_arguments)]
+fn plan_leg(robot: &Robot, world: &CollisionWorld, request: &TourRequest, cache: &SegmentCache, from: &Stop, to: &Stop, blocked: bool, free_start: bool, fine: bool) -> Segment {
+    let (q0, q1) = (from.standoff().to_vec(), to.standoff().to_vec());
+    let retreat = if free_start { Vec::new() } else { from.line.clone() };
+    let approach: Vec<Vec<f64>> = to.line.iter().rev().cloned().collect();
+    let outcome = if blocked {
+        let message = format!("the tool cannot back out of hole {} along its axis to the standoff", from.name);
+        SegmentOutcome::Failed { failure: SegmentFailure { kind: FailureKind::NoRetreat, message }, planning_s: 0.0 }
+    } else if request.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+        let message = "stopped before this segment began".to_string();
+        SegmentOutcome::Failed { failure: SegmentFailure { kind: FailureKind::Interrupted, message }, planning_s: 0.0 }
+    } else {
+        let mut key = SegmentCache::key(request.seed, &request.planner, &q0, &q1);
+        key.push(world.resolution().to_bits());
+        let cached = cache.segments.lock().unwrap().get(&key).cloned();
+        match cached {
+            Some(cached) => return leg(from, to, q0, q1, retreat, approach, cached, true, fine),
+            None => {
+                let mut rng = ChaCha8Rng::seed_from_u64(request.seed);
+                rng.set_stream(segment_stream(&key));
+                let outcome = plan_segment(robot, world, &q0, &q1, &request.planner, &mut rng);
+                if let SegmentOutcome::Solved { .. } = &outcome {
+                    cache.segments.lock().unwrap().insert(key, outcome.clone());
+                }
+                outcome
+            }
+        }
+    };
+    leg(from, to, q0, q1, retreat, approach, outcome, false, fine)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn leg(from: &Stop, to: &Stop, q0: Vec<f64>, q1: Vec<f64>, retreat: Vec<Vec<f64>>, approach: Vec<Vec<f64>>, outcome: SegmentOutcome, reused: bool, repaired: bool) -> Segment {
+    let (path, planning_s, shortcut_s, failure) = match outcome {
+        SegmentOutcome::Solved { path, planning_s, shortcut_s } => (path, planning_s, shortcut_s, None),
+        SegmentOutcome::Failed { failure, planning_s } => (Vec::new(), planning_s, 0.0, Some(failure)),
+    };
+    let length = path_length(&retreat) + path_length(&path) + path_length(&approach);
+    Segment {
+        from: from.name.clone(),
+        to: to.name.clone(),
+        from_q: q0,
+        to_q: q1,
+        retreat,
+        path,
+        approach,
+        length,
+        planning_s,
+        shortcut_s,
+        failure,
+        reused,
+        repaired,
+        valid: false,
+        invalid_at: None,
+        validation_checks: 0,
+    }
+}
+
+/// The segment with every edge of its three parts validated continuously.
+fn validated(robot: &Robot, world: &CollisionWorld, mut s: Segment) -> Segment {
+    let parts: [(&str, &Vec<Vec<f64>>); 3] = [("retreat", &s.retreat), ("path", &s.path), ("approach", &s.approach)];
+    let mut valid = s.failure.is_none();
+    let mut checks = 0;
+    let mut invalid_at = None;
+    'parts: for (name, part) in parts {
+        for (e, w) in part.windows(2).enumerate() {
+            let v = validate_motion(world, robot, &w[0], &w[1]);
+            checks += v.checks;
+            if !v.valid {
+                valid = false;
+                let (t, pair) = v.failure.expect("an invalid motion says where");
+                invalid_at = Some((name.to_string(), e, t, pair));
+                break 'parts;
+            }
+        }
+    }
+    s.valid = valid;
+    s.invalid_at = invalid_at;
+    s.validation_checks = checks;
+    s
 }

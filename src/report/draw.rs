@@ -157,7 +157,7 @@ pub struct Stage<'a> {
 
 impl<'a> Stage<'a> {
     pub fn new(robot: &'a Robot, scene: &Scene) -> Result<Stage<'a>, crate::collision::CollisionError> {
-        let shapes = robot_shapes(robot, 0.0)?.into_iter().map(|s| RobotShape { shape: for_drawing(&s.shape), ..s }).collect();
+        let shapes = robot_shapes(robot)?.into_iter().map(|s| RobotShape { shape: for_drawing(&s.shape), ..s }).collect();
         let mut structure = Vec::new();
         for o in &scene.obstacles {
             let (shape, pose) = obstacle_shape(o)?;

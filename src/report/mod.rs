@@ -142,26 +142,28 @@ fn group_name(g: &str) -> &str {
 fn table_one(out: &mut String, report: &Report) {
     out.push_str("<h2>Table I: reduction of the median displacement, Before → After</h2>");
     out.push_str("<p>Median d over every configuration of every hole in the group (as the paper pools them); the paper's values are for its own structure.</p>");
-    out.push_str("<table><tr><th>ω (rad/s)</th><th class=\"l\">group</th><th>Before median (mm)</th><th>After median (mm)</th><th>reduction</th><th>paper</th><th>configurations</th></tr>");
+    out.push_str("<table><tr><th>ω (rad/s)</th><th class=\"l\">group</th><th>Before median (mm)</th><th>After median (mm)</th><th>reduction</th><th>paper</th><th>configurations</th><th>After worse than its origin</th></tr>");
+    let mm = |m: Option<f64>| m.map(|v| format!("{:.3}", v * 1e3)).unwrap_or_else(|| "—".into());
     for c in report.cells {
         let paper = paper_reduction(&c.group, c.omega);
-        let short = paper.is_some_and(|p| c.reduction_percent < p);
+        let short = paper.zip(c.reduction_percent).is_some_and(|(p, r)| r < p);
         let _ = write!(
             out,
-            "<tr><td>{}</td><td class=\"l\">{}</td><td>{:.3}</td><td>{:.3}</td><td{}>{:.1} %</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td{}>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             omega_key(c.omega),
             escape(group_name(&c.group)),
-            c.before_median * 1e3,
-            c.after_median * 1e3,
+            mm(c.before_median),
+            mm(c.after_median),
             if short { " class=\"short\"" } else { "" },
-            c.reduction_percent,
+            c.reduction_percent.map(|r| format!("{r:.1} %")).unwrap_or_else(|| "—".into()),
             paper.map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into()),
-            c.after_count
+            c.after_count,
+            c.worse_than_origin
         );
     }
     out.push_str("</table>");
     let categories: Vec<String> = report.cells.iter().map(|c| format!("{}\nω {}", group_name(&c.group), omega_key(c.omega))).collect();
-    let values: Vec<Vec<Option<f64>>> = report.cells.iter().map(|c| vec![Some(c.reduction_percent), paper_reduction(&c.group, c.omega)]).collect();
+    let values: Vec<Vec<Option<f64>>> = report.cells.iter().map(|c| vec![c.reduction_percent, paper_reduction(&c.group, c.omega)]).collect();
     let series = [Series { name: "rivet", color: "#1f77b4" }, Series { name: "paper", color: "#bbbbbb" }];
     out.push_str(&grouped_bars("Reduction of the median d per group and ω", "table-one", "reduction (%)", &categories, &series, &values));
 }

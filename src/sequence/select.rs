@@ -4,6 +4,43 @@
 
 use rayon::prelude::*;
 
+/// Which edge weight the selection uses (the task's `[plan] edge_cost`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EdgeCostKind {
+    /// `‖q_i − q_j‖² + λ/2 (d_i + d_j)` (SPEC §4).
+    Paper,
+    /// `‖q_i − q_j‖ + λ d_i` (the authors' code).
+    Authors,
+}
+
+impl EdgeCostKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EdgeCostKind::Paper => "paper",
+            EdgeCostKind::Authors => "authors",
+        }
+    }
+
+    pub fn with_lambda(self, lambda: f64) -> EdgeCost {
+        match self {
+            EdgeCostKind::Paper => EdgeCost::Paper { lambda },
+            EdgeCostKind::Authors => EdgeCost::Authors { lambda },
+        }
+    }
+}
+
+impl std::str::FromStr for EdgeCostKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<EdgeCostKind, String> {
+        match s {
+            "paper" => Ok(EdgeCostKind::Paper),
+            "authors" => Ok(EdgeCostKind::Authors),
+            other => Err(format!("expected \"paper\" or \"authors\", found \"{other}\"")),
+        }
+    }
+}
+
 /// The edge weight between consecutive configurations (d in millimetres).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EdgeCost {

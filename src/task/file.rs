@@ -8,7 +8,10 @@ use super::holes::load_holes_csv;
 use super::scene::{load_scene_file, panel64, Scene};
 use super::TaskError;
 use crate::collision::CollisionSettings;
+use crate::ik::Mode;
 use crate::model::{load_urdf_file, panda, Robot, PANDA_TIP};
+use crate::plan::SelectorKind;
+use crate::sequence::EdgeCostKind;
 use crate::vibration::{Gains, Metric, VibrationSettings};
 
 /// The embedded default task: the Panda with bar and the 64-hole panel.
@@ -33,6 +36,24 @@ pub struct Task {
     pub optimize: OptimizeSettings,
     pub collision: CollisionSettings,
     pub plan: PlanSettings,
+    pub cell: CellSettings,
+    /// What was read but deserves a word (e.g. a deprecated field), each naming file and field.
+    pub warnings: Vec<String>,
+}
+
+/// `[cell]`: how the robot visits a hole.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellSettings {
+    /// m beyond the rivet's tail, on the hole's axis, where every visit starts and ends: the
+    /// joint-space motions join these standoff poses, and a straight line along the axis leads
+    /// to contact and back. Default 0.02.
+    pub standoff: f64,
+}
+
+impl Default for CellSettings {
+    fn default() -> Self {
+        CellSettings { standoff: 0.02 }
+    }
 }
 
 /// `[optimize]`.
@@ -41,7 +62,7 @@ pub struct OptimizeSettings {
     /// M, configurations kept per hole. Default 500.
     pub configs_per_hole: usize,
     /// `fast` (default) or `faithful`.
-    pub mode: String,
+    pub mode: Mode,
     /// Default 0.
     pub seed: u64,
     /// Joint-space distance (rad) below which two configurations are the same. Default 0.1.
@@ -50,7 +71,7 @@ pub struct OptimizeSettings {
 
 impl Default for OptimizeSettings {
     fn default() -> Self {
-        OptimizeSettings { configs_per_hole: 500, mode: "fast".into(), seed: 0, distinct: 0.1 }
+        OptimizeSettings { configs_per_hole: 500, mode: Mode::Fast, seed: 0, distinct: 0.1 }
     }
 }
 
@@ -58,13 +79,13 @@ impl Default for OptimizeSettings {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanSettings {
     /// `robotsp` (default) or `min-displacement`.
-    pub selector: String,
+    pub selector: SelectorKind,
     /// Default 10.
     pub lambda: f64,
     /// `task` (default), `tsp`, or hole ids.
     pub order: Order,
     /// `paper` (default) or `authors`.
-    pub edge_cost: String,
+    pub edge_cost: EdgeCostKind,
     pub seed: u64,
     pub start: Option<Vec<f64>>,
     /// s per segment; default 5.
@@ -82,10 +103,10 @@ pub enum Order {
 impl Default for PlanSettings {
     fn default() -> Self {
         PlanSettings {
-            selector: "robotsp".into(),
+            selector: SelectorKind::RoboTsp,
             lambda: 10.0,
             order: Order::Task,
-            edge_cost: "paper".into(),
+            edge_cost: EdgeCostKind::Paper,
             seed: 0,
             start: None,
             segment_time_budget: 5.0,
@@ -109,6 +130,14 @@ struct RawTask {
     collision: RawCollision,
     #[serde(default)]
     plan: RawPlan,
+    #[serde(default)]
+    cell: RawCell,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawCell {
+    standoff: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -151,6 +180,8 @@ struct RawOptimize {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawCollision {
+    rivet_tail: Option<f64>,
+    /// The earlier name of `rivet_tail` (read as it, with a warning).
     tip_allowance: Option<f64>,
     margin: Option<f64>,
     ignore_pairs: Option<Vec<[String; 2]>>,
@@ -231,17 +262,18 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
 
     let o = raw.optimize;
     let od = OptimizeSettings::default();
+    let mode = match o.mode.as_deref() {
+        None => od.mode,
+        Some(name) => name.parse::<Mode>().map_err(|m| invalid("optimize.mode", m))?,
+    };
     let optimize = OptimizeSettings {
         configs_per_hole: o.configs_per_hole.unwrap_or(od.configs_per_hole),
-        mode: o.mode.unwrap_or(od.mode),
+        mode,
         seed: o.seed.unwrap_or(od.seed),
         distinct: o.distinct.unwrap_or(od.distinct),
     };
     if optimize.configs_per_hole == 0 {
         return Err(invalid("optimize.configs_per_hole", "expected at least 1, found 0".into()));
-    }
-    if optimize.mode != "fast" && optimize.mode != "faithful" {
-        return Err(invalid("optimize.mode", format!("expected \"fast\" or \"faithful\", found \"{}\"", optimize.mode)));
     }
     if !(optimize.distinct.is_finite() && optimize.distinct >= 0.0) {
         return Err(invalid("optimize.distinct", format!("expected a non-negative distance in rad, found {}", optimize.distinct)));
@@ -249,8 +281,20 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
 
     let c = raw.collision;
     let cd = CollisionSettings::default();
+    let mut warnings = Vec::new();
+    let rivet_tail = match (c.rivet_tail, c.tip_allowance) {
+        (Some(_), Some(_)) => return Err(invalid("collision.tip_allowance", "the earlier name of `rivet_tail`, given beside it: keep `rivet_tail` only".into())),
+        (Some(t), None) => t,
+        (None, Some(t)) => {
+            warnings.push(format!(
+                "{file}: collision.tip_allowance: read as `rivet_tail` = {t} m (the tip now stands on the rivet's tail and the whole bar is checked); rename the field"
+            ));
+            t
+        }
+        (None, None) => cd.rivet_tail,
+    };
     let collision = CollisionSettings {
-        tip_allowance: c.tip_allowance.unwrap_or(cd.tip_allowance),
+        rivet_tail,
         margin: c.margin.unwrap_or(cd.margin),
         ignore_pairs: c.ignore_pairs.unwrap_or_default().into_iter().map(|[a, b]| (a, b)).collect(),
         motion_resolution: c.motion_resolution.unwrap_or(cd.motion_resolution),
@@ -268,25 +312,30 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
             if let Some(bad) = ids.iter().find(|id| !scene.holes.iter().any(|h| &h.id == *id)) {
                 return Err(invalid("plan.order", format!("unknown hole id \"{bad}\"")));
             }
+            if let Some(twice) = ids.iter().enumerate().find(|(k, id)| ids[..*k].contains(id)).map(|(_, id)| id) {
+                return Err(invalid("plan.order", format!("hole id \"{twice}\" is listed twice")));
+            }
             Order::Ids(ids)
         }
     };
+    let selector = match p.selector.as_deref() {
+        None => pd.selector,
+        Some(name) => name.parse::<SelectorKind>().map_err(|m| invalid("plan.selector", m))?,
+    };
+    let edge_cost = match p.edge_cost.as_deref() {
+        None => pd.edge_cost,
+        Some(name) => name.parse::<EdgeCostKind>().map_err(|m| invalid("plan.edge_cost", m))?,
+    };
     let plan = PlanSettings {
-        selector: p.selector.unwrap_or(pd.selector),
+        selector,
         lambda: p.lambda.unwrap_or(pd.lambda),
         order,
-        edge_cost: p.edge_cost.unwrap_or(pd.edge_cost),
+        edge_cost,
         seed: p.seed.unwrap_or(pd.seed),
         start: p.start,
         segment_time_budget: p.segment_time_budget.unwrap_or(pd.segment_time_budget),
         iterations: p.iterations,
     };
-    if plan.selector != "robotsp" && plan.selector != "min-displacement" {
-        return Err(invalid("plan.selector", format!("expected \"robotsp\" or \"min-displacement\", found \"{}\"", plan.selector)));
-    }
-    if plan.edge_cost != "paper" && plan.edge_cost != "authors" {
-        return Err(invalid("plan.edge_cost", format!("expected \"paper\" or \"authors\", found \"{}\"", plan.edge_cost)));
-    }
     if !(plan.lambda.is_finite() && plan.lambda >= 0.0) {
         return Err(invalid("plan.lambda", format!("expected a non-negative number, found {}", plan.lambda)));
     }
@@ -296,5 +345,9 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
     if let Some(start) = &plan.start {
         robot.check_configuration(start).map_err(|e| invalid("plan.start", e.to_string()))?;
     }
-    Ok(Task { source: file.to_string(), robot, scene, vibration, omegas: v.omegas, optimize, collision, plan })
+    let cell = CellSettings { standoff: raw.cell.standoff.unwrap_or(CellSettings::default().standoff) };
+    if !(cell.standoff.is_finite() && cell.standoff >= 0.0) {
+        return Err(invalid("cell.standoff", format!("expected a non-negative length in m, found {}", cell.standoff)));
+    }
+    Ok(Task { source: file.to_string(), robot, scene, vibration, omegas: v.omegas, optimize, collision, plan, cell, warnings })
 }

@@ -8,17 +8,26 @@ use nalgebra::Vector3;
 use super::scene::RawHole;
 use super::TaskError;
 
-/// A rivet hole: the bar tip must be at `position` with the tool axis along `−normal`.
+/// A rivet hole on the surface: the bar presses the rivet's tail, so the tip's target is
+/// [`Hole::contact`], with the tool axis along `−normal`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Hole {
     pub id: String,
-    /// m, world frame.
+    /// m, world frame, on the surface.
     pub position: Vector3<f64>,
     /// Unit, out of the surface toward the robot.
     pub normal: Vector3<f64>,
     /// Free text (`top`, `middle`, `bottom` in the default scene); empty when not given.
     pub group: String,
     pub cluster: String,
+}
+
+impl Hole {
+    /// The tip's target: the end of the rivet's tail, `rivet_tail` m out of the surface along
+    /// the normal (the same hole, moved).
+    pub fn contact(&self, rivet_tail: f64) -> Hole {
+        Hole { position: self.position + self.normal * rivet_tail, ..self.clone() }
+    }
 }
 
 /// Validates raw holes (with the CSV line of each, if any): finite numbers, non-zero normals

@@ -1,0 +1,176 @@
+//! Continuous validation of a straight joint-space motion by conservative advancement, the
+//! final check of every plan. It shares the robot's shapes with the planner's check but none of
+//! its queries: exact distances (`parry3d-f64`'s GJK on the original shapes), no sampling step.
+//!
+//! Along `q(t) = q0 + t (q1 − q0)`, a point of a shape on body `b` moves at most
+//! `B_s = Σ_{i<b} r_{i,s} |Δq_i|` per unit of `t` (`r_{i,s}` bounds its distance from joint `i`'s
+//! axis; 1 for a prismatic joint). A pair at distance `d` (less the margin) cannot touch before
+//! `t + d / B` (`B` = the shape's bound against an obstacle, the sum of both against another
+//! shape), so the next check is there: no collision can hide between two checks.
+
+use parry3d_f64::query;
+
+use super::world::CollisionWorld;
+use crate::model::Robot;
+
+/// Certified free when every pair stays this far (m) beyond the margin; closer counts as touching.
+pub const CERTIFY_DISTANCE: f64 = 1e-6;
+/// Queue entries evaluated per motion after which it is reported as not certified.
+const MAX_CHECKS: usize = 200_000;
+
+/// The outcome of validating one motion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionValidation {
+    pub valid: bool,
+    /// Configurations whose distances were computed.
+    pub checks: usize,
+    /// The smallest distance met (m), less the margin.
+    pub min_distance: f64,
+    /// Where it failed: fraction along the motion and the pair (robot link, obstacle or link).
+    pub failure: Option<(f64, [String; 2])>,
+}
+
+/// What a queue entry checks: one robot shape against every obstacle it is checked with, or a
+/// pair of robot shapes.
+#[derive(Clone, Copy)]
+enum Item {
+    Shape(usize),
+    SelfPair(usize, usize),
+}
+
+/// An item's next check, ordered by time (earliest first in a max-heap).
+struct Due {
+    t: f64,
+    item: Item,
+}
+
+impl PartialEq for Due {
+    fn eq(&self, other: &Self) -> bool {
+        self.t.total_cmp(&other.t).is_eq()
+    }
+}
+impl Eq for Due {}
+impl PartialOrd for Due {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Due {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.t.total_cmp(&self.t)
+    }
+}
+
+/// m: pairs whose bounding sphere and box are further apart than this count that gap (a lower
+/// bound of their distance) without an exact query.
+const SPHERE_SHORTCUT: f64 = 0.05;
+
+/// Validates `q0 → q1` continuously (limits at both ends and, the path being straight, between).
+///
+/// Each robot shape (against all its obstacles) and each pair of robot shapes advances on its
+/// own: from a check at `t` with smallest distance `d` it is next checked at `t + d / B` (B its
+/// speed bound, the sum of both for two shapes), taken from a queue in time order. Obstacles
+/// whose box is further than [`SPHERE_SHORTCUT`] from the shape's bounding sphere count by that
+/// gap, without an exact query.
+pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[f64]) -> MotionValidation {
+    let mut out = MotionValidation { valid: true, checks: 0, min_distance: f64::INFINITY, failure: None };
+    if !robot.within_limits(q0) || !robot.within_limits(q1) {
+        out.valid = false;
+        out.failure = Some((if robot.within_limits(q0) { 1.0 } else { 0.0 }, ["joint limits".into(), String::new()]));
+        return out;
+    }
+    let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| (b - a).abs()).collect();
+    let speed: Vec<f64> = world.shape_speed_bounds(&dq);
+    let prismatic: Vec<bool> = robot.joints.iter().map(|j| j.kind == crate::model::JointKind::Prismatic).collect();
+    // tail[s][k] = Σ_{m>k} r̄_{m,s} |Δq_m|: how much the distance of shape s from joint k's
+    // axis can change over the whole motion.
+    let tail: Vec<Vec<f64>> = world
+        .shape_reach()
+        .iter()
+        .map(|r| (0..dq.len()).map(|k| (k + 1..dq.len()).map(|m| r[m] * dq[m]).sum()).collect())
+        .collect();
+    let margin = world.margin();
+    let mut queue: std::collections::BinaryHeap<Due> = std::collections::BinaryHeap::new();
+    for i in 0..speed.len() {
+        if world.checked_obstacles(i).next().is_some() {
+            queue.push(Due { t: 0.0, item: Item::Shape(i) });
+        }
+    }
+    for (a, b) in world.self_pair_list() {
+        queue.push(Due { t: 0.0, item: Item::SelfPair(a, b) });
+    }
+    // Shape poses at the time last asked for (items due at one time share them).
+    #[allow(clippy::type_complexity)]
+    let mut at: Option<(f64, (Vec<(parry3d_f64::math::Pose, nalgebra::Vector3<f64>, f64)>, Vec<crate::math::Motion>))> = None;
+    let mut evaluations = 0usize;
+    while let Some(Due { t, item }) = queue.pop() {
+        if at.as_ref().is_none_or(|(ta, _)| *ta != t) {
+            let q: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| a + (b - a) * t).collect();
+            at = Some((t, world.shape_poses(robot, &q)));
+            out.checks += 1;
+        }
+        evaluations += 1;
+        let (poses, twists) = &at.as_ref().expect("just set").1;
+        // The speed bound of shape i over the rest of the motion, from its distances to the
+        // joints' axes now (each can grow by the later joints' motion only).
+        let speed_now = |i: usize| -> f64 {
+            let (c, r) = (&poses[i].1, poses[i].2);
+            (0..world.shape_body(i).min(dq.len()))
+                .map(|k| {
+                    let axis_distance = if prismatic[k] { 1.0 } else { (c.cross(&twists[k].angular) - twists[k].linear).norm() + r };
+                    dq[k] * (axis_distance + (1.0 - t) * tail[i][k]).min(world.shape_reach()[i][k])
+                })
+                .sum()
+        };
+        let exact = |i: usize, pose: &parry3d_f64::math::Pose, shape: &parry3d_f64::shape::SharedShape| {
+            query::distance(&poses[i].0, &**world.shape(i), pose, &**shape).map(|d| d.distance).unwrap_or(0.0)
+        };
+        // (rate, smallest distance less the margin, the other side's name)
+        let (rate, distance, other) = match item {
+            Item::Shape(i) => {
+                let mut best = (f64::INFINITY, String::new());
+                for o in world.checked_obstacles(i) {
+                    let gap = world.obstacle_sphere_distance(o, &poses[i].1, poses[i].2);
+                    if gap - margin >= best.0 {
+                        continue;
+                    }
+                    let (pose_o, shape_o, name) = world.obstacle(o);
+                    let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, pose_o, shape_o) } - margin;
+                    if d < best.0 {
+                        best = (d, name.to_string());
+                    }
+                }
+                (speed_now(i).min(speed[i]), best.0, best.1)
+            }
+            Item::SelfPair(i, j) => {
+                let gap = (poses[i].1 - poses[j].1).norm() - poses[i].2 - poses[j].2;
+                let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, &poses[j].0, world.shape(j)) } - margin;
+                (speed_now(i).min(speed[i]) + speed_now(j).min(speed[j]), d, world.shape_link_name(j).to_string())
+            }
+        };
+        out.min_distance = out.min_distance.min(distance);
+        if distance < CERTIFY_DISTANCE || evaluations >= MAX_CHECKS {
+            let i = match item {
+                Item::Shape(i) | Item::SelfPair(i, _) => i,
+            };
+            out.valid = false;
+            out.failure = Some((t, [world.shape_link_name(i).to_string(), other]));
+            return out;
+        }
+        // Free until `t + distance / rate`; checked again there, or at the end (a configuration
+        // of its own) when that lies beyond it.
+        if t < 1.0 {
+            let next = if rate > 0.0 { t + distance / rate } else { f64::INFINITY };
+            queue.push(Due { t: next.min(1.0), item });
+        }
+    }
+    out
+}
+
+impl CollisionWorld {
+    /// Per robot shape, the bound `B_s` on how far any of its points moves per unit of `t` along
+    /// a straight motion with joint increments `|Δq|`.
+    pub fn shape_speed_bounds(&self, dq: &[f64]) -> Vec<f64> {
+        self.shape_reach().iter().map(|r| r.iter().zip(dq).map(|(r, d)| r * d).sum()).collect()
+    }
+}
