@@ -184,3 +184,30 @@ fn bad_configuration_files_name_the_file_and_entry() {
     assert_refused(&rivet(&["inspect", "--configs", empty.to_str().unwrap()]), 1, &["empty.json", "empty"]);
     assert_refused(&rivet(&["inspect", "--configs", "/nonexistent/c.json"]), 1, &["/nonexistent/c.json"]);
 }
+
+#[test]
+fn negative_numbers_are_values_not_flags() {
+    let q = "-0.3,-0.785398,0,-2.356194,0,1.570796,0.785398";
+    let o = rivet(&["inspect", "--q", q, "--omega", "70"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = rivet(&["inspect", "--q", q, "--omega", "-70"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr.contains("--omega: expected positive frequencies in rad/s, found -70"), "{stderr}");
+}
+
+#[test]
+fn optimize_works_on_a_urdf_with_massless_frame_links() {
+    let urdf = franka_description_style();
+    let holes = common::panel_holes_csv(&["R-T05", "R-M04"]);
+    let csv = scratch("franka-holes.csv", &holes);
+    let task = scratch("franka-task.toml", &format!("robot = \"{urdf}\"\nholes = \"{}\"\n[optimize]\nconfigs_per_hole = 3\n", csv.display()));
+    let library = scratch("franka-lib.json", "");
+    let o = rivet(&["optimize", "--task", task.to_str().unwrap(), "--out", library.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&library).unwrap()).unwrap();
+    for h in doc["holes"].as_array().unwrap() {
+        assert_eq!(h["status"], "ok");
+        assert!(!h["solutions"]["70"]["after"].as_array().unwrap().is_empty());
+    }
+}

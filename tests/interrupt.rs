@@ -53,3 +53,43 @@ fn an_interrupted_optimisation_keeps_its_finished_holes_and_resumes() {
     assert_eq!(timeless(resumed), timeless(fresh), "resuming gives the uninterrupted run's library");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn ctrl_c_while_run_plans_stops_at_the_next_segment_keeps_the_libraries_and_exits_130() {
+    use std::io::{BufRead, BufReader};
+    let out = std::env::temp_dir().join(format!("rivet-interrupt-run-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rivet"))
+        .args(["run", "--quick", "--threads", "1", "--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the planning stage, then press Ctrl-C.
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    loop {
+        let mut line = String::new();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "the run ended before planning: {seen}");
+        seen += &line;
+        if line.starts_with("[3/6]") {
+            break;
+        }
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut stderr, &mut rest).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{seen}{rest}");
+    assert!(rest.contains("interrupted"), "{rest}");
+    for omega in ["70", "100", "150"] {
+        let text = std::fs::read_to_string(out.join(format!("library_{omega}.json"))).unwrap();
+        let library: Value = serde_json::from_str(&text).expect("the libraries are whole");
+        assert_eq!(library["holes"].as_array().unwrap().len(), 64);
+    }
+    assert!(!out.join("report.html").exists(), "the run stopped before the report");
+    let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).filter(|n| n.starts_with('.') || n.ends_with(".tmp")).collect();
+    assert!(leftovers.is_empty(), "no temporary file left behind: {leftovers:?}");
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -377,6 +377,18 @@ fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
     assert!(first.segments.iter().all(|s| !s.reused) && again.segments.iter().all(|s| s.reused));
     assert_eq!(fresh.path, first.path, "the cache changes nothing planned");
     assert_eq!(first.path, again.path);
+    // Failures are never cached: with one iteration some segments fail, and are planned again.
+    let starved = |cache| TourRequest { planner: PlannerSettings { iterations: 1, ..PlannerSettings::default() }, ..request(cache) };
+    let cache = SegmentCache::default();
+    let first = plan_tour(&task.robot, &world, &starved(Some(&cache)));
+    let again = plan_tour(&task.robot, &world, &starved(Some(&cache)));
+    assert!(first.partial(), "one iteration is not enough for every segment");
+    for (a, b) in first.segments.iter().zip(&again.segments) {
+        assert_eq!(b.reused, a.failure.is_none(), "{} → {}: reused only when it was solved", a.from, a.to);
+    }
+    // A cache filled under other settings gives nothing to these.
+    let other = plan_tour(&task.robot, &world, &request(Some(&cache)));
+    assert!(other.segments.iter().all(|s| !s.reused));
 }
 
 #[test]

@@ -89,3 +89,40 @@ pub fn table_one(holes: &[HoleResult]) -> Vec<TableCell> {
     }
     cells
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ik::library::{After, Dropped, HoleStatus, OmegaSolutions, Origin, OriginKind, Solution};
+
+    fn hole(group: &str, before: &[f64], after: &[(f64, f64)]) -> HoleResult {
+        let solutions = vec![OmegaSolutions {
+            omega: 70.0,
+            before: before.iter().map(|&d| Solution { q: vec![0.0], d }).collect(),
+            after: after
+                .iter()
+                .map(|&(d, origin_d)| After {
+                    q: vec![0.0],
+                    d,
+                    before_index: Some(0),
+                    origin: Some(Origin { kind: OriginKind::Before, index: 0, d: origin_d, chain: 1 }),
+                    position_error: 0.0,
+                    axis_error: 0.0,
+                    clearance: 0.0,
+                })
+                .collect(),
+        }];
+        HoleResult { id: group.into(), group: group.into(), cluster: String::new(), status: HoleStatus::Ok, reason: String::new(), solutions, dropped: Dropped::default(), evaluations: 0, seconds: 0.0 }
+    }
+
+    #[test]
+    fn an_empty_group_has_no_median_and_worse_afters_are_counted() {
+        let holes = vec![hole("top", &[3.0, 1.0, 2.0], &[(0.5, 1.0), (1.5, 1.0)]), hole("bottom", &[], &[])];
+        let cells = table_one(&holes);
+        assert_eq!(cells[0].before_median, Some(2.0));
+        assert_eq!(cells[0].after_median, Some(1.0));
+        assert_eq!(cells[0].reduction_percent, Some(50.0));
+        assert_eq!((cells[0].worse_than_origin, cells[0].with_origin), (1, 2));
+        assert_eq!((cells[1].before_median, cells[1].after_median, cells[1].reduction_percent), (None, None, None));
+    }
+}

@@ -497,3 +497,27 @@ fn validated(robot: &Robot, world: &CollisionWorld, mut s: Segment) -> Segment {
     s.validation_checks = checks;
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_segment_key_holds_every_planner_setting() {
+        let (q0, q1) = ([0.0, 1.0], [1.0, 0.0]);
+        let base = PlannerSettings::default();
+        let key = |p: &PlannerSettings, seed: u64| SegmentCache::key(seed, p, &q0, &q1);
+        let k = key(&base, 1);
+        assert_ne!(k, key(&base, 2));
+        for other in [
+            PlannerSettings { step: 0.25, ..base.clone() },
+            PlannerSettings { iterations: 10, ..base.clone() },
+            PlannerSettings { time_budget: 1.0, ..base.clone() },
+            PlannerSettings { shortcut_rounds: 3, ..base.clone() },
+            PlannerSettings { hubs: vec![vec![0.0, 0.0]], ..base.clone() },
+        ] {
+            assert_ne!(k, key(&other, 1), "{other:?}");
+        }
+        assert_eq!(k, key(&base.clone(), 1));
+    }
+}
