@@ -192,6 +192,7 @@ pub(super) fn tour_json(tour: &Tour, record: &PlanRecord, skipped: &[String]) ->
             "status": if s.failure.is_some() { "failed" } else { "ok" },
             "failure": s.failure.as_ref().map(|f| json!({"reason": f.kind, "message": f.message, "from_q": s.from_q, "to_q": s.to_q})),
             "valid": s.valid,
+            "repaired": s.repaired,
             "invalid_at": s.invalid_at.as_ref().map(|(part, edge, t, pair)| json!({"part": part, "edge": edge, "fraction": t, "pair": pair})),
             "validation_checks": s.validation_checks,
         })).collect::<Vec<_>>(),

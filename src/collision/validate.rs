@@ -9,6 +9,7 @@
 //! shape), so the next check is there: no collision can hide between two checks.
 
 use parry3d_f64::query;
+use parry3d_f64::shape::SupportMap;
 
 use super::world::CollisionWorld;
 use crate::model::Robot;
@@ -122,20 +123,27 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
                 })
                 .sum()
         };
-        let exact = |i: usize, pose: &parry3d_f64::math::Pose, shape: &parry3d_f64::shape::SharedShape| {
-            query::distance(&poses[i].0, &**world.shape(i), pose, &**shape).map(|d| d.distance).unwrap_or(0.0)
+        // Exact distance (GJK); a robot hull answers its support queries by hill climbing
+        // over its vertex graph (the same support points as a scan of its vertices).
+        let exact = |i: usize, pose: &parry3d_f64::math::Pose, shape: &parry3d_f64::shape::SharedShape, other: Option<&dyn SupportMap>| {
+            match (world.shape_support(i), other.or_else(|| shape.as_support_map())) {
+                (Some(a), Some(b)) => query::details::distance_support_map_support_map(&poses[i].0.inv_mul(pose), a, b),
+                _ => query::distance(&poses[i].0, &**world.shape(i), pose, &**shape).map(|d| d.distance).unwrap_or(0.0),
+            }
         };
         // (rate, smallest distance less the margin, the other side's name)
         let (rate, distance, other) = match item {
             Item::Shape(i) => {
+                // Nearest boxes first, so that the exact queries stop early.
+                let mut gaps: Vec<(f64, usize)> = world.checked_obstacles(i).map(|o| (world.obstacle_sphere_distance(o, &poses[i].1, poses[i].2) - margin, o)).collect();
+                gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let mut best = (f64::INFINITY, String::new());
-                for o in world.checked_obstacles(i) {
-                    let gap = world.obstacle_sphere_distance(o, &poses[i].1, poses[i].2);
-                    if gap - margin >= best.0 {
-                        continue;
+                for (gap, o) in gaps {
+                    if gap >= best.0 {
+                        break;
                     }
                     let (pose_o, shape_o, name) = world.obstacle(o);
-                    let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, pose_o, shape_o) } - margin;
+                    let d = if gap > SPHERE_SHORTCUT { gap } else { exact(i, pose_o, shape_o, None) - margin };
                     if d < best.0 {
                         best = (d, name.to_string());
                     }
@@ -144,7 +152,7 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
             }
             Item::SelfPair(i, j) => {
                 let gap = (poses[i].1 - poses[j].1).norm() - poses[i].2 - poses[j].2;
-                let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, &poses[j].0, world.shape(j)) } - margin;
+                let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, &poses[j].0, world.shape(j), world.shape_support(j)) } - margin;
                 (speed_now(i).min(speed[i]) + speed_now(j).min(speed[j]), d, world.shape_link_name(j).to_string())
             }
         };
@@ -157,11 +165,10 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
             out.failure = Some((t, [world.shape_link_name(i).to_string(), other]));
             return out;
         }
-        // Free until `t + distance / rate`; checked again there, or at the end (a configuration
-        // of its own) when that lies beyond it.
-        if t < 1.0 {
-            let next = if rate > 0.0 { t + distance / rate } else { f64::INFINITY };
-            queue.push(Due { t: next.min(1.0), item });
+        // Free until `t + distance / rate`: checked again there; when that lies beyond the end,
+        // the item is certified to the end (its distance there at least `distance − rate (1 − t)`).
+        if t < 1.0 && distance - rate * (1.0 - t) < CERTIFY_DISTANCE {
+            queue.push(Due { t: (t + distance / rate).min(1.0), item });
         }
     }
     out

@@ -428,6 +428,11 @@ impl CollisionWorld {
         &self.shapes[i].shape
     }
 
+    /// Robot shape `i`'s support map (its hull's hill-climbing one when it is a hull).
+    pub(super) fn shape_support(&self, i: usize) -> Option<&dyn SupportMap> {
+        support(&self.shapes[i].shape, self.climbing[i].as_ref())
+    }
+
     pub(super) fn shape_link_name(&self, i: usize) -> &str {
         &self.link_names[self.shapes[i].link]
     }

@@ -258,9 +258,9 @@ impl Stop {
     }
 }
 
-/// The motion resolution of a segment planned again after the final validation rejected its
-/// motion: this fraction of the world's.
-const REPAIR_RESOLUTION: f64 = 0.125;
+/// The motion resolutions, as fractions of the world's, at which a segment is planned again
+/// after the final validation rejected its motion (each only when the one before was rejected).
+const REPAIR_RESOLUTIONS: [f64; 2] = [0.25, 0.0625];
 /// Rounds of re-selection when the final validation rejects a standoff line.
 const LINE_ROUNDS: usize = 4;
 
@@ -275,7 +275,7 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
         .collect();
     let local = SegmentCache::default();
     let cache = request.cache.unwrap_or(&local);
-    let fine = world.with_resolution(world.resolution() * REPAIR_RESOLUTION);
+    let finer: Vec<CollisionWorld> = REPAIR_RESOLUTIONS.iter().map(|f| world.with_resolution(world.resolution() * f)).collect();
     let mut banned: Vec<Vec<bool>> = layers.iter().map(|l| vec![false; l.len()]).collect();
     let (mut selection_s, mut validation_s, mut rejected_lines) = (0.0, 0.0, 0);
     let mut round = 0;
@@ -293,23 +293,24 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
             .map(|(k, w)| plan_leg(robot, world, request, cache, &w[0], &w[1], k == 0 && start_blocked, k == 0 && free_start, false))
             .collect();
         let validation_started = Instant::now();
+        let legs: Vec<Segment> = legs.into_par_iter().map(|s| validated(robot, world, s)).collect();
+        validation_s += validation_started.elapsed().as_secs_f64();
+        // A motion the planner's sampled check let through: planned again at a finer resolution
+        // and validated again, finer still if need be.
         let legs: Vec<Segment> = legs
             .into_par_iter()
             .enumerate()
-            .map(|(k, s)| {
-                let s = validated(robot, world, s);
-                // A motion the planner's sampled check let through: planned again at a finer
-                // resolution, and validated again.
-                match &s.invalid_at {
-                    Some((part, ..)) if part == "path" => {
-                        let w = &stops[k..k + 2];
-                        validated(robot, world, plan_leg(robot, &fine, request, cache, &w[0], &w[1], false, k == 0 && free_start, true))
+            .map(|(k, mut s)| {
+                for fine in &finer {
+                    if !matches!(&s.invalid_at, Some((part, ..)) if part == "path") {
+                        break;
                     }
-                    _ => s,
+                    let w = &stops[k..k + 2];
+                    s = validated(robot, world, plan_leg(robot, fine, request, cache, &w[0], &w[1], false, k == 0 && free_start, true));
                 }
+                s
             })
             .collect();
-        validation_s += validation_started.elapsed().as_secs_f64();
         // A standoff line the validation rejects: that configuration is taken out and the tour
         // selected again (the segments already planned come from the cache).
         let offset = usize::from(request.start.is_some());
