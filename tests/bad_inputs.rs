@@ -114,7 +114,7 @@ fn cases() -> Vec<Case> {
         csv("csv infinite value", "id,x,y,z,nx,ny,nz\nA,0.5,0,inf,-1,0,0\n", &["h.csv", "z"]),
         csv("csv zero normal", "id,x,y,z,nx,ny,nz\nA,0.5,0,0.5,0,0,0\n", &["h.csv", "normal"]),
         csv("csv duplicate ids", "id,x,y,z,nx,ny,nz\nA,0.5,0,0.5,-1,0,0\nA,0.5,0.1,0.5,-1,0,0\n", &["h.csv", "A"]),
-        csv("csv no holes", "id,x,y,z,nx,ny,nz\n", &["h.csv", "at least one hole"]),
+        csv("csv no holes", "id,x,y,z,nx,ny,nz\n", &["h.csv", "has no holes"]),
         // Task TOML
         toml("task unknown field", "[vibration]\ndampnig = 0.1\n", &["t.toml", "dampnig"]),
         toml("task wrong type", "[vibration]\ndamping = \"much\"\n", &["t.toml", "damping"]),

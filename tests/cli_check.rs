@@ -15,7 +15,9 @@ const INTO_RIB: &str = "[0,0,0,-1.5,0,1.5,0]";
 fn configurations_report_validity_pairs_and_clearance() {
     let file = scratch("configs.json", &format!("[{READY}, {INTO_RIB}, [0,0,0,0,0,0,0]]"));
     let out = rivet(&["check", "--configs", file.to_str().unwrap(), "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(5), "something invalid: exit 5; {}", String::from_utf8_lossy(&out.stderr));
+    let valid_only = scratch("configs-valid.json", &format!("[{READY}]"));
+    assert!(rivet(&["check", "--configs", valid_only.to_str().unwrap()]).status.success(), "all valid: exit 0");
     let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["valid"], false);
     let c = doc["configurations"].as_array().unwrap();
@@ -37,7 +39,7 @@ fn a_path_reports_each_motion() {
     near = near.replacen("[0,", "[0.05,", 1);
     let file = scratch("path.json", &format!("[{READY}, {near}, {INTO_RIB}]"));
     let out = rivet(&["check", "--path", file.to_str().unwrap(), "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(5), "{}", String::from_utf8_lossy(&out.stderr));
     let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["valid"], false);
     let m = doc["motions"].as_array().unwrap();

@@ -91,5 +91,19 @@ fn ctrl_c_while_run_plans_stops_at_the_next_segment_keeps_the_libraries_and_exit
     assert!(!out.join("report.html").exists(), "the run stopped before the report");
     let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).filter(|n| n.starts_with('.') || n.ends_with(".tmp")).collect();
     assert!(leftovers.is_empty(), "no temporary file left behind: {leftovers:?}");
+    // `--resume` continues from the saved libraries: they are kept as they were, and the run
+    // completes; with another seed it is refused.
+    let saved = std::fs::read_to_string(out.join("library_70.json")).unwrap();
+    let o = rivet(&["run", "--quick", "--seed", "3", "--resume", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("other settings"), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = rivet(&["run", "--quick", "--resume", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("resuming: 64 of 64 holes"), "{stderr}");
+    assert!(out.join("report.html").exists());
+    let again: Value = serde_json::from_str(&std::fs::read_to_string(out.join("library_70.json")).unwrap()).unwrap();
+    let before: Value = serde_json::from_str(&saved).unwrap();
+    assert_eq!(timeless(again)["holes"], timeless(before)["holes"], "the saved holes are kept");
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -202,10 +202,20 @@ fn plan_and_replan_end_to_end() {
     let doc: Value = serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
     assert_eq!(doc["selector"], "robotsp");
     assert_eq!(doc["order"].as_array().unwrap().len(), 4);
-    assert_eq!(doc["segments"].as_array().unwrap().len(), 4, "start → 4 holes");
+    assert_eq!(doc["segments"].as_array().unwrap().len(), 5, "start → 4 holes → back to the start ([plan] return)");
+    assert_eq!(doc["segments"][4]["to"], "end");
     let path = doc["path"].as_array().unwrap();
+    let start_q: Vec<f64> = start.split(',').map(|s| s.parse::<f64>().unwrap()).collect();
     let first: Vec<f64> = path[0].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-    assert_eq!(first, start.split(',').map(|s| s.parse::<f64>().unwrap()).collect::<Vec<_>>());
+    let last: Vec<f64> = path.last().unwrap().as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(first, start_q);
+    assert_eq!(last, start_q, "the tour returns to its start");
+    assert_eq!(doc["start"], serde_json::json!(start_q));
+    assert_eq!(doc["finish"], serde_json::json!(start_q));
+    // Which waypoint is which hole: the contact configurations, in order.
+    let labels: Vec<&str> = doc["path_holes"].as_array().unwrap().iter().filter_map(|v| v.as_str()).collect();
+    assert_eq!(serde_json::json!(labels), doc["order"]);
+    assert_eq!(doc["path_holes"].as_array().unwrap().len(), path.len());
     let m = &doc["metrics"];
     assert_eq!(m["valid"], true);
     for k in ["trajectory_length", "mean_displacement", "selection_s", "planning_s", "shortcut_s", "selection_length"] {
@@ -241,7 +251,7 @@ fn plan_and_replan_end_to_end() {
     let t = rivet::task::load_task_file(&task).unwrap();
     let segments = doc["segments"].as_array().unwrap();
     let as_q = |v: &Value| v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<f64>>();
-    for (k, s) in segments.iter().enumerate() {
+    for (k, s) in segments.iter().enumerate().filter(|(_, s)| s["to"] != "end") {
         let approach: Vec<Vec<f64>> = s["approach"].as_array().unwrap().iter().map(as_q).collect();
         let selected = &doc["selected"][k];
         assert_eq!(s["to"], selected["hole"]);
@@ -262,6 +272,7 @@ fn plan_and_replan_end_to_end() {
     assert!(re["replan"]["replan_s"].is_number());
     let at = doc["selected"].as_array().unwrap().iter().find(|s| s["hole"] == "R-T06").unwrap();
     assert_eq!(re["path"][0], at["q"], "replanning starts where the robot is");
+    assert_eq!(re["path"].as_array().unwrap().last().unwrap(), &serde_json::json!(start_q), "and ends where the plan ends");
 
     // Bad input.
     let refused = |args: &[&str], code: i32, needle: &str| {
@@ -364,6 +375,7 @@ fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
         selector: Selector::MinDisplacement,
         start: None,
         start_hole: None,
+        finish: None,
         standoff: task.cell.standoff,
         planner: PlannerSettings::default(),
         seed: 3,

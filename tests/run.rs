@@ -108,10 +108,23 @@ fn quick_run_writes_consistent_outputs() {
 
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next().unwrap(), "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7");
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(lines.next().unwrap(), "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7,hole");
+    let (rows, holes): (Vec<Vec<f64>>, Vec<String>) = lines
+        .map(|l| {
+            let (q, hole) = l.rsplit_once(',').unwrap();
+            (q.split(',').map(|x| x.parse().unwrap()).collect(), hole.to_string())
+        })
+        .unzip();
     let path: Vec<Vec<f64>> = robotsp["path"].as_array().unwrap().iter().map(numbers).collect();
     assert_eq!(rows, path, "one row per waypoint, at full precision");
+    // The hole column names each contact configuration, in the tour's order, and nothing else.
+    let contacts: Vec<&String> = holes.iter().filter(|h| !h.is_empty()).collect();
+    let order: Vec<&str> = robotsp["order"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(contacts, order, "one contact row per hole, in order");
+    for (k, hole) in holes.iter().enumerate().filter(|(_, h)| !h.is_empty()) {
+        let selected = robotsp["selected"].as_array().unwrap().iter().find(|s| s["hole"] == hole.as_str()).unwrap();
+        assert_eq!(rows[k], numbers(&selected["q"]), "{hole}: the row is its contact configuration");
+    }
 
     // Fig. 7: both selectors at M = 1, 10, 50; M = 50 is the plans above; at M = 1 there is
     // nothing to choose, so both selectors choose alike.

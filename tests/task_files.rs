@@ -266,8 +266,26 @@ fn scene_errors_name_the_element() {
     assert!(e.contains("duplicate obstacle"), "{e}");
     let e = err(r#"{"obstacles": [{"name": "a", "shape": "box", "size": [1,1,1], "pose": {"quaternion_wxyz": [2, 0, 0, 0]}}], "holes": [{"id": "h", "position": [0,0,0], "normal": [1,0,0]}]}"#);
     assert!(e.contains("quaternion_wxyz") && e.contains("unit"), "{e}");
-    let e = err(r#"{"obstacles": [], "holes": []}"#);
-    assert!(e.contains("at least one hole"), "{e}");
+    // A scene without holes is read (a task's hole CSV may give them) ...
+    assert!(parse_scene(r#"{"obstacles": [], "holes": []}"#, "s.json", &d).unwrap().holes.is_empty());
+    // ... unknown top-level keys are errors, `units` is read, and degrees in `rpy` are caught.
+    let e = err(r#"{"obstacles": [], "holes": [], "unit": "mm"}"#);
+    assert!(e.contains("unit"), "{e}");
+    let e = err(r#"{"units": {"length": "inch"}, "obstacles": [], "holes": []}"#);
+    assert!(e.contains("units.length") && e.contains("inch"), "{e}");
+    let e = err(r#"{"obstacles": [{"name": "a", "shape": "box", "size": [1,1,1], "pose": {"rpy": [0, 0, 90]}}], "holes": []}"#);
+    assert!(e.contains("obstacles[0] (\"a\").pose.rpy") && e.contains("degrees"), "{e}");
+    let mm = parse_scene(
+        r#"{"units": {"length": "mm", "angle": "deg"}, "obstacles": [{"name": "a", "shape": "box", "size": [10, 20, 30], "pose": {"position": [100, 0, 0], "rpy": [0, 0, 90]}}], "holes": [{"id": "h", "position": [500, 0, 400], "normal": [-1, 0, 0]}]}"#,
+        "s.json",
+        &d,
+    )
+    .unwrap();
+    let ObstacleShape::Box { size } = mm.obstacles[0].shape else { panic!() };
+    assert_eq!(size, [0.01, 0.02, 0.03]);
+    assert!((mm.obstacles[0].world_from_obstacle.translation.x - 0.1).abs() < 1e-15);
+    assert!((mm.obstacles[0].world_from_obstacle.rotation[(1, 0)] - 1.0).abs() < 1e-12, "90° about z");
+    assert!((mm.holes[0].position - nalgebra::Vector3::new(0.5, 0.0, 0.4)).norm() < 1e-15);
     let bad_stl = write(&d, "bad.stl", "solid x\nfacet nonsense\n");
     let text = format!(r#"{{"obstacles": [{{"name": "m", "shape": "mesh", "file": "{}"}}], "holes": [{{"id": "h", "position": [0,0,0], "normal": [1,0,0]}}]}}"#, bad_stl.display());
     let e = err(&text);
@@ -277,6 +295,7 @@ fn scene_errors_name_the_element() {
 #[test]
 fn hole_csv_errors_name_the_line_and_column() {
     let err = |text: &str| message(parse_holes_csv(text, "h.csv").unwrap_err());
+    assert!(parse_holes_csv("id,x,y,z,nx,ny,nz\n", "h.csv").unwrap().is_empty(), "no holes: the task refuses it");
     let ok = parse_holes_csv("id,x,y,z,nx,ny,nz\na,0,0,0,0,0,1\n", "h.csv").unwrap();
     assert_eq!(ok[0].group, "");
     let e = err("name,x,y,z,nx,ny,nz\na,0,0,0,0,0,1\n");
@@ -291,8 +310,6 @@ fn hole_csv_errors_name_the_line_and_column() {
     assert!(e.contains("column `z`"), "{e}");
     let e = err("id,x,y,z,nx,ny,nz\na,0,0\n");
     assert!(e.contains("line 2") && e.contains("expected 7 fields"), "{e}");
-    let e = err("id,x,y,z,nx,ny,nz\n");
-    assert!(e.contains("at least one hole"), "{e}");
 }
 
 #[test]

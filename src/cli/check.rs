@@ -28,6 +28,15 @@ pub struct CheckArgs {
     json: bool,
 }
 
+/// The task's collision world; links that no check can see are named on stderr.
+pub fn collision_world(task: &Task) -> anyhow::Result<CollisionWorld> {
+    let missing = rivet::collision::links_without_geometry(&task.robot);
+    if !missing.is_empty() {
+        eprintln!("warning: {}: links with mass but no collision geometry, never checked: {}", task.robot.source, missing.join(", "));
+    }
+    CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))
+}
+
 /// The task (the embedded default without a path), its warnings printed on stderr.
 pub fn load_task(path: Option<&PathBuf>) -> anyhow::Result<Task> {
     let task = match path {
@@ -46,7 +55,7 @@ fn check_json(q: &[f64], check: &ConfigurationCheck) -> Value {
 
 pub fn run(args: CheckArgs) -> Result<(), Failure> {
     let task = load_task(args.task.as_ref())?;
-    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
+    let world = collision_world(&task)?;
     let robot = &task.robot;
     let mut doc = serde_json::Map::new();
     doc.insert("task".into(), json!(task.source));
@@ -103,6 +112,9 @@ pub fn run(args: CheckArgs) -> Result<(), Failure> {
     } else {
         print!("{text}");
         println!("{}", if all_valid { "all valid" } else { "some invalid" });
+    }
+    if !all_valid {
+        return Err(Failure::Invalid);
     }
     Ok(())
 }

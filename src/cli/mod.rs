@@ -20,6 +20,10 @@ pub enum Failure {
     Interrupted,
     /// A plan with failed segments, written with the rest (exit 3).
     Partial,
+    /// Some holes have no configuration (optimize) or were left out (plan): written, exit 4.
+    Incomplete,
+    /// `rivet check` found something invalid (exit 5).
+    Invalid,
 }
 
 impl<E: Into<anyhow::Error>> From<E> for Failure {
@@ -78,6 +82,8 @@ pub fn main() -> ExitCode {
         }
         Err(Failure::Interrupted) => ExitCode::from(130),
         Err(Failure::Partial) => ExitCode::from(3),
+        Err(Failure::Incomplete) => ExitCode::from(4),
+        Err(Failure::Invalid) => ExitCode::from(5),
     }
 }
 

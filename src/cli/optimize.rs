@@ -15,7 +15,6 @@ use super::args::{float_list, FloatList};
 use super::args::thread_pool;
 use super::check::load_task;
 use super::Failure;
-use rivet::collision::CollisionWorld;
 use rivet::ik::{omega_key, optimize_holes, parse_library, paper_reduction, table_one, HoleResult, HoleStatus, Mode, Problem, RunSettings};
 use rivet::output::{check_writable, write_atomically};
 use rivet::task::Task;
@@ -55,12 +54,14 @@ pub struct OptimizeArgs {
 /// The resolved settings a library records (names as on the command line).
 pub fn settings_json(task: &Task, model: &VibrationModel, run: &RunSettings, metric: Metric) -> Value {
     let v = &task.vibration;
+    let print = rivet::task::fingerprint(task);
     json!({
         "source": task.source,
         "robot": task.robot.source,
         "tip": task.robot.tip_frame,
         "scene": task.scene.source,
         "hole_ids": task.scene.holes.iter().map(|h| h.id.as_str()).collect::<Vec<_>>(),
+        "fingerprint": {"robot": print.robot, "scene": print.scene, "holes": print.holes},
         "vibration": {
             "stiffness": model.stiffness.as_slice(), "damping": model.damping.as_slice(),
             "amplitude": v.amplitude, "duty": v.duty, "harmonics": v.harmonics, "rows": v.rows,
@@ -104,10 +105,10 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let settings = settings_json(&task, &model, &run, metric);
     let known: Vec<Option<HoleResult>> = match &args.resume {
         None => vec![None; task.scene.holes.len()],
-        Some(path) => resume(path, &settings, task.scene.holes.len())?,
+        Some(path) => resume(path, &settings, &task)?,
     };
     let (pool, threads) = thread_pool(args.threads)?;
-    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
+    let world = super::check::collision_world(&task)?;
     let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, metric, task.collision.rivet_tail);
 
     let stop = interrupt_flag();
@@ -124,7 +125,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     print!("{}", render_table(&completed));
     let unreachable: Vec<String> = completed.iter().filter(|h| h.status != HoleStatus::Ok).map(|h| format!("  {}: {}: {}", h.id, h.status.name(), h.reason)).collect();
     if !unreachable.is_empty() {
-        println!("holes without a configuration:\n{}", unreachable.join("\n"));
+        eprintln!("{} of {} holes without a configuration:\n{}", unreachable.len(), completed.len(), unreachable.join("\n"));
     }
     println!(
         "{} holes in {seconds:.1} s ({threads} threads), {:.0} evaluations per kept configuration; library: {}",
@@ -141,6 +142,12 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
             args.out.display()
         );
         return Err(Failure::Interrupted);
+    }
+    if !completed.is_empty() && unreachable.len() == completed.len() {
+        return Err(Failure::Failed(anyhow!("no hole has a configuration (the library `{}` is written with their reasons)", args.out.display())));
+    }
+    if !unreachable.is_empty() {
+        return Err(Failure::Incomplete);
     }
     Ok(())
 }
@@ -183,9 +190,13 @@ pub fn library_doc(settings: Value, run: &RunSettings, metric: Metric, holes: &[
 }
 
 /// The completed holes of an earlier run with the same settings.
-fn resume(path: &PathBuf, settings: &Value, count: usize) -> Result<Vec<Option<HoleResult>>, Failure> {
+fn resume(path: &PathBuf, settings: &Value, task: &Task) -> Result<Vec<Option<HoleResult>>, Failure> {
+    let count = task.scene.holes.len();
     let file = path.display();
     let (recorded, holes) = read_library_file(path)?;
+    if let Some(differs) = super::plan::library_mismatch(&recorded, task) {
+        return Err(Failure::Failed(anyhow!("{file}: {differs}: resume needs the same task and settings")));
+    }
     if &recorded != settings {
         return Err(Failure::Failed(anyhow!("{file}: the library was made with other settings or another task; resume needs the same task, M, mode, metric, seed and ω")));
     }

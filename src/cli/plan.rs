@@ -115,19 +115,51 @@ pub fn read_library(path: &PathBuf, task: &Task, m: Option<usize>) -> Result<(Va
             return Err(Failure::Failed(anyhow!("{file}: hole `{}` is not a hole of the task ({}): the library comes from another task", h.id, task.source)));
         }
     }
-    let tail = recorded["collision"]["rivet_tail"].as_f64();
-    if tail != Some(task.collision.rivet_tail) {
-        let made = match tail {
-            None => "before the contact on the rivet's tail (its configurations put the tip on the surface)".to_string(),
-            Some(t) => format!("with rivet_tail = {t} m"),
-        };
-        return Err(Failure::Failed(anyhow!(
-            "{file}: task.collision.rivet_tail: the library was made {made}, the task ({}) has {} m: re-run `rivet optimize`",
-            task.source,
-            task.collision.rivet_tail
-        )));
+    if let Some(differs) = library_mismatch(&recorded, task) {
+        return Err(Failure::Failed(anyhow!("{file}: {differs}: re-run `rivet optimize` for this task")));
     }
     Ok((recorded, holes))
+}
+
+/// What of the task differs from what the library was made for, or `None`: the robot, the
+/// structure and the holes by fingerprint, the vibration and collision settings field by field
+/// (the metric and ω are the library's own choice).
+pub(super) fn library_mismatch(recorded: &Value, task: &Task) -> Option<String> {
+    let print = rivet::task::fingerprint(task);
+    let recorded_print = &recorded["fingerprint"];
+    if recorded_print.is_null() {
+        return Some("task.fingerprint: the library records no fingerprint of its robot, structure and holes (made by an earlier rivet)".into());
+    }
+    for (part, ours, what) in [("robot", &print.robot, "robot (its URDF or meshes)"), ("scene", &print.scene, "structure (the scene's obstacles or the robot's base)"), ("holes", &print.holes, "holes")] {
+        if recorded_print[part].as_str() != Some(ours.as_str()) {
+            return Some(format!("task.fingerprint.{part}: the task's {what} differ from the library's"));
+        }
+    }
+    let model = task.vibration.resolve(task.robot.dof()).ok()?;
+    let v = &task.vibration;
+    let vibration = [
+        ("stiffness", json!(model.stiffness.as_slice())),
+        ("damping", json!(model.damping.as_slice())),
+        ("amplitude", json!(v.amplitude)),
+        ("duty", json!(v.duty)),
+        ("harmonics", json!(v.harmonics)),
+        ("rows", json!(v.rows)),
+        ("force_direction", json!(v.force_direction)),
+    ];
+    for (field, ours) in vibration {
+        let theirs = &recorded["vibration"][field];
+        if theirs != &ours {
+            return Some(format!("task.vibration.{field}: the task's {field} ({ours}) differs from the library's ({theirs})"));
+        }
+    }
+    let c = &task.collision;
+    for (field, ours) in [("rivet_tail", json!(c.rivet_tail)), ("margin", json!(c.margin)), ("ignore_pairs", json!(c.ignore_pairs))] {
+        let theirs = &recorded["collision"][field];
+        if theirs != &ours {
+            return Some(format!("task.collision.{field}: the task's {field} ({ours}) differs from the library's ({theirs})"));
+        }
+    }
+    None
 }
 
 fn hole_ids(text: &str) -> Vec<String> {
@@ -168,6 +200,9 @@ pub(super) struct PlanRecord<'a> {
     pub seed: u64,
     pub standoff: f64,
     pub task_source: &'a str,
+    /// Where the tour starts and ends (absent: at its first and last hole).
+    pub start: Option<&'a [f64]>,
+    pub finish: Option<&'a [f64]>,
 }
 
 pub(super) fn tour_json(tour: &Tour, record: &PlanRecord, skipped: &[String]) -> Value {
@@ -181,10 +216,13 @@ pub(super) fn tour_json(tour: &Tour, record: &PlanRecord, skipped: &[String]) ->
         "seed": record.seed,
         "standoff": record.standoff,
         "task": record.task_source,
+        "start": record.start,
+        "finish": record.finish,
         "order": tour.selected.iter().map(|s| s.hole.as_str()).collect::<Vec<_>>(),
         "skipped": skipped,
         "selected": tour.selected.iter().map(|s| json!({"hole": s.hole, "index": s.index, "q": s.q, "d": s.d})).collect::<Vec<_>>(),
         "path": tour.path,
+        "path_holes": tour.path_holes,
         "segments": tour.segments.iter().map(|s| json!({
             "from": s.from, "to": s.to, "waypoints": s.path.len(), "length": s.length,
             "retreat": s.retreat, "motion": s.path, "approach": s.approach,
@@ -207,7 +245,7 @@ struct Setup {
 
 fn setup(task: Option<&PathBuf>) -> Result<Setup, Failure> {
     let task = load_task(task)?;
-    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
+    let world = super::check::collision_world(&task)?;
     Ok(Setup { task, world })
 }
 
@@ -329,13 +367,15 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
         None => task.plan.selector,
     };
     let seed = args.seed.unwrap_or(task.plan.seed);
-    let record = PlanRecord { selector: kind, edge_cost: task.plan.edge_cost, lambda, omega, seed, standoff: task.cell.standoff, task_source: &task.source };
+    let finish = start.clone().filter(|_| task.plan.return_to_start);
+    let record = PlanRecord { selector: kind, edge_cost: task.plan.edge_cost, lambda, omega, seed, standoff: task.cell.standoff, task_source: &task.source, start: start.as_deref(), finish: finish.as_deref() };
     let request = TourRequest {
         holes: visit.clone(),
         omega_key: key.clone(),
         selector: selector(kind, task.plan.edge_cost, lambda),
         start: start.clone(),
         start_hole: None,
+        finish: start.clone().filter(|_| task.plan.return_to_start),
         standoff: task.cell.standoff,
         planner: planner(&task, start.as_ref()),
         seed,
@@ -359,6 +399,18 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     }
     if partial || !tour.valid {
         return Err(Failure::Partial);
+    }
+    left_out(&skipped, &tour)
+}
+
+/// Holes without configurations at ω, and holes none of whose configurations can be
+/// approached: named on stderr, exit 4.
+fn left_out(skipped: &[String], tour: &Tour) -> Result<(), Failure> {
+    for id in skipped {
+        eprintln!("hole {id} left out: no configuration at this ω in the library");
+    }
+    if !skipped.is_empty() || !tour.skipped.is_empty() {
+        return Err(Failure::Incomplete);
     }
     Ok(())
 }
@@ -391,6 +443,14 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     let edge_cost: EdgeCostKind = plan_field(&plan, &file, "edge_cost", "\"paper\" or \"authors\"", |v| v.as_str()?.parse().ok())?;
     let seed = plan_field(&plan, &file, "seed", "a non-negative integer", Value::as_u64)?;
     let standoff = plan_field(&plan, &file, "standoff", "a non-negative length in m", |v| v.as_f64().filter(|x| x.is_finite() && *x >= 0.0))?;
+    let finish: Option<Vec<f64>> = match &plan["finish"] {
+        Value::Null => None,
+        v => {
+            let q: Vec<f64> = v.as_array().and_then(|a| a.iter().map(Value::as_f64).collect()).ok_or_else(|| anyhow!("{file}: finish: expected a configuration or null"))?;
+            task.robot.check_within_limits(&q).map_err(|e| anyhow!("{file}: finish: {e}"))?;
+            Some(q)
+        }
+    };
     let ids = unique_ids("--order", &args.order)?;
     if ids.contains(&args.at) {
         return Err(Failure::Usage(anyhow!("--order: lists the --at hole `{}`; give the remaining holes only", args.at)));
@@ -400,14 +460,15 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     }
     let key = omega_key(omega);
     let (visit, skipped) = ordered(&holes, &ids, &key)?;
-    let record = PlanRecord { selector: kind, edge_cost, lambda, omega, seed, standoff, task_source: &task.source };
+    let record = PlanRecord { selector: kind, edge_cost, lambda, omega, seed, standoff, task_source: &task.source, start: Some(&q), finish: finish.as_deref() };
     let planner = planner(&task, Some(&q));
     let request = TourRequest {
         holes: visit,
         omega_key: key,
         selector: selector(kind, edge_cost, lambda),
-        start: Some(q),
+        start: Some(q.clone()),
         start_hole: Some(args.at.clone()),
+        finish: finish.clone(),
         standoff,
         planner,
         seed,
@@ -423,5 +484,5 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     if tour.partial() || !tour.valid {
         return Err(Failure::Partial);
     }
-    Ok(())
+    left_out(&skipped, &tour)
 }

@@ -15,7 +15,6 @@ use super::check::load_task;
 use super::optimize::{interrupt_flag, library_doc, progress_bar, render_table, settings_json};
 use super::plan::{metrics_json, ordered, planner, report_problems, selector, summary, tour_json, visit_order, PlanRecord};
 use super::Failure;
-use rivet::collision::CollisionWorld;
 use rivet::ik::{omega_key, optimize_holes, paper_reduction, table_one, HoleResult, Mode, OmegaSolutions, Problem, RunSettings};
 use rivet::output::{check_writable, write_atomically};
 use rivet::plan::{plan_tour, PlannerSettings, SegmentCache, Selector, SelectorKind, Tour, TourRequest};
@@ -42,6 +41,10 @@ pub struct RunArgs {
     /// Write into an existing output folder.
     #[arg(long)]
     force: bool,
+    /// Continue the run in this folder from the libraries it saved (an interrupted run keeps the
+    /// finished holes): the same task and settings; the later stages are run again.
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    resume: Option<PathBuf>,
     /// Random seed of optimisation and planning [default: the task's `[optimize] seed` and
     /// `[plan] seed`].
     #[arg(long, allow_negative_numbers = true)]
@@ -135,6 +138,8 @@ struct Requests<'a> {
     seed: u64,
     standoff: f64,
     stop: &'a AtomicBool,
+    /// Where every tour ends (the task's start, with `[plan] return`).
+    finish: Option<Vec<f64>>,
 }
 
 impl<'a> Requests<'a> {
@@ -145,6 +150,7 @@ impl<'a> Requests<'a> {
             selector,
             start,
             start_hole,
+            finish: self.finish.clone(),
             standoff: self.standoff,
             planner: self.planner.clone(),
             seed: self.seed,
@@ -185,6 +191,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
     }
     let (pool, threads) = thread_pool(args.threads)?;
+    let resuming = args.resume.is_some();
+    let args = RunArgs { out: args.resume.clone().unwrap_or(args.out.clone()), force: args.force || resuming, ..args };
+    if resuming && !args.out.is_dir() {
+        return Err(Failure::Usage(anyhow!("--resume: `{}` is not a folder of an earlier run", args.out.display())));
+    }
     prepare_folder(&args.out, args.force)?;
     let omegas = task.omegas.clone().unwrap_or(vec![70.0, 100.0, 150.0]);
     let plan_omega = omegas[0];
@@ -196,7 +207,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     };
     let model = task.vibration.resolve(task.robot.dof()).map_err(|e| anyhow!("{}: vibration.{}", task.source, e))?;
     let metric = task.vibration.metric;
-    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))?;
+    let world = super::check::collision_world(&task)?;
     let mut stages = Stages { count: 6, done: Vec::new(), started: Instant::now() };
 
     // 1. The libraries.
@@ -206,7 +217,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let stop = interrupt_flag();
     let bar = progress_bar(task.scene.holes.len(), "optimize".into());
     let started = Instant::now();
-    let results = pool.install(|| optimize_holes(&problem, &task.scene.holes, &run, &|_| None, &stop, &|_| bar.inc(1)));
+    let known: Vec<Option<HoleResult>> = if resuming { saved_holes(&args.out, &task, &model, &run, metric)? } else { vec![None; task.scene.holes.len()] };
+    if resuming {
+        eprintln!("      resuming: {} of {} holes from the saved libraries", known.iter().flatten().count(), known.len());
+    }
+    let results = pool.install(|| optimize_holes(&problem, &task.scene.holes, &run, &|i| known[i].clone(), &stop, &|_| bar.inc(1)));
     bar.finish_and_clear();
     let optimize_s = started.elapsed().as_secs_f64();
     let holes: Vec<HoleResult> = results.into_iter().flatten().collect();
@@ -239,7 +254,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let robotsp = selector(SelectorKind::RoboTsp, task.plan.edge_cost, lambda);
     let order = visit_order(&task, &library, &task.plan.order, task.plan.start.as_deref());
     let cache = SegmentCache::default();
-    let requests = Requests { omega_key: key.clone(), planner: planner(&task, task.plan.start.as_ref()), seed: plan_seed, standoff: task.cell.standoff, stop: &stop };
+    let requests = Requests { omega_key: key.clone(), planner: planner(&task, task.plan.start.as_ref()), seed: plan_seed, standoff: task.cell.standoff, stop: &stop, finish: task.plan.start.clone().filter(|_| task.plan.return_to_start) };
     let bar = progress_bar(2, "plans (tours)".into());
     let plan_tsp = pool.install(|| plan_tour(&task.robot, &world, &requests.make(ordered_holes(&library, &order, &key), robotsp, Some(&cache), task.plan.start.clone(), None)));
     bar.inc(1);
@@ -250,13 +265,26 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     report_problems("robotsp", &plan_tsp);
     report_problems("min-displacement", &plan_base);
     let skipped: Vec<String> = order.iter().filter(|id| library.iter().any(|h| &h.id == *id && !has_after(h))).cloned().collect();
-    let record = |kind: SelectorKind| PlanRecord { selector: kind, edge_cost: task.plan.edge_cost, lambda, omega: plan_omega, seed: plan_seed, standoff: task.cell.standoff, task_source: &task.source };
+    let finish = requests.finish.clone();
+    let record = |kind: SelectorKind| PlanRecord {
+        selector: kind,
+        edge_cost: task.plan.edge_cost,
+        lambda,
+        omega: plan_omega,
+        seed: plan_seed,
+        standoff: task.cell.standoff,
+        task_source: &task.source,
+        start: task.plan.start.as_deref(),
+        finish: finish.as_deref(),
+    };
     write_json(&args.out.join("plan_robotsp.json"), &tour_json(&plan_tsp, &record(SelectorKind::RoboTsp), &skipped))?;
     write_json(&args.out.join("plan_baseline.json"), &tour_json(&plan_base, &record(SelectorKind::MinDisplacement), &skipped))?;
     let names = task.robot.joint_names();
-    let mut csv = names.join(",") + "\n";
-    for q in &plan_tsp.path {
+    let mut csv = names.join(",") + ",hole\n";
+    for (q, hole) in plan_tsp.path.iter().zip(&plan_tsp.path_holes) {
         csv += &q.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        csv += ",";
+        csv += hole.as_deref().unwrap_or("");
         csv += "\n";
     }
     write(&args.out.join("trajectory.csv"), csv.as_bytes())?;
@@ -314,6 +342,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         report_problems("replan", tour);
         partial |= tour.partial() || !tour.valid;
         let mut doc = tour_json(tour, &record(SelectorKind::RoboTsp), &[]);
+        doc["start"] = json!(tour.path.first());
         doc["replan"] = json!({"at": at, "replan_s": seconds});
         write_json(&args.out.join("plan_replan.json"), &doc)?;
         eprintln!("      at {at}, {} holes: {seconds:.3} s", tour.selected.len());
@@ -405,6 +434,38 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         return Err(Failure::Partial);
     }
     Ok(())
+}
+
+/// The holes an earlier run saved in `dir`: those in every ω's library, their solutions joined.
+/// Each library must have been made for this task with these settings.
+fn saved_holes(dir: &Path, task: &Task, model: &rivet::vibration::VibrationModel, run: &RunSettings, metric: rivet::vibration::Metric) -> Result<Vec<Option<HoleResult>>, Failure> {
+    let mut per_omega: Vec<Vec<HoleResult>> = Vec::new();
+    for &omega in &run.omegas {
+        let path = dir.join(format!("library_{}.json", omega_key(omega)));
+        let (recorded, holes) = super::optimize::read_library_file(&path).map_err(|e| Failure::Failed(anyhow!("--resume: {e}")))?;
+        if let Some(differs) = super::plan::library_mismatch(&recorded, task) {
+            return Err(Failure::Failed(anyhow!("--resume: {}: {differs}", path.display())));
+        }
+        let one = RunSettings { omegas: vec![omega], ..run.clone() };
+        if recorded != settings_json(task, model, &one, metric) {
+            return Err(Failure::Failed(anyhow!("--resume: {}: made with other settings (M, mode, seed, distinct or metric); resume needs the same", path.display())));
+        }
+        per_omega.push(holes);
+    }
+    Ok(task
+        .scene
+        .holes
+        .iter()
+        .map(|hole| {
+            let found: Vec<&HoleResult> = per_omega.iter().filter_map(|holes| holes.iter().find(|h| h.id == hole.id)).collect();
+            if found.len() < per_omega.len() {
+                return None;
+            }
+            let mut merged = found[0].clone();
+            merged.solutions = found.iter().flat_map(|h| h.solutions.iter().cloned()).collect();
+            Some(merged)
+        })
+        .collect())
 }
 
 /// Ctrl-C: what is complete is written; the run stops with exit 130.

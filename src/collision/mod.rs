@@ -37,11 +37,13 @@ pub struct CollisionSettings {
     pub ignore_pairs: Vec<(String, String)>,
     /// Largest motion (m) of any point of the robot between two checks of a motion. Default 0.005.
     pub motion_resolution: f64,
+    /// Accept a robot without any collision geometry (it then never collides). Default false.
+    pub allow_missing: bool,
 }
 
 impl Default for CollisionSettings {
     fn default() -> Self {
-        CollisionSettings { rivet_tail: 0.005, margin: 0.0, ignore_pairs: Vec::new(), motion_resolution: 0.005 }
+        CollisionSettings { rivet_tail: 0.005, margin: 0.0, ignore_pairs: Vec::new(), motion_resolution: 0.005, allow_missing: false }
     }
 }
 
@@ -78,8 +80,19 @@ impl CollisionSettings {
     }
 }
 
+/// The links of moving bodies with mass on which no link has collision geometry: invisible to
+/// every check (massless frame links are left out).
+pub fn links_without_geometry(robot: &Robot) -> Vec<String> {
+    (1..robot.bodies.len())
+        .filter(|&b| robot.bodies[b].mass > 0.0 && !robot.links.iter().any(|l| l.body == b && !l.collision.is_empty()))
+        .flat_map(|b| robot.links.iter().filter(move |l| l.body == b).map(|l| l.name.clone()))
+        .collect()
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum CollisionError {
+    #[error("the robot has no collision geometry at all: every check would pass (add <collision> elements to the URDF, or set [collision] allow_missing = true)")]
+    NoGeometry,
     #[error("link `{link}`: {message}")]
     Geometry { link: String, message: String },
     #[error("obstacle `{obstacle}`: {message}")]

@@ -117,6 +117,9 @@ fn support<'a>(shape: &'a SharedShape, climbing: Option<&'a ClimbingHull>) -> Op
 impl CollisionWorld {
     pub fn new(robot: &Robot, scene: &Scene, settings: &CollisionSettings) -> Result<CollisionWorld, CollisionError> {
         let shapes = robot_shapes(robot)?;
+        if shapes.iter().all(|s| s.body == 0) && !settings.allow_missing {
+            return Err(CollisionError::NoGeometry);
+        }
         let link_names: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
         let ignored = |a: &str, b: &str| settings.ignore_pairs.iter().any(|(x, y)| (x == a && y == b) || (x == b && y == a));
         let mut obstacles = Vec::with_capacity(scene.obstacles.len());

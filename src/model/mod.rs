@@ -186,8 +186,28 @@ impl Robot {
         Ok(())
     }
 
+    /// As [`Robot::check_configuration`], and every value inside its joint's limits.
+    pub fn check_within_limits(&self, q: &[f64]) -> Result<(), ConfigurationError> {
+        self.check_configuration(q)?;
+        match q.iter().zip(&self.joints).find(|(v, j)| **v < j.lower || **v > j.upper) {
+            Some((&value, j)) => Err(ConfigurationError::OutsideLimits { joint: j.name.clone(), value, lower: j.lower, upper: j.upper }),
+            None => Ok(()),
+        }
+    }
+
     pub fn link(&self, name: &str) -> Option<&Link> {
         self.links.iter().find(|l| l.name == name)
+    }
+
+    /// An upper bound (m) of how far the tip can be from the root link's origin: the lengths
+    /// along the chain (joint offsets, prismatic travel, the tip's offset).
+    pub fn reach(&self) -> f64 {
+        let hops: f64 = self
+            .joints
+            .iter()
+            .map(|j| j.parent_from_joint.translation.norm() + if j.kind == JointKind::Prismatic { j.lower.abs().max(j.upper.abs()) } else { 0.0 })
+            .sum();
+        hops + self.body_from_tip.translation.norm()
     }
 }
 
@@ -198,6 +218,8 @@ pub enum ConfigurationError {
     WrongLength { expected: usize, found: usize },
     #[error("joint `{joint}` has value {value}; expected a finite number")]
     NotFinite { joint: String, value: f64 },
+    #[error("joint `{joint}` has value {value}, outside its limits [{lower}, {upper}]")]
+    OutsideLimits { joint: String, value: f64, lower: f64, upper: f64 },
 }
 
 /// Errors in reading a URDF. Each names the file, and where it can the line and element.

@@ -65,6 +65,8 @@ pub struct TourRequest<'a> {
     /// The hole the start configuration is in contact with (a replan from a hole): the tour
     /// then begins by backing out of it along its axis.
     pub start_hole: Option<String>,
+    /// A configuration to end at after the last hole (the start, for `[plan] return`).
+    pub finish: Option<Vec<f64>>,
     /// m beyond the contact, on the hole's axis, where visits start and end.
     pub standoff: f64,
     pub planner: PlannerSettings,
@@ -160,6 +162,8 @@ pub struct Tour {
     pub segments: Vec<Segment>,
     /// All waypoints, start to end (a failed segment leaves a jump, reported in `segments`).
     pub path: Vec<Vec<f64>>,
+    /// Per waypoint of `path`, the hole it is in contact with (`None` between holes).
+    pub path_holes: Vec<Option<String>>,
     /// Holes of the request left out, with the reason.
     pub skipped: Vec<(String, String)>,
     /// Chosen configurations whose line to the standoff was blocked, replaced by the next best.
@@ -322,7 +326,7 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
                 "approach" => k + 1,
                 _ => continue,
             };
-            if stop >= offset && round < LINE_ROUNDS {
+            if stop >= offset && stop - offset < chosen.len() && round < LINE_ROUNDS {
                 let (h, i, _) = &chosen[stop - offset];
                 banned[*h][*i] = true;
                 rejected_lines += 1;
@@ -347,8 +351,14 @@ fn tour_stops(robot: &Robot, world: &CollisionWorld, request: &TourRequest, chos
         stops.push(Stop { name: request.start_hole.clone().unwrap_or_else(|| "start".into()), line: line.unwrap_or_else(|| vec![q.clone()]) });
     }
     stops.extend(chosen.iter().map(|(h, _, line)| Stop { name: request.holes[*h].id.clone(), line: line.clone() }));
+    if let Some(q) = &request.finish {
+        stops.push(Stop { name: FINISH.into(), line: vec![q.clone()] });
+    }
     stops
 }
+
+/// The name of the configuration a tour ends at after its last hole.
+pub const FINISH: &str = "end";
 
 #[allow(clippy::too_many_arguments)]
 fn finish_tour(
@@ -369,25 +379,33 @@ fn finish_tour(
     let selected: Vec<Selected> =
         chosen.iter().map(|(h, i, _)| Selected { hole: request.holes[*h].id.clone(), index: *i, q: layers[*h][*i].0.clone(), d: layers[*h][*i].1 / 1e3 }).collect();
     let mut path: Vec<Vec<f64>> = Vec::new();
-    let mut push = |pieces: &[Vec<f64>]| {
-        for q in pieces {
+    let mut path_holes: Vec<Option<String>> = Vec::new();
+    let is_hole = |name: &str| selected.iter().any(|s| s.hole == name) || request.start_hole.as_deref() == Some(name);
+    let mut push = |pieces: &[Vec<f64>], first: Option<&str>, last: Option<&str>| {
+        for (k, q) in pieces.iter().enumerate() {
+            let hole = if k == 0 { first } else if k + 1 == pieces.len() { last } else { None };
             if path.last() != Some(q) {
                 path.push(q.clone());
+                path_holes.push(hole.map(str::to_string));
+            } else if let Some(h) = hole {
+                *path_holes.last_mut().expect("a waypoint") = Some(h.to_string());
             }
         }
     };
     for s in &segments {
-        push(&s.retreat);
+        let (from, to) = (Some(s.from.as_str()).filter(|n| is_hole(n)), Some(s.to.as_str()).filter(|n| is_hole(n)));
+        push(&s.retreat, from, None);
         if s.failure.is_some() {
-            push(&[s.from_q.clone(), s.to_q.clone()]);
+            push(&[s.from_q.clone(), s.to_q.clone()], None, None);
         } else {
-            push(&s.path);
+            push(&s.path, None, None);
         }
-        push(&s.approach);
+        push(&s.approach, None, to);
     }
     if segments.is_empty() {
         for s in stops {
-            push(&s.line[..1]);
+            let name = Some(s.name.as_str()).filter(|n| is_hole(n));
+            push(&s.line[..1], name, name);
         }
     }
     let valid = segments.iter().all(|s| s.failure.is_none() && s.valid);
@@ -406,6 +424,7 @@ fn finish_tour(
         selected,
         segments,
         path,
+        path_holes,
         skipped,
         unapproachable,
         selection_s,

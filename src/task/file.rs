@@ -91,6 +91,8 @@ pub struct PlanSettings {
     /// s per segment; default 5.
     pub segment_time_budget: f64,
     pub iterations: Option<usize>,
+    /// `[plan] return`: with a start configuration, the tour ends back at it. Default true.
+    pub return_to_start: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -111,6 +113,7 @@ impl Default for PlanSettings {
             start: None,
             segment_time_budget: 5.0,
             iterations: None,
+            return_to_start: true,
         }
     }
 }
@@ -186,6 +189,7 @@ struct RawCollision {
     margin: Option<f64>,
     ignore_pairs: Option<Vec<[String; 2]>>,
     motion_resolution: Option<f64>,
+    allow_missing: Option<bool>,
 }
 
 #[derive(Deserialize, Default)]
@@ -199,6 +203,43 @@ struct RawPlan {
     start: Option<Vec<f64>>,
     segment_time_budget: Option<f64>,
     iterations: Option<usize>,
+    #[serde(rename = "return")]
+    return_to_start: Option<bool>,
+}
+
+/// Holes the robot cannot possibly work: farther from its base than its reach (millimetres
+/// read as metres?); or normals that point away from the base (signs flipped: the bar would come
+/// through the structure): one within 25° of straight away, or most of them facing away.
+fn check_holes_against_robot(robot: &Robot, scene: &Scene) -> Result<(), (String, String)> {
+    let base = scene.world_from_base.translation;
+    let reach = robot.reach();
+    let facing = |h: &crate::task::Hole| {
+        let to_base = base - h.position;
+        if to_base.norm() > 0.0 { h.normal.dot(&to_base) / to_base.norm() } else { 1.0 }
+    };
+    for h in &scene.holes {
+        let distance = (base - h.position).norm();
+        if distance > reach {
+            return Err((
+                format!("holes: hole {}", h.id),
+                format!("{distance:.3} m from the robot's base; the arm reaches at most {reach:.3} m: are the holes in millimetres?"),
+            ));
+        }
+    }
+    let away: Vec<&crate::task::Hole> = scene.holes.iter().filter(|h| facing(h) < 0.0).collect();
+    let straight_away = scene.holes.iter().find(|h| facing(h) < -(25f64.to_radians().cos()));
+    if let Some(h) = straight_away.or_else(|| (2 * away.len() > scene.holes.len()).then(|| away[0])) {
+        return Err((
+            format!("holes: hole {}", h.id),
+            format!(
+                "its normal {:?} points away from the robot's base ({} of {} holes face away); a normal points out of the surface, toward the robot: are the signs flipped?",
+                h.normal.as_slice(),
+                away.len(),
+                scene.holes.len()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The embedded default task.
@@ -230,6 +271,13 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
     };
     if let Some(p) = &raw.holes {
         scene.holes = load_holes_csv(&path(p))?;
+    }
+    if scene.holes.is_empty() {
+        let message = match &raw.holes {
+            Some(p) => format!("the hole list `{}` has no holes", path(p).display()),
+            None => format!("the scene `{}` has no holes and the task names no `holes` CSV", scene.source),
+        };
+        return Err(invalid("holes", message));
     }
 
     let v = raw.vibration;
@@ -298,6 +346,7 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
         margin: c.margin.unwrap_or(cd.margin),
         ignore_pairs: c.ignore_pairs.unwrap_or_default().into_iter().map(|[a, b]| (a, b)).collect(),
         motion_resolution: c.motion_resolution.unwrap_or(cd.motion_resolution),
+        allow_missing: c.allow_missing.unwrap_or(cd.allow_missing),
     };
     collision.check(&robot, &scene).map_err(|(field, message)| invalid(&format!("collision.{field}"), message))?;
 
@@ -335,6 +384,7 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
         start: p.start,
         segment_time_budget: p.segment_time_budget.unwrap_or(pd.segment_time_budget),
         iterations: p.iterations,
+        return_to_start: p.return_to_start.unwrap_or(pd.return_to_start),
     };
     if !(plan.lambda.is_finite() && plan.lambda >= 0.0) {
         return Err(invalid("plan.lambda", format!("expected a non-negative number, found {}", plan.lambda)));
@@ -343,8 +393,9 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
         return Err(invalid("plan.segment_time_budget", format!("expected a positive time in s, found {}", plan.segment_time_budget)));
     }
     if let Some(start) = &plan.start {
-        robot.check_configuration(start).map_err(|e| invalid("plan.start", e.to_string()))?;
+        robot.check_within_limits(start).map_err(|e| invalid("plan.start", e.to_string()))?;
     }
+    check_holes_against_robot(&robot, &scene).map_err(|(field, message)| invalid(&field, message))?;
     let cell = CellSettings { standoff: raw.cell.standoff.unwrap_or(CellSettings::default().standoff) };
     if !(cell.standoff.is_finite() && cell.standoff >= 0.0) {
         return Err(invalid("cell.standoff", format!("expected a non-negative length in m, found {}", cell.standoff)));

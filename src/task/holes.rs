@@ -63,9 +63,6 @@ pub(super) fn check_holes(raw: Vec<(RawHole, Option<u64>)>, file: &str) -> Resul
             cluster: h.cluster.unwrap_or_default(),
         });
     }
-    if holes.is_empty() {
-        return Err(TaskError::Invalid { file: file.into(), field: "holes".into(), message: "expected at least one hole, found none".into() });
-    }
     Ok(holes)
 }
 

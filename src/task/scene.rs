@@ -46,15 +46,61 @@ pub enum ObstacleShape {
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawScene {
     #[serde(default)]
     name: String,
     #[serde(default)]
+    #[allow(dead_code)]
+    description: Option<String>,
+    #[serde(default)]
+    units: Option<RawUnits>,
+    #[serde(default)]
     robot_base: Option<RawPose>,
+    /// Informational (the geometry comes from the URDF).
+    #[serde(default)]
+    #[allow(dead_code)]
+    tool: Option<serde_json::Value>,
+    /// Informational: how a generated scene was made.
+    #[serde(default)]
+    #[allow(dead_code)]
+    generator_params: Option<serde_json::Value>,
     #[serde(default)]
     obstacles: Vec<RawObstacle>,
     #[serde(default)]
     holes: Vec<RawHole>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawUnits {
+    #[serde(default)]
+    length: Option<String>,
+    #[serde(default)]
+    angle: Option<String>,
+}
+
+/// The scene's units, as factors to SI.
+#[derive(Clone, Copy)]
+struct Units {
+    /// m per length unit.
+    length: f64,
+    /// rad per angle unit.
+    angle: f64,
+}
+
+fn units(raw: Option<&RawUnits>) -> Result<Units, (String, String)> {
+    let length = match raw.and_then(|u| u.length.as_deref()) {
+        None | Some("m") => 1.0,
+        Some("mm") => 1e-3,
+        Some(other) => return Err(("units.length".into(), format!("expected \"m\" or \"mm\", found \"{other}\""))),
+    };
+    let angle = match raw.and_then(|u| u.angle.as_deref()) {
+        None | Some("rad") => 1.0,
+        Some("deg") => std::f64::consts::PI / 180.0,
+        Some(other) => return Err(("units.angle".into(), format!("expected \"rad\" or \"deg\", found \"{other}\""))),
+    };
+    Ok(Units { length, angle })
 }
 
 #[derive(Deserialize)]
@@ -113,9 +159,10 @@ pub fn parse_scene(text: &str, file: &str, base_dir: &Path) -> Result<Scene, Tas
         TaskError::Parse { file: file.into(), message }
     })?;
     let invalid = |field: String, message: String| TaskError::Invalid { file: file.into(), field, message };
+    let units = units(raw.units.as_ref()).map_err(|(f, m)| invalid(f, m))?;
     let world_from_base = match &raw.robot_base {
         None => Pose::IDENTITY,
-        Some(p) => pose(p, "robot_base").map_err(|(f, m)| invalid(f, m))?,
+        Some(p) => pose(p, "robot_base", units).map_err(|(f, m)| invalid(f, m))?,
     };
     let mut names = HashSet::new();
     let mut obstacles = Vec::with_capacity(raw.obstacles.len());
@@ -129,12 +176,16 @@ pub fn parse_scene(text: &str, file: &str, base_dir: &Path) -> Result<Scene, Tas
         }
         let world_from_obstacle = match &o.pose {
             None => Pose::IDENTITY,
-            Some(p) => pose(p, &format!("{at}.pose")).map_err(|(f, m)| invalid(f, m))?,
+            Some(p) => pose(p, &format!("{at}.pose"), units).map_err(|(f, m)| invalid(f, m))?,
         };
-        let shape = obstacle_shape(o, &at, base_dir).map_err(|(f, m)| invalid(f, m))?;
+        let shape = obstacle_shape(o, &at, base_dir, units.length).map_err(|(f, m)| invalid(f, m))?;
         obstacles.push(Obstacle { name: o.name.clone(), world_from_obstacle, shape });
     }
-    let holes = check_holes(raw.holes.into_iter().map(|h| (h, None)).collect(), file)?;
+    let scaled = |mut h: RawHole| {
+        h.position = h.position.map(|x| x * units.length);
+        h
+    };
+    let holes = check_holes(raw.holes.into_iter().map(|h| (scaled(h), None)).collect(), file)?;
     Ok(Scene { name: raw.name, source: file.to_string(), world_from_base, obstacles, holes })
 }
 
@@ -146,11 +197,19 @@ fn finite<const N: usize>(v: [f64; N], field: &str) -> Result<[f64; N], (String,
     }
 }
 
-fn pose(p: &RawPose, at: &str) -> Result<Pose, (String, String)> {
-    let position = finite(p.position.unwrap_or([0.0; 3]), &format!("{at}.position"))?;
+fn pose(p: &RawPose, at: &str, units: Units) -> Result<Pose, (String, String)> {
+    let position = finite(p.position.unwrap_or([0.0; 3]), &format!("{at}.position"))?.map(|x| x * units.length);
     let rotation = match (p.rpy, p.quaternion_wxyz) {
         (Some(_), Some(_)) => return Err((at.into(), "expected either `rpy` or `quaternion_wxyz`, found both".into())),
-        (Some(rpy), None) => rotation_from_rpy(finite(rpy, &format!("{at}.rpy"))?),
+        (Some(rpy), None) => {
+            let rpy = finite(rpy, &format!("{at}.rpy"))?;
+            if units.angle == 1.0
+                && let Some(big) = rpy.iter().find(|a| a.abs() > 2.0 * std::f64::consts::PI)
+            {
+                return Err((format!("{at}.rpy"), format!("expected angles in rad (|a| ≤ 2π), found {big}: degrees? (set \"units\": {{\"angle\": \"deg\"}})")));
+            }
+            rotation_from_rpy(rpy.map(|a| a * units.angle))
+        }
         (None, Some(q)) => {
             let [w, x, y, z] = finite(q, &format!("{at}.quaternion_wxyz"))?;
             let norm = (w * w + x * x + y * y + z * z).sqrt();
@@ -164,28 +223,29 @@ fn pose(p: &RawPose, at: &str) -> Result<Pose, (String, String)> {
     Ok(Pose::new(rotation, Vector3::from(position)))
 }
 
-fn positive(v: Option<f64>, field: String) -> Result<f64, (String, String)> {
+fn positive(v: Option<f64>, field: String, unit: f64) -> Result<f64, (String, String)> {
     match v {
-        None => Err((field, "missing; expected a positive length in m".into())),
-        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-        Some(x) => Err((field, format!("expected a positive length in m, found {x}"))),
+        None => Err((field, "missing; expected a positive length".into())),
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x * unit),
+        Some(x) => Err((field, format!("expected a positive length, found {x}"))),
     }
 }
 
-fn obstacle_shape(o: &RawObstacle, at: &str, base_dir: &Path) -> Result<ObstacleShape, (String, String)> {
+fn obstacle_shape(o: &RawObstacle, at: &str, base_dir: &Path, unit: f64) -> Result<ObstacleShape, (String, String)> {
     match o.shape.as_str() {
         "box" => {
-            let size = o.size.ok_or((format!("{at}.size"), "missing; expected [sx, sy, sz] in m".to_string()))?;
+            let size = o.size.ok_or((format!("{at}.size"), "missing; expected [sx, sy, sz]".to_string()))?;
             if size.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-                return Err((format!("{at}.size"), format!("expected three positive lengths in m, found {size:?}")));
+                return Err((format!("{at}.size"), format!("expected three positive lengths, found {size:?}")));
             }
-            Ok(ObstacleShape::Box { size })
+            Ok(ObstacleShape::Box { size: size.map(|x| x * unit) })
         }
-        "cylinder" => Ok(ObstacleShape::Cylinder { radius: positive(o.radius, format!("{at}.radius"))?, length: positive(o.length, format!("{at}.length"))? }),
-        "sphere" => Ok(ObstacleShape::Sphere { radius: positive(o.radius, format!("{at}.radius"))? }),
+        "cylinder" => Ok(ObstacleShape::Cylinder { radius: positive(o.radius, format!("{at}.radius"), unit)?, length: positive(o.length, format!("{at}.length"), unit)? }),
+        "sphere" => Ok(ObstacleShape::Sphere { radius: positive(o.radius, format!("{at}.radius"), unit)? }),
         "mesh" => {
             let name = o.file.as_ref().ok_or((format!("{at}.file"), "missing; expected a mesh file path (STL or OBJ)".to_string()))?;
-            let scale = finite(o.scale.unwrap_or([1.0; 3]), &format!("{at}.scale"))?;
+            // Mesh vertices are in the scene's length unit too.
+            let scale = finite(o.scale.unwrap_or([1.0; 3]), &format!("{at}.scale"))?.map(|x| x * unit);
             if scale.contains(&0.0) {
                 return Err((format!("{at}.scale"), "expected non-zero scale factors".into()));
             }
