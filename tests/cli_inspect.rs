@@ -211,3 +211,22 @@ fn optimize_works_on_a_urdf_with_massless_frame_links() {
         assert!(!h["solutions"]["70"]["after"].as_array().unwrap().is_empty());
     }
 }
+
+#[test]
+fn inspect_takes_the_tasks_vibration_settings_and_flags_win() {
+    let task = scratch("inspect-task.toml", "[vibration]\nstiffness = 2e5\nharmonics = 5\nomegas = [80.0]\n");
+    let json = |extra: &[&str]| -> Value {
+        let mut args = vec!["inspect", "--task", task.to_str().unwrap(), "--q", READY, "--json"];
+        args.extend(extra);
+        let o = rivet(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let doc = json(&[]);
+    assert_eq!(doc["settings"]["stiffness"][0], 2e5);
+    assert_eq!(doc["settings"]["harmonics"], 5);
+    assert_eq!(doc["configurations"][0]["displacement"].as_array().unwrap().len(), 1, "the task's ω");
+    let doc = json(&["--harmonics", "7", "--omega", "70,100"]);
+    assert_eq!((doc["settings"]["harmonics"].clone(), doc["settings"]["stiffness"][0].clone()), (serde_json::json!(7), serde_json::json!(2e5)));
+    assert_eq!(doc["configurations"][0]["displacement"].as_array().unwrap().len(), 2);
+}

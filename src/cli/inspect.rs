@@ -16,40 +16,43 @@ use rivet::vibration::{Gains, VibrationModel, VibrationSettings};
 #[derive(Args)]
 #[command(group = clap::ArgGroup::new("input").required(true).args(["q", "configs"]))]
 pub struct InspectArgs {
-    /// Robot URDF file [default: the embedded Panda with bucking bar].
+    /// Task file (TOML): its robot, tip, vibration settings and ω, each overridden by a flag.
+    #[arg(long, value_name = "T")]
+    task: Option<PathBuf>,
+    /// Robot URDF file [default: the task's, else the embedded Panda with bucking bar].
     #[arg(long, value_name = "URDF")]
     robot: Option<PathBuf>,
-    /// Tip frame (a link of the URDF).
-    #[arg(long, value_name = "FRAME", default_value = PANDA_TIP)]
-    tip: String,
+    /// Tip frame (a link of the URDF) [default: the task's, else bar_tip].
+    #[arg(long, value_name = "FRAME")]
+    tip: Option<String>,
     /// One configuration: joint values, comma-separated (rad, or m for prismatic joints).
     #[arg(long, value_name = "a,b,…", value_parser = float_list, allow_hyphen_values = true)]
     q: Option<FloatList>,
     /// A JSON file holding an array of joint vectors.
     #[arg(long, value_name = "FILE.json")]
     configs: Option<PathBuf>,
-    /// Fundamental frequencies of the hammer, rad/s.
-    #[arg(long, value_name = "w,…", value_parser = float_list, default_value = "70,100,150", allow_hyphen_values = true)]
-    omega: FloatList,
-    /// Joint stiffness, N·m/rad: one value per joint, or one for all [default: 1e5].
+    /// Fundamental frequencies of the hammer, rad/s [default: the task's, else 70,100,150].
+    #[arg(long, value_name = "w,…", value_parser = float_list, allow_hyphen_values = true)]
+    omega: Option<FloatList>,
+    /// Joint stiffness, N·m/rad: one value per joint, or one for all [default: the task's, 1e5].
     #[arg(long, value_name = "k1,…|k", value_parser = float_list, allow_hyphen_values = true)]
     stiffness: Option<FloatList>,
-    /// Joint damping, N·m·s/rad: one value per joint, or one for all [default: 0.06].
+    /// Joint damping, N·m·s/rad: one value per joint, or one for all [default: the task's, 0.06].
     #[arg(long, value_name = "c1,…|c", value_parser = float_list, allow_hyphen_values = true)]
     damping: Option<FloatList>,
-    /// Pulse amplitude Fm, N.
-    #[arg(long, value_parser = finite, default_value = "550", allow_hyphen_values = true)]
-    amplitude: f64,
-    /// Duty cycle of the pulse train, in (0, 1); 0.5 is a square wave.
-    #[arg(long, value_parser = finite, default_value = "0.08", allow_hyphen_values = true)]
-    duty: f64,
-    /// Number of harmonics of the force.
-    #[arg(long, default_value_t = 9, allow_negative_numbers = true)]
-    harmonics: usize,
-    /// Response rows: 3 = tip position, 6 = position and rotation.
-    #[arg(long, default_value_t = 3, value_parser = rows_parser, allow_negative_numbers = true)]
-    rows: usize,
-    /// Force direction in world axes [default: the tip frame's +z, the tool axis].
+    /// Pulse amplitude Fm, N [default: the task's, 550].
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+    amplitude: Option<f64>,
+    /// Duty cycle of the pulse train, in (0, 1); 0.5 is a square wave [default: the task's, 0.08].
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+    duty: Option<f64>,
+    /// Number of harmonics of the force [default: the task's, 9].
+    #[arg(long, allow_negative_numbers = true)]
+    harmonics: Option<usize>,
+    /// Response rows: 3 = tip position, 6 = position and rotation [default: the task's, 3].
+    #[arg(long, value_parser = rows_parser, allow_negative_numbers = true)]
+    rows: Option<usize>,
+    /// Force direction in world axes [default: the task's, else the tip frame's +z, the tool axis].
     #[arg(long, value_name = "x,y,z", value_parser = vector3, allow_hyphen_values = true)]
     force_direction: Option<[f64; 3]>,
     /// Print one JSON document instead of a table.
@@ -65,9 +68,9 @@ fn rows_parser(text: &str) -> Result<usize, String> {
     }
 }
 
-fn gains(values: Option<FloatList>, default: f64) -> Gains {
+fn gains(values: Option<FloatList>, default: Gains) -> Gains {
     match values.map(|l| l.0) {
-        None => Gains::Uniform(default),
+        None => default,
         Some(v) if v.len() == 1 => Gains::Uniform(v[0]),
         Some(v) => Gains::PerJoint(v),
     }
@@ -96,19 +99,30 @@ pub fn read_configurations(path: &PathBuf, robot: &Robot) -> anyhow::Result<Vec<
 }
 
 pub fn run(args: InspectArgs) -> Result<(), Failure> {
-    let robot = load_robot(args.robot.as_ref(), &args.tip)?;
-    let settings = VibrationSettings {
-        stiffness: gains(args.stiffness, 1e5),
-        damping: gains(args.damping, 0.06),
-        amplitude: args.amplitude,
-        duty: args.duty,
-        harmonics: args.harmonics,
-        rows: args.rows,
-        force_direction: args.force_direction,
-        ..Default::default()
+    let task = match &args.task {
+        Some(path) => Some(super::check::load_task(Some(path))?),
+        None => None,
     };
+    let tip = args.tip.clone().or(task.as_ref().map(|t| t.robot.tip_frame.clone())).unwrap_or_else(|| PANDA_TIP.to_string());
+    let robot = match (&args.robot, &task) {
+        (None, Some(t)) if args.tip.is_none() => t.robot.clone(),
+        (None, Some(t)) if !t.robot.source.starts_with("embedded:") => load_urdf_file(std::path::Path::new(&t.robot.source), &tip)?,
+        _ => load_robot(args.robot.as_ref(), &tip)?,
+    };
+    let base = task.as_ref().map(|t| t.vibration.clone()).unwrap_or_default();
+    let settings = VibrationSettings {
+        stiffness: gains(args.stiffness, base.stiffness.clone()),
+        damping: gains(args.damping, base.damping.clone()),
+        amplitude: args.amplitude.unwrap_or(base.amplitude),
+        duty: args.duty.unwrap_or(base.duty),
+        harmonics: args.harmonics.unwrap_or(base.harmonics),
+        rows: args.rows.unwrap_or(base.rows),
+        force_direction: args.force_direction.or(base.force_direction),
+        ..base
+    };
+    let omegas: Vec<f64> = args.omega.clone().map(|l| l.0).or(task.as_ref().and_then(|t| t.omegas.clone())).unwrap_or(vec![70.0, 100.0, 150.0]);
     let model = settings.resolve(robot.dof()).map_err(|e| Failure::Usage(anyhow!("--{}", e.to_string().replace('_', "-"))))?;
-    if let Some(&w) = args.omega.0.iter().find(|w| **w <= 0.0) {
+    if let Some(&w) = omegas.iter().find(|w| **w <= 0.0) {
         return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
     }
     let configs = match (&args.q, &args.configs) {
@@ -122,7 +136,7 @@ pub fn run(args: InspectArgs) -> Result<(), Failure> {
     let reports = configs
         .iter()
         .enumerate()
-        .map(|(i, q)| inspect(&robot, &model, q, &args.omega.0).with_context(|| format!("configuration {i}")))
+        .map(|(i, q)| inspect(&robot, &model, q, &omegas).with_context(|| format!("configuration {i}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
     if args.json {
         let doc = document(&robot, &model, &reports);

@@ -122,7 +122,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let evaluations: u64 = completed.iter().map(|h| h.evaluations).sum();
     let kept: usize = completed.iter().flat_map(|h| h.solutions.iter().map(|s| s.after.len())).sum();
     write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
-    print!("{}", render_table(&completed));
+    print!("{}", render_table(&completed, rivet::task::is_default_panel(&rivet::task::fingerprint(&task))));
     let unreachable: Vec<String> = completed.iter().filter(|h| h.status != HoleStatus::Ok).map(|h| format!("  {}: {}: {}", h.id, h.status.name(), h.reason)).collect();
     if !unreachable.is_empty() {
         eprintln!("{} of {} holes without a configuration:\n{}", unreachable.len(), completed.len(), unreachable.join("\n"));
@@ -209,21 +209,22 @@ fn resume(path: &PathBuf, settings: &Value, task: &Task) -> Result<Vec<Option<Ho
     Ok(known)
 }
 
-pub fn render_table(holes: &[HoleResult]) -> String {
+/// Table I as printed; `paper`: with the paper's column (the default panel only).
+pub fn render_table(holes: &[HoleResult], paper: bool) -> String {
     let mut out = String::from("Table I: median d (mm) of every configuration per group, Before → After, and the reduction\n");
-    out += &format!("{:>8}  {:<10} {:>12} {:>12} {:>10} {:>8}  {}\n", "ω rad/s", "group", "before [mm]", "after [mm]", "reduction", "paper", "After worse than its origin");
+    let paper_header = if paper { format!(" {:>8}", "paper") } else { String::new() };
+    out += &format!("{:>8}  {:<10} {:>12} {:>12} {:>10}{paper_header}  {}\n", "ω rad/s", "group", "before [mm]", "after [mm]", "reduction", "After worse than its origin");
     let mm = |m: Option<f64>| m.map(|v| format!("{:.3}", v * 1e3)).unwrap_or_else(|| "—".into());
     for c in table_one(holes) {
-        let paper = paper_reduction(&c.group, c.omega).map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into());
+        let paper_cell = if paper { format!(" {:>8}", paper_reduction(&c.group, c.omega).map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into())) } else { String::new() };
         let worse = if c.with_origin == 0 { "(not recorded)".to_string() } else { format!("{} of {}", c.worse_than_origin, c.with_origin) };
         out += &format!(
-            "{:>8}  {:<10} {:>12} {:>12} {:>10} {:>8}  {worse}\n",
+            "{:>8}  {:<10} {:>12} {:>12} {:>10}{paper_cell}  {worse}\n",
             omega_key(c.omega),
             if c.group.is_empty() { "(none)" } else { &c.group },
             mm(c.before_median),
             mm(c.after_median),
             c.reduction_percent.map(|r| format!("{r:.1} %")).unwrap_or_else(|| "—".into()),
-            paper
         );
     }
     out
@@ -244,7 +245,12 @@ pub fn read_library_file(path: &PathBuf) -> anyhow::Result<(Value, Vec<HoleResul
 }
 
 pub fn table(args: TableArgs) -> Result<(), Failure> {
-    let (_, holes) = read_library_file(&args.library)?;
-    print!("{}", render_table(&holes));
+    let (recorded, holes) = read_library_file(&args.library)?;
+    let print = rivet::task::Fingerprint {
+        robot: String::new(),
+        scene: recorded["fingerprint"]["scene"].as_str().unwrap_or_default().to_string(),
+        holes: recorded["fingerprint"]["holes"].as_str().unwrap_or_default().to_string(),
+    };
+    print!("{}", render_table(&holes, rivet::task::is_default_panel(&print)));
     Ok(())
 }

@@ -51,7 +51,7 @@ pub struct PlanArgs {
     /// Worker threads [default: all cores]; the plan does not depend on it.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     threads: Option<usize>,
-    /// Use the sub-library of the first M After entries of each hole (SPEC §7).
+    /// Use the sub-library of the first M After entries of each hole.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     configs_per_hole: Option<usize>,
     /// Output plan (JSON).
@@ -76,7 +76,7 @@ pub struct ReplanArgs {
     /// The remaining holes, in the operator's new order (without the `--at` hole).
     #[arg(long, value_name = "ID,…")]
     order: String,
-    /// Use the sub-library of the first M After entries of each hole (SPEC §7).
+    /// Use the sub-library of the first M After entries of each hole.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     configs_per_hole: Option<usize>,
     /// Worker threads [default: all cores]; the plan does not depend on it.
@@ -87,8 +87,8 @@ pub struct ReplanArgs {
     out: PathBuf,
 }
 
-/// What planning needs of a library file (at most `m` After entries per hole and ω, SPEC §7's
-/// sub-library; no Before entries), checked against the task: made for the same holes, with
+/// What planning needs of a library file (at most `m` After entries per hole and ω,
+/// the sub-library of M; no Before entries), checked against the task: made for the same holes, with
 /// configurations of the robot's length (checked while reading).
 pub fn read_library(path: &PathBuf, task: &Task, m: Option<usize>) -> Result<(Value, Vec<HoleResult>), Failure> {
     if m == Some(0) {

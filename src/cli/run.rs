@@ -105,7 +105,7 @@ fn write_json(path: &Path, doc: &Value) -> Result<(), Failure> {
     write(path, serde_json::to_string_pretty(doc).map_err(anyhow::Error::from)?.as_bytes())
 }
 
-/// The holes' solutions at one ω only, the first `m` After entries of each (SPEC §7).
+/// The holes' solutions at one ω only, the first `m` After entries of each.
 fn at_omega(holes: &[HoleResult], omega: f64, m: usize) -> Vec<HoleResult> {
     holes
         .iter()
@@ -241,7 +241,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
 
     // 2. Table I.
     stages.begin("Table I");
-    let table = render_table(&holes);
+    let default_panel = rivet::task::is_default_panel(&rivet::task::fingerprint(&task));
+    let table = render_table(&holes, default_panel);
     print!("{table}");
     let cells = table_one(&holes);
     stages.end();
@@ -368,7 +369,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         "threads": threads,
         "table_one": cells.iter().map(|c| json!({
             "omega": c.omega, "group": c.group, "before_median": c.before_median, "after_median": c.after_median,
-            "reduction_percent": c.reduction_percent, "paper_percent": paper_reduction(&c.group, c.omega),
+            "reduction_percent": c.reduction_percent, "paper_percent": if default_panel { paper_reduction(&c.group, c.omega) } else { None },
             "before_count": c.before_count, "after_count": c.after_count,
             "worse_than_origin": c.worse_than_origin, "with_origin": c.with_origin,
         })).collect::<Vec<_>>(),
@@ -411,6 +412,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         sweep: &rows,
         replan: replan.as_ref().map(|(at, tour, s)| (at.as_str(), tour.selected.len(), *s)),
         stages: &stage_times,
+        paper: default_panel,
     };
     let stage = report::draw::Stage::new(&task.robot, &task.scene).with_context(|| format!("{}: geometry for the pictures", task.source))?;
     let pictures = pictures(&stage, &task, &plan_tsp);

@@ -289,7 +289,7 @@ pub fn parse_library(text: &str) -> Result<(Value, Vec<HoleResult>), LibraryErro
     assemble(raw, |s| (s.before, s.after))
 }
 
-/// What planning needs of a library: at most the first `m` After entries per hole and ω (SPEC
+/// What planning needs of a library: at most the first `m` After entries per hole and ω
 /// §7's sub-library), and no Before entries (their lists are left empty). Every configuration
 /// is checked to have `dof` values (0: not checked); beyond the entries kept only the shape is
 /// checked and numbers are not converted, so a large library is read several times faster.

@@ -1,4 +1,4 @@
-//! Configurations per hole (SPEC §3): the 5-DoF task, the Before population, the After
+//! Configurations per hole: the 5-DoF task, the Before population, the After
 //! optimisation in fast mode (manifold cover + null-space descent) and faithful mode (the
 //! authors' Adam), the library and Table I.
 

@@ -43,6 +43,8 @@ pub struct Report<'a> {
     pub replan: Option<(&'a str, usize, f64)>,
     /// Stage name and seconds.
     pub stages: &'a [(String, f64)],
+    /// Show the paper's Table I beside ours (its figures are for the default panel only).
+    pub paper: bool,
 }
 
 /// A still picture (SVG content, without the `<svg>` element).
@@ -141,31 +143,35 @@ fn group_name(g: &str) -> &str {
 
 fn table_one(out: &mut String, report: &Report) {
     out.push_str("<h2>Table I: reduction of the median displacement, Before → After</h2>");
-    out.push_str("<p>Median d over every configuration of every hole in the group (as the paper pools them); the paper's values are for its own structure.</p>");
-    out.push_str("<table><tr><th>ω (rad/s)</th><th class=\"l\">group</th><th>Before median (mm)</th><th>After median (mm)</th><th>reduction</th><th>paper</th><th>configurations</th><th>After worse than its origin</th></tr>");
+    out.push_str("<p>Median d over every configuration of every hole in the group (as the paper pools them).");
+    out.push_str(if report.paper { " The paper's values are for its own structure.</p>" } else { " The paper's column is left out: its figures are for the default panel.</p>" });
+    let paper_th = if report.paper { "<th>paper</th>" } else { "" };
+    let _ = write!(out, "<table><tr><th>ω (rad/s)</th><th class=\"l\">group</th><th>Before median (mm)</th><th>After median (mm)</th><th>reduction</th>{paper_th}<th>configurations</th><th>After worse than its origin</th></tr>");
     let mm = |m: Option<f64>| m.map(|v| format!("{:.3}", v * 1e3)).unwrap_or_else(|| "—".into());
     for c in report.cells {
-        let paper = paper_reduction(&c.group, c.omega);
+        let paper = paper_reduction(&c.group, c.omega).filter(|_| report.paper);
         let short = paper.zip(c.reduction_percent).is_some_and(|(p, r)| r < p);
         let _ = write!(
             out,
-            "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td{}>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td{}>{}</td>{}<td>{}</td><td>{}</td></tr>",
             omega_key(c.omega),
             escape(group_name(&c.group)),
             mm(c.before_median),
             mm(c.after_median),
             if short { " class=\"short\"" } else { "" },
             c.reduction_percent.map(|r| format!("{r:.1} %")).unwrap_or_else(|| "—".into()),
-            paper.map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into()),
+            if report.paper { format!("<td>{}</td>", paper.map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into())) } else { String::new() },
             c.after_count,
             c.worse_than_origin
         );
     }
     out.push_str("</table>");
     let categories: Vec<String> = report.cells.iter().map(|c| format!("{}\nω {}", group_name(&c.group), omega_key(c.omega))).collect();
-    let values: Vec<Vec<Option<f64>>> = report.cells.iter().map(|c| vec![c.reduction_percent, paper_reduction(&c.group, c.omega)]).collect();
+    let values: Vec<Vec<Option<f64>>> = report.cells.iter().map(|c| vec![c.reduction_percent, paper_reduction(&c.group, c.omega).filter(|_| report.paper)]).collect();
     let series = [Series { name: "rivet", color: "#1f77b4" }, Series { name: "paper", color: "#bbbbbb" }];
-    out.push_str(&grouped_bars("Reduction of the median d per group and ω", "table-one", "reduction (%)", &categories, &series, &values));
+    let series = if report.paper { &series[..] } else { &series[..1] };
+    let values: Vec<Vec<Option<f64>>> = values.into_iter().map(|v| v[..series.len()].to_vec()).collect();
+    out.push_str(&grouped_bars("Reduction of the median d per group and ω", "table-one", "reduction (%)", &categories, series, &values));
 }
 
 fn spread_figure(out: &mut String, report: &Report) {

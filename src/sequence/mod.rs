@@ -1,4 +1,4 @@
-//! The order of the holes and the configuration chosen at each (SPEC §4): an open TSP through
+//! The order of the holes and the configuration chosen at each: an open TSP through
 //! the hole positions, and the exact minimum of the layered graph (RoboTSP's selection).
 
 mod select;

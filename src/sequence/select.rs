@@ -8,7 +8,7 @@ use rayon::prelude::*;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EdgeCostKind {
-    /// `‖q_i − q_j‖² + λ/2 (d_i + d_j)` (SPEC §4).
+    /// `‖q_i − q_j‖² + λ/2 (d_i + d_j)`.
     Paper,
     /// `‖q_i − q_j‖ + λ d_i` (the authors' code).
     Authors,
@@ -44,7 +44,7 @@ impl std::str::FromStr for EdgeCostKind {
 /// The edge weight between consecutive configurations (d in millimetres).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EdgeCost {
-    /// `‖q_i − q_j‖² + λ/2 (d_i + d_j)` (SPEC §4).
+    /// `‖q_i − q_j‖² + λ/2 (d_i + d_j)`.
     Paper { lambda: f64 },
     /// `‖q_i − q_j‖ + λ d_i` (the authors' code).
     Authors { lambda: f64 },

@@ -75,3 +75,10 @@ pub fn fingerprint(task: &Task) -> Fingerprint {
     holes.text(&task.scene.holes);
     Fingerprint { robot: robot_digest(&task.robot), scene: scene.hex(), holes: holes.hex() }
 }
+
+/// Whether a task's structure and holes are the default panel's (the paper's Table I figures are
+/// for it alone).
+pub fn is_default_panel(print: &Fingerprint) -> bool {
+    let default = fingerprint(&crate::task::default_task());
+    print.scene == default.scene && print.holes == default.holes
+}

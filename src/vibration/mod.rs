@@ -1,4 +1,4 @@
-//! The vibration model of SPEC §2: frequency response of the impedance-controlled arm to the
+//! The vibration model: frequency response of the impedance-controlled arm to the
 //! hammer's periodic force, the tip displacement (`impact` and `peak` metrics) with its exact
 //! gradient, and the natural frequencies.
 //!
