@@ -63,7 +63,7 @@ fn cases() -> Vec<Case> {
     let lib = library().display().to_string();
     let lib_task = library().with_file_name("task.toml").display().to_string();
     let library_text = std::fs::read_to_string(library()).unwrap();
-    let short_q = library_text.replacen("\"q\": [", "\"q\": [0.5, ", 1);
+    let short_q = library_text.replacen("\"q\":[", "\"q\":[0.5,", 1);
     let lib_case = |name: &'static str, text: String, needle: &str| Case {
         name,
         files: vec![("lib.json", text)],

@@ -121,7 +121,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let doc = library_doc(settings, &run, metric, &completed, seconds, threads);
     let evaluations: u64 = completed.iter().map(|h| h.evaluations).sum();
     let kept: usize = completed.iter().flat_map(|h| h.solutions.iter().map(|s| s.after.len())).sum();
-    write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
+    write_atomically(&args.out, rivet::output::to_json_lines(&doc).as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
     print!("{}", render_table(&completed, rivet::task::is_default_panel(&rivet::task::fingerprint(&task))));
     let unreachable: Vec<String> = completed.iter().filter(|h| h.status != HoleStatus::Ok).map(|h| format!("  {}: {}: {}", h.id, h.status.name(), h.reason)).collect();
     if !unreachable.is_empty() {

@@ -384,7 +384,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     };
     let tour = pool.install(|| plan_tour(&task.robot, &world, &request));
     let doc = tour_json(&tour, &record, &skipped);
-    write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
+    write_atomically(&args.out, rivet::output::to_json_lines(&doc).as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
     println!("{}", summary(kind.name(), &tour));
     report_problems(kind.name(), &tour);
     let mut partial = tour.partial();
@@ -478,7 +478,7 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     let tour = pool.install(|| plan_tour(&task.robot, &world, &request));
     let mut doc = tour_json(&tour, &record, &skipped);
     doc["replan"] = json!({"at": args.at, "replan_s": started.elapsed().as_secs_f64()});
-    write_atomically(&args.out, serde_json::to_string_pretty(&doc)?.as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
+    write_atomically(&args.out, rivet::output::to_json_lines(&doc).as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
     println!("{}  (replanned in {:.3} s)", summary(kind.name(), &tour), started.elapsed().as_secs_f64());
     report_problems(kind.name(), &tour);
     if tour.partial() || !tour.valid {

@@ -102,7 +102,7 @@ fn write(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
 }
 
 fn write_json(path: &Path, doc: &Value) -> Result<(), Failure> {
-    write(path, serde_json::to_string_pretty(doc).map_err(anyhow::Error::from)?.as_bytes())
+    write(path, rivet::output::to_json_lines(doc).as_bytes())
 }
 
 /// The holes' solutions at one ω only, the first `m` After entries of each.
