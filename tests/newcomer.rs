@@ -81,6 +81,22 @@ fn holes_without_configurations_show_in_the_exit_codes() {
     let o = rivet(&["optimize", "--task", t.to_str().unwrap(), "--out", lib.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(4), "some holes without configurations: {}", stderr(&o));
     assert!(stderr(&o).contains("inside: in-collision"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("projections collide") && stderr(&o).contains("with `bucking_bar`"), "the pre-check names the pair: {}", stderr(&o));
+    // `rivet check --holes`: the pre-check as a table, exit 5 when a hole is reached by no start.
+    let o = rivet(&["check", "--task", t.to_str().unwrap(), "--holes", "--starts", "50"]);
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("R-T05") && table.contains("inside:") && table.contains("1 of 2 holes reached"), "{table}");
+    let o = rivet(&["check", "--holes", "--starts", "20", "--json"]);
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = doc["holes"].as_array().unwrap();
+    assert_eq!(rows.len(), 64);
+    let all = rows.iter().all(|r| r["reached"].as_u64().unwrap() > 0);
+    assert_eq!(o.status.code(), Some(if all { 0 } else { 5 }), "exit 5 exactly when some hole is reached by no start");
+    for r in rows {
+        let n = |k: &str| r[k].as_u64().unwrap();
+        assert_eq!(n("reached") + n("not_converged") + n("joint_limits") + n("collision"), 20, "every start counted once: {r}");
+    }
     // plan leaves it out, names it, and exits 4 too.
     let o = rivet(&["plan", "--task", t.to_str().unwrap(), "--library", lib.to_str().unwrap(), "--out", scratch("some-plan.json", "").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));

@@ -12,7 +12,7 @@ use rivet::collision::{CollisionWorld, ConfigurationCheck};
 use rivet::task::{default_task, load_task_file, Task};
 
 #[derive(Args)]
-#[command(group = clap::ArgGroup::new("input").required(true).multiple(true).args(["configs", "path"]))]
+#[command(group = clap::ArgGroup::new("input").required(true).multiple(true).args(["configs", "path", "holes"]))]
 pub struct CheckArgs {
     /// Task file (TOML) [default: the embedded Panda with bar and the 64-hole panel].
     #[arg(long, value_name = "T")]
@@ -23,9 +23,47 @@ pub struct CheckArgs {
     /// A JSON array of joint vectors: the waypoints of a path, whose consecutive motions are checked.
     #[arg(long, value_name = "FILE.json")]
     path: Option<PathBuf>,
+    /// The reachability pre-check of every hole: how many seeded random starts project onto it
+    /// (tip on the rivet's tail, axis along −normal) inside the limits and free of collision,
+    /// and why the others fail (no convergence, limits, collision with which obstacle).
+    #[arg(long)]
+    holes: bool,
+    /// Starts per hole for --holes.
+    #[arg(long, value_name = "N", default_value_t = 200, allow_negative_numbers = true)]
+    starts: usize,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+/// `rivet check --holes`: the pre-check of every hole, in parallel (each hole its own stream).
+fn check_holes(task: &Task, world: &CollisionWorld, starts: usize, json: bool) -> Result<bool, Failure> {
+    use rayon::prelude::*;
+    if starts == 0 {
+        return Err(Failure::Usage(anyhow!("--starts: expected at least 1, found 0")));
+    }
+    let rows: Vec<rivet::ik::Reachability> = task
+        .scene
+        .holes
+        .par_iter()
+        .enumerate()
+        .map(|(i, h)| rivet::ik::reachability(&task.robot, world, &task.scene.world_from_base, h, task.collision.rivet_tail, starts, task.optimize.seed, i as u64))
+        .collect();
+    if json {
+        println!("{}", rivet::output::to_json_lines(&json!({"task": task.source, "starts": starts, "holes": rows})));
+    } else {
+        println!("{:<10} {:>8} {:>10} {:>8} {:>10}  most frequent collision", "hole", "reached", "no conv.", "limits", "collision");
+        for r in &rows {
+            let pair = r.colliding_pairs.first().map(|(a, b, n)| format!("{a} – {b} ({n})")).unwrap_or_default();
+            println!("{:<10} {:>8} {:>10} {:>8} {:>10}  {pair}", r.hole, r.reached, r.not_converged, r.joint_limits, r.collision);
+        }
+        let unreachable: Vec<&rivet::ik::Reachability> = rows.iter().filter(|r| r.reached == 0).collect();
+        for r in &unreachable {
+            println!("{}: {}", r.hole, r.explanation());
+        }
+        println!("{} of {} holes reached by some start", rows.len() - unreachable.len(), rows.len());
+    }
+    Ok(rows.iter().all(|r| r.reached > 0))
 }
 
 /// The task's collision world; links that no check can see are named on stderr.
@@ -56,6 +94,12 @@ fn check_json(q: &[f64], check: &ConfigurationCheck) -> Value {
 pub fn run(args: CheckArgs) -> Result<(), Failure> {
     let task = load_task(args.task.as_ref())?;
     let world = collision_world(&task)?;
+    if args.holes {
+        let all = check_holes(&task, &world, args.starts, args.json)?;
+        if args.configs.is_none() && args.path.is_none() {
+            return if all { Ok(()) } else { Err(Failure::Invalid) };
+        }
+    }
     let robot = &task.robot;
     let mut doc = serde_json::Map::new();
     doc.insert("task".into(), json!(task.source));

@@ -123,7 +123,16 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let kept: usize = completed.iter().flat_map(|h| h.solutions.iter().map(|s| s.after.len())).sum();
     write_atomically(&args.out, rivet::output::to_json_lines(&doc).as_bytes()).with_context(|| format!("cannot write `{}`", args.out.display()))?;
     print!("{}", render_table(&completed, rivet::task::is_default_panel(&rivet::task::fingerprint(&task))));
-    let unreachable: Vec<String> = completed.iter().filter(|h| h.status != HoleStatus::Ok).map(|h| format!("  {}: {}: {}", h.id, h.status.name(), h.reason)).collect();
+    // Holes without configurations, explained by the reachability pre-check.
+    let unreachable: Vec<String> = completed
+        .iter()
+        .filter(|h| h.status != HoleStatus::Ok)
+        .map(|h| {
+            let (index, hole) = task.scene.holes.iter().enumerate().find(|(_, x)| x.id == h.id).expect("a hole of the task");
+            let reach = rivet::ik::reachability(&task.robot, &world, &task.scene.world_from_base, hole, task.collision.rivet_tail, 200, run.seed, index as u64);
+            format!("  {}: {}: {}; pre-check: {}", h.id, h.status.name(), h.reason, reach.explanation())
+        })
+        .collect();
     if !unreachable.is_empty() {
         eprintln!("{} of {} holes without a configuration:\n{}", unreachable.len(), completed.len(), unreachable.join("\n"));
     }
