@@ -7,6 +7,7 @@ mod json;
 mod optimize;
 mod plan;
 mod run;
+mod show;
 
 use std::process::ExitCode;
 
@@ -56,6 +57,9 @@ enum Command {
     Plan(plan::PlanArgs),
     /// Re-select and replan the remaining holes from the hole the robot is at.
     Replan(plan::ReplanArgs),
+    /// A picture of the cell (structure, holes with ids and normals, the robot) from three
+    /// standard views and a free one, before any optimisation.
+    Show(show::ShowArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -68,6 +72,7 @@ pub fn main() -> ExitCode {
         Command::Table(args) => optimize::table(args),
         Command::Plan(args) => plan::run(args),
         Command::Replan(args) => plan::replan(args),
+        Command::Show(args) => show::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

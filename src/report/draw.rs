@@ -41,7 +41,7 @@ pub struct Dot {
 
 /// An orthographic view: `toward_eye` points from the scene to the viewer; world z is up.
 pub struct Camera {
-    toward_eye: Vector3<f64>,
+    pub toward_eye: Vector3<f64>,
     right: Vector3<f64>,
     up: Vector3<f64>,
     /// World point at the picture's centre, and the picture's half extent (m) along its width.
@@ -212,6 +212,18 @@ impl<'a> Stage<'a> {
         draw(items)
     }
 
+    /// Every hole's id beside its marker and its normal as a 3 cm arrow, over a picture.
+    pub fn annotations(&self, camera: &Camera, ids: &[String]) -> String {
+        let mut out = String::new();
+        for (d, id) in self.dots.iter().zip(ids) {
+            let (x0, y0, _) = camera.project(&d.position);
+            let (x1, y1, _) = camera.project(&(d.position + d.normal * 0.03));
+            let _ = write!(out, "<line x1=\"{x0:.1}\" y1=\"{y0:.1}\" x2=\"{x1:.1}\" y2=\"{y1:.1}\" stroke=\"{}\" stroke-width=\"1.2\" marker-end=\"url(#arrow)\"/>", d.color);
+            let _ = write!(out, "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"7\" font-family=\"sans-serif\" fill=\"#222\">{}</text>", x0 + 4.0, y0 - 4.0, super::charts::escape(id));
+        }
+        out
+    }
+
     /// The structure and holes alone (the background of an animation).
     pub fn background(&self, camera: &Camera) -> String {
         self.picture(camera, None, None)
@@ -275,9 +287,14 @@ fn push_triangles(camera: &Camera, triangles: &[Triangle], items: &mut Vec<Item>
     }
 }
 
+/// m toward the viewer by which a hole facing the camera is drawn over the surface it lies on
+/// (a large face's triangles are sorted by their centres, which may lie nearer than the hole).
+const HOLE_LIFT: f64 = 0.05;
+
 fn push_dots(camera: &Camera, dots: &[Dot], highlight: Option<usize>, items: &mut Vec<Item>) {
     for (i, d) in dots.iter().enumerate() {
         let (x, y, depth) = camera.project(&(d.position + d.normal * 0.004));
+        let depth = if d.normal.dot(&camera.toward_eye) > 0.0 { depth + HOLE_LIFT } else { depth };
         let dot = if highlight == Some(i) { (7.0, true) } else { (3.5, false) };
         items.push(Item { points: vec![(x, y)], depth, fill: d.color.to_string(), dot: Some(dot) });
     }

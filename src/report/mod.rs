@@ -5,6 +5,7 @@
 
 pub mod charts;
 pub mod draw;
+pub mod show;
 
 use std::fmt::Write;
 

@@ -1,0 +1,37 @@
+//! `rivet show`: four views of the cell, every hole marked with its id and normal in each.
+
+mod common;
+
+use common::{rivet, scratch};
+
+#[test]
+fn show_draws_four_views_with_every_hole_marked() {
+    let out = scratch("cell.svg", "");
+    let o = rivet(&["show", "--q", "-0.3,-0.785,0,-2.356,0,1.571,0.785", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let doc = roxmltree::Document::parse(&text).expect("well-formed SVG");
+    let views: Vec<roxmltree::Node> = doc.descendants().filter(|n| n.attribute("data-view").is_some()).collect();
+    assert_eq!(views.len(), 4);
+    let ids: Vec<String> = rivet::task::default_task().scene.holes.iter().map(|h| h.id.clone()).collect();
+    for v in &views {
+        let labels: Vec<&str> = v.descendants().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text()).collect();
+        for id in &ids {
+            assert!(labels.contains(&id.as_str()), "{id} labelled in {:?}", v.attribute("data-view"));
+        }
+        let arrows = v.descendants().filter(|n| n.has_tag_name("line") && n.attribute("marker-end").is_some()).count();
+        assert_eq!(arrows, ids.len(), "one normal arrow per hole");
+        let markers = v.descendants().filter(|n| n.has_tag_name("circle")).count();
+        assert_eq!(markers, ids.len(), "one marker per hole");
+    }
+    // The legend names the scene's own groups.
+    let legend: Vec<&str> = doc.root_element().children().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text()).collect();
+    assert_eq!(legend, ["top", "middle", "bottom"]);
+    // HTML holds the same picture; another extension is refused.
+    let html = scratch("cell.html", "");
+    assert!(rivet(&["show", "--out", html.to_str().unwrap()]).status.success());
+    assert!(std::fs::read_to_string(&html).unwrap().contains("data-view=\"free\""));
+    let o = rivet(&["show", "--out", scratch("cell.png", "").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains(".svg or .html"));
+}
