@@ -3,11 +3,10 @@
 
 mod common;
 
-use common::random_configurations;
+use common::{hole, on_target, random_configurations, world};
 use parry3d_f64::math::Vector as Vec3;
 use parry3d_f64::shape::TriMesh;
 use rivet::collision::{CollisionSettings, CollisionWorld};
-use rivet::ik::{project_to_hole, ProjectSettings};
 use rivet::kinematics::forward_kinematics;
 use rivet::mesh::load_mesh;
 use rivet::model::Geometry;
@@ -15,21 +14,6 @@ use rivet::task::{default_task, Hole, Task};
 
 const READY: [f64; 7] = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398];
 
-fn world(task: &Task) -> CollisionWorld {
-    CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap()
-}
-
-fn hole<'a>(task: &'a Task, id: &str) -> &'a Hole {
-    task.scene.holes.iter().find(|h| h.id == id).unwrap()
-}
-
-/// Seeded configurations on a hole (tip on it, axis along −n), valid or not.
-fn on_hole(task: &Task, h: &Hole, count: usize, seed: u64) -> Vec<Vec<f64>> {
-    random_configurations(&task.robot, count, seed)
-        .into_iter()
-        .filter_map(|q0| project_to_hole(&task.robot, &task.scene.world_from_base, h, &q0, &ProjectSettings::default()))
-        .collect()
-}
 
 /// A hole-like target whose tip sits at `position` with the tool axis along `axis`.
 fn target(position: [f64; 3], axis: [f64; 3]) -> Hole {
@@ -45,7 +29,7 @@ fn a_bar_pushed_through_a_shelf_collides_with_that_shelf() {
     // pointing straight down through it.
     let (r, az) = (0.5f64, -20f64.to_radians());
     let t = target([r * az.cos(), r * az.sin(), 0.65], [0.0, 0.0, -1.0]);
-    let configs = on_hole(&task, &t, 60, 31);
+    let configs = on_target(&task, &t, 60, 31);
     assert!(!configs.is_empty(), "the target is reachable");
     for q in &configs {
         let check = w.check(&task.robot, q);
@@ -63,7 +47,7 @@ fn a_bar_pushed_through_the_rib_collides_with_the_rib() {
     // The rib is the plane y = 0 for x in 0.40 … 0.60: a tip 3 cm on its left with the bar
     // pointing right passes through it.
     let t = target([0.5, -0.03, 0.55], [0.0, -1.0, 0.0]);
-    let configs = on_hole(&task, &t, 60, 32);
+    let configs = on_target(&task, &t, 60, 32);
     assert!(!configs.is_empty());
     for q in &configs {
         let check = w.check(&task.robot, q);
@@ -151,7 +135,7 @@ fn a_motion_through_the_rib_between_free_ends_is_rejected() {
     // Holes on either side of the rib in the middle bay: every straight motion between a free
     // configuration at one and a free configuration at the other must cross the rib region.
     let (a, b) = (hole(&task, "R-M01").clone(), hole(&task, "L-M01").clone());
-    let free = |h: &Hole, seed| on_hole(&task, h, 200, seed).into_iter().filter(|q| w.is_valid(&task.robot, q)).take(3).collect::<Vec<_>>();
+    let free = |h: &Hole, seed| on_target(&task, h, 200, seed).into_iter().filter(|q| w.is_valid(&task.robot, q)).take(3).collect::<Vec<_>>();
     let (qa, qb) = (free(&a, 35), free(&b, 36));
     assert!(!qa.is_empty() && !qb.is_empty());
     let mut rejected = 0;

@@ -4,28 +4,13 @@
 
 mod common;
 
-use common::random_configurations;
+use common::{hole, on_target, world};
 use nalgebra::Vector3;
 use rivet::collision::{validate_motion, CollisionSettings, CollisionWorld};
-use rivet::ik::{project_to_hole, ProjectSettings};
 use rivet::kinematics::forward_kinematics_from;
 use rivet::model::load_urdf_str;
 use rivet::task::{default_task, parse_scene, Hole, Obstacle, ObstacleShape, Task};
 
-fn world(task: &Task) -> CollisionWorld {
-    CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap()
-}
-
-fn hole<'a>(task: &'a Task, id: &str) -> &'a Hole {
-    task.scene.holes.iter().find(|h| h.id == id).unwrap()
-}
-
-fn on_target(task: &Task, target: &Hole, count: usize, seed: u64) -> Vec<Vec<f64>> {
-    random_configurations(&task.robot, count, seed)
-        .into_iter()
-        .filter_map(|q0| project_to_hole(&task.robot, &task.scene.world_from_base, target, &q0, &ProjectSettings::default()))
-        .collect()
-}
 
 /// The skin strip a hole lies on: the skin box nearest to it.
 fn skin_of<'a>(task: &'a Task, h: &Hole) -> &'a Obstacle {

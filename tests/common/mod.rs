@@ -95,3 +95,21 @@ pub fn timeless(mut v: serde_json::Value) -> serde_json::Value {
     without_timings(&mut v);
     v
 }
+
+/// The task's collision world.
+pub fn world(task: &rivet::task::Task) -> rivet::collision::CollisionWorld {
+    rivet::collision::CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap()
+}
+
+/// The task's hole with this id.
+pub fn hole<'a>(task: &'a rivet::task::Task, id: &str) -> &'a rivet::task::Hole {
+    task.scene.holes.iter().find(|h| h.id == id).unwrap()
+}
+
+/// Seeded configurations projected onto a target (tip on it, axis along −normal), valid or not.
+pub fn on_target(task: &rivet::task::Task, target: &rivet::task::Hole, count: usize, seed: u64) -> Vec<Vec<f64>> {
+    random_configurations(&task.robot, count, seed)
+        .into_iter()
+        .filter_map(|q0| rivet::ik::project_to_hole(&task.robot, &task.scene.world_from_base, target, &q0, &rivet::ik::ProjectSettings::default()))
+        .collect()
+}
