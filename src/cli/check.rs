@@ -36,19 +36,12 @@ pub struct CheckArgs {
     json: bool,
 }
 
-/// `rivet check --holes`: the pre-check of every hole, in parallel (each hole its own stream).
+/// `rivet check --holes`: prints the pre-check of every hole; whether every hole is reached.
 fn check_holes(task: &Task, world: &CollisionWorld, starts: usize, json: bool) -> Result<bool, Failure> {
-    use rayon::prelude::*;
     if starts == 0 {
         return Err(Failure::Usage(anyhow!("--starts: expected at least 1, found 0")));
     }
-    let rows: Vec<rivet::ik::Reachability> = task
-        .scene
-        .holes
-        .par_iter()
-        .enumerate()
-        .map(|(i, h)| rivet::ik::reachability(&task.robot, world, &task.scene.world_from_base, h, task.collision.rivet_tail, starts, task.optimize.seed, i as u64))
-        .collect();
+    let rows = rivet::ik::reachability_of_holes(task, world, starts);
     if json {
         println!("{}", rivet::output::to_json_lines(&json!({"task": task.source, "starts": starts, "holes": rows})));
     } else {

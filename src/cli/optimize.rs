@@ -203,7 +203,7 @@ fn resume(path: &PathBuf, settings: &Value, task: &Task) -> Result<Vec<Option<Ho
     let count = task.scene.holes.len();
     let file = path.display();
     let (recorded, holes) = read_library_file(path)?;
-    if let Some(differs) = super::plan::library_mismatch(&recorded, task) {
+    if let Some(differs) = rivet::task::library_mismatch(&recorded, task) {
         return Err(Failure::Failed(anyhow!("{file}: {differs}: resume needs the same task and settings")));
     }
     if &recorded != settings {

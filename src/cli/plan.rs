@@ -115,51 +115,10 @@ pub fn read_library(path: &PathBuf, task: &Task, m: Option<usize>) -> Result<(Va
             return Err(Failure::Failed(anyhow!("{file}: hole `{}` is not a hole of the task ({}): the library comes from another task", h.id, task.source)));
         }
     }
-    if let Some(differs) = library_mismatch(&recorded, task) {
+    if let Some(differs) = rivet::task::library_mismatch(&recorded, task) {
         return Err(Failure::Failed(anyhow!("{file}: {differs}: re-run `rivet optimize` for this task")));
     }
     Ok((recorded, holes))
-}
-
-/// What of the task differs from what the library was made for, or `None`: the robot, the
-/// structure and the holes by fingerprint, the vibration and collision settings field by field
-/// (the metric and ω are the library's own choice).
-pub(super) fn library_mismatch(recorded: &Value, task: &Task) -> Option<String> {
-    let print = rivet::task::fingerprint(task);
-    let recorded_print = &recorded["fingerprint"];
-    if recorded_print.is_null() {
-        return Some("task.fingerprint: the library records no fingerprint of its robot, structure and holes (made by an earlier rivet)".into());
-    }
-    for (part, ours, what) in [("robot", &print.robot, "robot (its URDF or meshes)"), ("scene", &print.scene, "structure (the scene's obstacles or the robot's base)"), ("holes", &print.holes, "holes")] {
-        if recorded_print[part].as_str() != Some(ours.as_str()) {
-            return Some(format!("task.fingerprint.{part}: the task's {what} differ from the library's"));
-        }
-    }
-    let model = task.vibration.resolve(task.robot.dof()).ok()?;
-    let v = &task.vibration;
-    let vibration = [
-        ("stiffness", json!(model.stiffness.as_slice())),
-        ("damping", json!(model.damping.as_slice())),
-        ("amplitude", json!(v.amplitude)),
-        ("duty", json!(v.duty)),
-        ("harmonics", json!(v.harmonics)),
-        ("rows", json!(v.rows)),
-        ("force_direction", json!(v.force_direction)),
-    ];
-    for (field, ours) in vibration {
-        let theirs = &recorded["vibration"][field];
-        if theirs != &ours {
-            return Some(format!("task.vibration.{field}: the task's {field} ({ours}) differs from the library's ({theirs})"));
-        }
-    }
-    let c = &task.collision;
-    for (field, ours) in [("rivet_tail", json!(c.rivet_tail)), ("margin", json!(c.margin)), ("ignore_pairs", json!(c.ignore_pairs))] {
-        let theirs = &recorded["collision"][field];
-        if theirs != &ours {
-            return Some(format!("task.collision.{field}: the task's {field} ({ours}) differs from the library's ({theirs})"));
-        }
-    }
-    None
 }
 
 fn hole_ids(text: &str) -> Vec<String> {
@@ -322,7 +281,7 @@ pub(super) fn report_problems(name: &str, tour: &Tour) {
         if let Some(f) = &s.failure {
             eprintln!("{name}: segment {} → {} failed: {f}", s.from, s.to);
         } else if let Some((part, edge, t, pair)) = &s.invalid_at {
-            eprintln!("{name}: segment {} → {}: the final validation rejects its {part} at edge {edge}, {:.1} % along ({} against {})", s.from, s.to, t * 100.0, pair[0], pair[1]);
+            eprintln!("{name}: segment {} → {}: the final validation rejects its {} at edge {edge}, {:.1} % along ({} against {})", s.from, s.to, part.name(), t * 100.0, pair[0], pair[1]);
         }
     }
     for (id, reason) in &tour.skipped {

@@ -121,10 +121,6 @@ fn at_omega(holes: &[HoleResult], omega: f64, m: usize) -> Vec<HoleResult> {
         .collect()
 }
 
-/// The holes in `order` that have a configuration at the ω of `key`.
-fn ordered_holes<'a>(holes: &'a [HoleResult], order: &[String], key: &str) -> Vec<&'a HoleResult> {
-    ordered(holes, order, key).map(|(v, _)| v).unwrap_or_default()
-}
 
 /// Whether the hole has a configuration to plan with (its one ω's After list is not empty).
 fn has_after(hole: &HoleResult) -> bool {
@@ -257,9 +253,10 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let cache = SegmentCache::default();
     let requests = Requests { omega_key: key.clone(), planner: planner(&task, task.plan.start.as_ref()), seed: plan_seed, standoff: task.cell.standoff, stop: &stop, finish: task.plan.start.clone().filter(|_| task.plan.return_to_start) };
     let bar = progress_bar(2, "plans (tours)".into());
-    let plan_tsp = pool.install(|| plan_tour(&task.robot, &world, &requests.make(ordered_holes(&library, &order, &key), robotsp, Some(&cache), task.plan.start.clone(), None)));
+    let visit = ordered(&library, &order, &key)?.0;
+    let plan_tsp = pool.install(|| plan_tour(&task.robot, &world, &requests.make(visit.clone(), robotsp, Some(&cache), task.plan.start.clone(), None)));
     bar.inc(1);
-    let plan_base = pool.install(|| plan_tour(&task.robot, &world, &requests.make(ordered_holes(&library, &order, &key), Selector::MinDisplacement, Some(&cache), task.plan.start.clone(), None)));
+    let plan_base = pool.install(|| plan_tour(&task.robot, &world, &requests.make(visit, Selector::MinDisplacement, Some(&cache), task.plan.start.clone(), None)));
     bar.finish_and_clear();
     eprintln!("      {}", summary("robotsp", &plan_tsp));
     eprintln!("      {}", summary("min-displacement", &plan_base));
@@ -307,11 +304,12 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let bar = progress_bar(2 * sweep.len(), "sweep (tours)".into());
     for &m in &sweep {
         let sub = at_omega(&holes, plan_omega, m);
+        let visit = ordered(&sub, &order, &key)?.0;
         for (name, selector) in [("robotsp", robotsp), ("min-displacement", Selector::MinDisplacement)] {
             let tour = if m == configs_per_hole {
                 if name == "robotsp" { plan_tsp.clone() } else { plan_base.clone() }
             } else {
-                pool.install(|| plan_tour(&task.robot, &world, &requests.make(ordered_holes(&sub, &order, &key), selector, Some(&cache), task.plan.start.clone(), None)))
+                pool.install(|| plan_tour(&task.robot, &world, &requests.make(visit.clone(), selector, Some(&cache), task.plan.start.clone(), None)))
             };
             bar.suspend(|| report_problems(&format!("sweep M = {m}, {name}"), &tour));
             partial |= tour.partial() || !tour.valid;
@@ -445,7 +443,7 @@ fn saved_holes(dir: &Path, task: &Task, model: &rivet::vibration::VibrationModel
     for &omega in &run.omegas {
         let path = dir.join(format!("library_{}.json", omega_key(omega)));
         let (recorded, holes) = super::optimize::read_library_file(&path).map_err(|e| Failure::Failed(anyhow!("--resume: {e}")))?;
-        if let Some(differs) = super::plan::library_mismatch(&recorded, task) {
+        if let Some(differs) = rivet::task::library_mismatch(&recorded, task) {
             return Err(Failure::Failed(anyhow!("--resume: {}: {differs}", path.display())));
         }
         let one = RunSettings { omegas: vec![omega], ..run.clone() };

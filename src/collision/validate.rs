@@ -1,12 +1,15 @@
 //! Continuous validation of a straight joint-space motion by conservative advancement, the
-//! final check of every plan. It shares the robot's shapes with the planner's check but none of
-//! its queries: exact distances (`parry3d-f64`'s GJK on the original shapes), no sampling step.
+//! final check of every plan. It shares the robot's shapes (and the hulls' support points) with
+//! the planner's check but not its query: exact GJK distances instead of intersection tests at
+//! sampled configurations.
 //!
 //! Along `q(t) = q0 + t (q1 − q0)`, a point of a shape on body `b` moves at most
-//! `B_s = Σ_{i<b} r_{i,s} |Δq_i|` per unit of `t` (`r_{i,s}` bounds its distance from joint `i`'s
-//! axis; 1 for a prismatic joint). A pair at distance `d` (less the margin) cannot touch before
-//! `t + d / B` (`B` = the shape's bound against an obstacle, the sum of both against another
-//! shape), so the next check is there: no collision can hide between two checks.
+//! `B_s = Σ_{i<b} r_{i,s} |Δq_i|` per unit of `t`, `r_{i,s}` bounding its distance from joint
+//! `i`'s axis over the rest of the motion: the distance at the checked configuration plus what
+//! the later joints can add, capped by the chain's lengths (1 for a prismatic joint). A pair at
+//! distance `d` (less the margin) cannot touch before `t + d / B` (`B` = the shape's bound
+//! against an obstacle, the sum of both against another shape), so the next check is there: no
+//! collision can hide between two checks.
 
 use parry3d_f64::query;
 use parry3d_f64::shape::SupportMap;
@@ -81,7 +84,6 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
         return out;
     }
     let dq: Vec<f64> = q0.iter().zip(q1).map(|(a, b)| (b - a).abs()).collect();
-    let speed: Vec<f64> = world.shape_speed_bounds(&dq);
     let prismatic: Vec<bool> = robot.joints.iter().map(|j| j.kind == crate::model::JointKind::Prismatic).collect();
     // tail[s][k] = Σ_{m>k} r̄_{m,s} |Δq_m|: how much the distance of shape s from joint k's
     // axis can change over the whole motion.
@@ -92,7 +94,7 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
         .collect();
     let margin = world.margin();
     let mut queue: std::collections::BinaryHeap<Due> = std::collections::BinaryHeap::new();
-    for i in 0..speed.len() {
+    for i in 0..world.shape_reach().len() {
         if world.checked_obstacles(i).next().is_some() {
             queue.push(Due { t: 0.0, item: Item::Shape(i) });
         }
@@ -131,29 +133,29 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
                 _ => query::distance(&poses[i].0, &**world.shape(i), pose, &**shape).map(|d| d.distance).unwrap_or(0.0),
             }
         };
-        // (rate, smallest distance less the margin, the other side's name)
+        // (rate, smallest distance less the margin, the other side: obstacle or robot shape)
         let (rate, distance, other) = match item {
             Item::Shape(i) => {
                 // Nearest boxes first, so that the exact queries stop early.
                 let mut gaps: Vec<(f64, usize)> = world.checked_obstacles(i).map(|o| (world.obstacle_sphere_distance(o, &poses[i].1, poses[i].2) - margin, o)).collect();
                 gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let mut best = (f64::INFINITY, String::new());
+                let mut best = (f64::INFINITY, Ok(usize::MAX));
                 for (gap, o) in gaps {
                     if gap >= best.0 {
                         break;
                     }
-                    let (pose_o, shape_o, name) = world.obstacle(o);
+                    let (pose_o, shape_o, _) = world.obstacle(o);
                     let d = if gap > SPHERE_SHORTCUT { gap } else { exact(i, pose_o, shape_o, None) - margin };
                     if d < best.0 {
-                        best = (d, name.to_string());
+                        best = (d, Ok(o));
                     }
                 }
-                (speed_now(i).min(speed[i]), best.0, best.1)
+                (speed_now(i), best.0, best.1)
             }
             Item::SelfPair(i, j) => {
                 let gap = (poses[i].1 - poses[j].1).norm() - poses[i].2 - poses[j].2;
                 let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, &poses[j].0, world.shape(j), world.shape_support(j)) } - margin;
-                (speed_now(i).min(speed[i]) + speed_now(j).min(speed[j]), d, world.shape_link_name(j).to_string())
+                (speed_now(i) + speed_now(j), d, Err(j))
             }
         };
         out.min_distance = out.min_distance.min(distance);
@@ -161,8 +163,12 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
             let i = match item {
                 Item::Shape(i) | Item::SelfPair(i, _) => i,
             };
+            let other = match other {
+                Ok(o) => world.obstacle(o).2,
+                Err(j) => world.shape_link_name(j),
+            };
             out.valid = false;
-            out.failure = Some((t, [world.shape_link_name(i).to_string(), other]));
+            out.failure = Some((t, [world.shape_link_name(i).to_string(), other.to_string()]));
             return out;
         }
         // Free until `t + distance / rate`: checked again there; when that lies beyond the end,
@@ -172,12 +178,4 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
         }
     }
     out
-}
-
-impl CollisionWorld {
-    /// Per robot shape, the bound `B_s` on how far any of its points moves per unit of `t` along
-    /// a straight motion with joint increments `|Δq|`.
-    pub fn shape_speed_bounds(&self, dq: &[f64]) -> Vec<f64> {
-        self.shape_reach().iter().map(|r| r.iter().zip(dq).map(|(r, d)| r * d).sum()).collect()
-    }
 }

@@ -409,7 +409,7 @@ impl CollisionWorld {
         (poses, kin.joint_motion)
     }
 
-    /// The body each robot shape is on, and whether each joint is prismatic.
+    /// The body robot shape `i` is on.
     pub(super) fn shape_body(&self, i: usize) -> usize {
         self.shapes[i].body
     }

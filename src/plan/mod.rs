@@ -10,4 +10,4 @@ mod tour;
 
 pub use retreat::{retreat, standoff_line, RetreatSettings, STANDOFF_STEP};
 pub use rrt::{path_length, plan_segment, shortcut, FailureKind, PlannerSettings, SegmentFailure, SegmentOutcome};
-pub use tour::{plan_tour, Segment, FINISH, SegmentCache, Selected, Selector, SelectorKind, Tour, TourRequest};
+pub use tour::{plan_tour, Segment, SegmentPart, FINISH, SegmentCache, Selected, Selector, SelectorKind, Tour, TourRequest};

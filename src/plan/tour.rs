@@ -120,6 +120,28 @@ pub struct Selected {
     pub d: f64,
 }
 
+/// The three parts of a segment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SegmentPart {
+    /// Out of the hole it starts at, to the standoff.
+    Retreat,
+    /// The joint-space motion between standoffs.
+    Motion,
+    /// From the standoff into the hole it goes to.
+    Approach,
+}
+
+impl SegmentPart {
+    pub fn name(self) -> &'static str {
+        match self {
+            SegmentPart::Retreat => "retreat",
+            SegmentPart::Motion => "motion",
+            SegmentPart::Approach => "approach",
+        }
+    }
+}
+
 /// One leg of the tour: out of the hole it starts at, the joint-space motion between standoffs,
 /// and into the next hole.
 #[derive(Clone, Debug, PartialEq)]
@@ -149,9 +171,8 @@ pub struct Segment {
     pub repaired: bool,
     /// Every motion of the segment passed the continuous validation.
     pub valid: bool,
-    /// Where the validation failed: the part (`retreat`, `path`, `approach`), the edge, the
-    /// fraction along it and the pair.
-    pub invalid_at: Option<(String, usize, f64, [String; 2])>,
+    /// Where the validation failed: the part, the edge, the fraction along it and the pair.
+    pub invalid_at: Option<(SegmentPart, usize, f64, [String; 2])>,
     /// Configurations whose exact distances the validation computed.
     pub validation_checks: usize,
 }
@@ -194,15 +215,13 @@ fn q_key(q: &[f64], standoff: f64) -> Vec<u64> {
 }
 
 /// The standoff line of `q`, from the cache when it has it.
-fn line_of(robot: &Robot, world: &CollisionWorld, q: &[f64], standoff: f64, cache: Option<&SegmentCache>) -> Option<Vec<Vec<f64>>> {
+fn line_of(robot: &Robot, world: &CollisionWorld, q: &[f64], standoff: f64, cache: &SegmentCache) -> Option<Vec<Vec<f64>>> {
     let key = q_key(q, standoff);
-    if let Some(line) = cache.and_then(|c| c.lines.lock().unwrap().get(&key).cloned()) {
+    if let Some(line) = cache.lines.lock().unwrap().get(&key).cloned() {
         return line;
     }
     let line = standoff_line(robot, world, q, standoff);
-    if let Some(c) = cache {
-        c.lines.lock().unwrap().insert(key, line.clone());
-    }
+    cache.lines.lock().unwrap().insert(key, line.clone());
     line
 }
 
@@ -232,7 +251,7 @@ fn select_approachable(
         let chosen: Vec<(usize, usize)> = active.iter().zip(&maps).zip(&indices).map(|((&h, m), &i)| (h, m[i])).collect();
         let missing: Vec<(usize, usize)> = chosen.iter().copied().filter(|c| !lines.contains_key(c)).collect();
         let found: Vec<((usize, usize), Option<Vec<Vec<f64>>>)> =
-            missing.par_iter().map(|&(h, i)| ((h, i), line_of(robot, world, &layers[h][i].0, request.standoff, Some(cache)))).collect();
+            missing.par_iter().map(|&(h, i)| ((h, i), line_of(robot, world, &layers[h][i].0, request.standoff, cache))).collect();
         let mut blocked = false;
         for (c, line) in found {
             if line.is_none() {
@@ -250,10 +269,12 @@ fn select_approachable(
     }
 }
 
-/// A stop of the tour: a name, the contact configuration and its line out to the standoff.
+/// A stop of the tour: a name, the contact configuration and its line out to the standoff
+/// (the configuration alone for a free start or finish, or when the line is `blocked`).
 struct Stop {
     name: String,
     line: Vec<Vec<f64>>,
+    blocked: bool,
 }
 
 impl Stop {
@@ -289,7 +310,7 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
         let (chosen, without, unapproachable) = select_approachable(robot, world, &layers, request, cache, &mut banned);
         selection_s += selection_started.elapsed().as_secs_f64();
         let stops = tour_stops(robot, world, request, &chosen, cache);
-        let start_blocked = request.start.is_some() && request.start_hole.is_some() && stops[0].line.len() == 1 && request.standoff > 0.0;
+        let start_blocked = request.start.is_some() && stops[0].blocked;
         let free_start = request.start.is_some() && request.start_hole.is_none();
         let legs: Vec<Segment> = stops
             .par_windows(2)
@@ -306,7 +327,7 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
             .enumerate()
             .map(|(k, mut s)| {
                 for fine in &finer {
-                    if !matches!(&s.invalid_at, Some((part, ..)) if part == "path") {
+                    if !matches!(&s.invalid_at, Some((SegmentPart::Motion, ..))) {
                         break;
                     }
                     let w = &stops[k..k + 2];
@@ -321,10 +342,10 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
         let mut again = false;
         for (k, s) in legs.iter().enumerate() {
             let Some((part, ..)) = &s.invalid_at else { continue };
-            let stop = match part.as_str() {
-                "retreat" => k,
-                "approach" => k + 1,
-                _ => continue,
+            let stop = match part {
+                SegmentPart::Retreat => k,
+                SegmentPart::Approach => k + 1,
+                SegmentPart::Motion => continue,
             };
             if stop >= offset && stop - offset < chosen.len() && round < LINE_ROUNDS {
                 let (h, i, _) = &chosen[stop - offset];
@@ -345,14 +366,15 @@ fn tour_stops(robot: &Robot, world: &CollisionWorld, request: &TourRequest, chos
     let mut stops: Vec<Stop> = Vec::new();
     if let Some(q) = &request.start {
         let line = match &request.start_hole {
-            Some(_) => line_of(robot, world, q, request.standoff, Some(cache)),
+            Some(_) => line_of(robot, world, q, request.standoff, cache),
             None => Some(vec![q.clone()]),
         };
-        stops.push(Stop { name: request.start_hole.clone().unwrap_or_else(|| "start".into()), line: line.unwrap_or_else(|| vec![q.clone()]) });
+        let name = request.start_hole.clone().unwrap_or_else(|| "start".into());
+        stops.push(Stop { name, blocked: line.is_none(), line: line.unwrap_or_else(|| vec![q.clone()]) });
     }
-    stops.extend(chosen.iter().map(|(h, _, line)| Stop { name: request.holes[*h].id.clone(), line: line.clone() }));
+    stops.extend(chosen.iter().map(|(h, _, line)| Stop { name: request.holes[*h].id.clone(), line: line.clone(), blocked: false }));
     if let Some(q) = &request.finish {
-        stops.push(Stop { name: FINISH.into(), line: vec![q.clone()] });
+        stops.push(Stop { name: FINISH.into(), line: vec![q.clone()], blocked: false });
     }
     stops
 }
@@ -496,7 +518,7 @@ fn leg(from: &Stop, to: &Stop, q0: Vec<f64>, q1: Vec<f64>, retreat: Vec<Vec<f64>
 
 /// The segment with every edge of its three parts validated continuously.
 fn validated(robot: &Robot, world: &CollisionWorld, mut s: Segment) -> Segment {
-    let parts: [(&str, &Vec<Vec<f64>>); 3] = [("retreat", &s.retreat), ("path", &s.path), ("approach", &s.approach)];
+    let parts = [(SegmentPart::Retreat, &s.retreat), (SegmentPart::Motion, &s.path), (SegmentPart::Approach, &s.approach)];
     let mut valid = s.failure.is_none();
     let mut checks = 0;
     let mut invalid_at = None;
@@ -507,7 +529,7 @@ fn validated(robot: &Robot, world: &CollisionWorld, mut s: Segment) -> Segment {
             if !v.valid {
                 valid = false;
                 let (t, pair) = v.failure.expect("an invalid motion says where");
-                invalid_at = Some((name.to_string(), e, t, pair));
+                invalid_at = Some((name, e, t, pair));
                 break 'parts;
             }
         }

@@ -8,7 +8,7 @@ mod holes;
 mod scene;
 
 pub use file::{default_task, load_task_file, parse_task, CellSettings, OptimizeSettings, Order, PlanSettings, Task, DEFAULT_TASK_TOML};
-pub use fingerprint::{fingerprint, is_default_panel, Fingerprint};
+pub use fingerprint::{fingerprint, is_default_panel, library_mismatch, Fingerprint};
 pub use holes::{load_holes_csv, parse_holes_csv, Hole};
 pub use scene::{load_scene_file, panel64, parse_scene, Obstacle, ObstacleShape, Scene, PANEL64_JSON};
 
