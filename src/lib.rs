@@ -12,8 +12,11 @@ pub mod math;
 pub mod mesh;
 pub mod model;
 pub mod output;
+pub mod pipeline;
 pub mod plan;
 pub mod report;
 pub mod sequence;
 pub mod task;
 pub mod vibration;
+
+pub use pipeline::{Cell, Error, Library, Plan, Study, StudyResults};

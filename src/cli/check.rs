@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
 use clap::Args;
 use serde_json::{json, Value};
 
@@ -10,6 +10,7 @@ use super::inspect::read_configurations;
 use super::Failure;
 use rivet::collision::{CollisionWorld, ConfigurationCheck};
 use rivet::task::{default_task, load_task_file, Task};
+use rivet::Cell;
 
 #[derive(Args)]
 #[command(group = clap::ArgGroup::new("input").required(true).multiple(true).args(["configs", "path", "holes"]))]
@@ -59,13 +60,17 @@ fn check_holes(task: &Task, world: &CollisionWorld, starts: usize, json: bool) -
     Ok(rows.iter().all(|r| r.reached > 0))
 }
 
-/// The task's collision world; links that no check can see are named on stderr.
-pub fn collision_world(task: &Task) -> anyhow::Result<CollisionWorld> {
-    let missing = rivet::collision::links_without_geometry(&task.robot);
-    if !missing.is_empty() {
-        eprintln!("warning: {}: links with mass but no collision geometry, never checked: {}", task.robot.source, missing.join(", "));
+/// The cell of the task (the embedded default without a path), its warnings (links that no
+/// check can see among them) printed on stderr.
+pub fn load_cell(path: Option<&PathBuf>) -> Result<Cell, Failure> {
+    let cell = match path {
+        None => Cell::embedded(),
+        Some(p) => Cell::load(p).map_err(super::fail)?,
+    };
+    for w in cell.warnings() {
+        eprintln!("warning: {w}");
     }
-    CollisionWorld::new(&task.robot, &task.scene, &task.collision).with_context(|| format!("{}: collision model", task.source))
+    Ok(cell)
 }
 
 /// The task (the embedded default without a path), its warnings printed on stderr.
@@ -85,10 +90,10 @@ fn check_json(q: &[f64], check: &ConfigurationCheck) -> Value {
 }
 
 pub fn run(args: CheckArgs) -> Result<(), Failure> {
-    let task = load_task(args.task.as_ref())?;
-    let world = collision_world(&task)?;
+    let cell = load_cell(args.task.as_ref())?;
+    let (task, world) = (&cell.task, &cell.world);
     if args.holes {
-        let all = check_holes(&task, &world, args.starts, args.json)?;
+        let all = check_holes(task, world, args.starts, args.json)?;
         if args.configs.is_none() && args.path.is_none() {
             return if all { Ok(()) } else { Err(Failure::Invalid) };
         }

@@ -33,6 +33,15 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
     }
 }
 
+/// The library's error as the command line says it: a wrong argument names its flag (exit 2).
+pub fn fail(e: rivet::Error) -> Failure {
+    match e {
+        rivet::Error::Invalid { field, message } => Failure::Usage(anyhow::anyhow!("--{}: {message}", field.replace('_', "-"))),
+        rivet::Error::Interrupted => Failure::Interrupted,
+        other => Failure::Failed(anyhow::Error::new(other)),
+    }
+}
+
 #[derive(Parser)]
 #[command(name = "rivet", version, about = "Vibration-aware configurations and task planning for robotic riveting")]
 struct Cli {

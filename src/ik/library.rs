@@ -267,6 +267,16 @@ struct LibraryJson<S> {
     #[serde(default)]
     task: Value,
     holes: Vec<HoleJson<S>>,
+    #[serde(default)]
+    timing: Value,
+}
+
+/// A library as read: its recorded settings (`task`) and `timing` as JSON, its holes typed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParsedLibrary {
+    pub task: Value,
+    pub timing: Value,
+    pub holes: Vec<HoleResult>,
 }
 
 /// What is wrong in a library: where (`holes[3].solutions.70.after[2].q`) and what.
@@ -284,7 +294,7 @@ impl std::fmt::Display for LibraryError {
 
 /// A library's recorded settings (`task`) and holes, read straight into their types (no
 /// intermediate JSON tree: a 64 × 500 × 3 ω library is tens of megabytes).
-pub fn parse_library(text: &str) -> Result<(Value, Vec<HoleResult>), LibraryError> {
+pub fn parse_library(text: &str) -> Result<ParsedLibrary, LibraryError> {
     let raw: LibraryJson<SolutionsJson> = deserialize(text)?;
     assemble(raw, |s| (s.before, s.after))
 }
@@ -293,7 +303,7 @@ pub fn parse_library(text: &str) -> Result<(Value, Vec<HoleResult>), LibraryErro
 /// §7's sub-library), and no Before entries (their lists are left empty). Every configuration
 /// is checked to have `dof` values (0: not checked); beyond the entries kept only the shape is
 /// checked and numbers are not converted, so a large library is read several times faster.
-pub fn parse_library_for_planning(text: &str, m: Option<usize>, dof: usize) -> Result<(Value, Vec<HoleResult>), LibraryError> {
+pub fn parse_library_for_planning(text: &str, m: Option<usize>, dof: usize) -> Result<ParsedLibrary, LibraryError> {
     let previous = PLANNING_READ.with(|r| r.replace(PlanningRead { afters: m.unwrap_or(usize::MAX), dof }));
     let raw: Result<LibraryJson<PlanningSolutionsJson>, _> = deserialize(text);
     PLANNING_READ.with(|r| r.set(previous));
@@ -319,7 +329,7 @@ fn deserialize<'a, T: Deserialize<'a>>(text: &'a str) -> Result<T, LibraryError>
     })
 }
 
-fn assemble<S>(raw: LibraryJson<S>, lists: impl Fn(S) -> (Vec<Solution>, Vec<After>)) -> Result<(Value, Vec<HoleResult>), LibraryError> {
+fn assemble<S>(raw: LibraryJson<S>, lists: impl Fn(S) -> (Vec<Solution>, Vec<After>)) -> Result<ParsedLibrary, LibraryError> {
     let mut holes = Vec::with_capacity(raw.holes.len());
     for (i, h) in raw.holes.into_iter().enumerate() {
         let mut solutions = Vec::with_capacity(h.solutions.len());
@@ -331,7 +341,7 @@ fn assemble<S>(raw: LibraryJson<S>, lists: impl Fn(S) -> (Vec<Solution>, Vec<Aft
         solutions.sort_by(|a, b| a.omega.total_cmp(&b.omega));
         holes.push(HoleResult { id: h.id, group: h.group, cluster: h.cluster, status: h.status, reason: h.reason, solutions, dropped: h.dropped, evaluations: h.evaluations, seconds: h.seconds });
     }
-    Ok((raw.task, holes))
+    Ok(ParsedLibrary { task: raw.task, timing: raw.timing, holes })
 }
 
 #[cfg(test)]
@@ -356,10 +366,10 @@ mod tests {
     fn the_planning_read_is_the_full_read_cut_to_m_after_entries_without_befores() {
         let holes = vec![hole("a", 9, 3), hole("b", 4, 3)];
         let text = library(&holes);
-        let (task, full) = parse_library(&text).unwrap();
+        let ParsedLibrary { task, holes: full, .. } = parse_library(&text).unwrap();
         assert_eq!(full, holes);
         for m in [None, Some(1), Some(5), Some(20)] {
-            let (planning_task, planning) = parse_library_for_planning(&text, m, 3).unwrap();
+            let ParsedLibrary { task: planning_task, holes: planning, .. } = parse_library_for_planning(&text, m, 3).unwrap();
             assert_eq!(planning_task, task);
             let mut expected = holes.clone();
             for s in expected.iter_mut().flat_map(|h| h.solutions.iter_mut()) {

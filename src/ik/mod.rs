@@ -14,7 +14,7 @@ mod table;
 
 pub use faithful::{adam_after, cost_gradient};
 pub use fast::{descend, distance};
-pub use library::{omega_key, parse_library, parse_library_for_planning, After, Dropped, HoleResult, HoleStatus, LibraryError, OmegaSolutions, Origin, OriginKind, Solution};
+pub use library::{omega_key, parse_library, parse_library_for_planning, After, Dropped, HoleResult, HoleStatus, LibraryError, OmegaSolutions, ParsedLibrary, Origin, OriginKind, Solution};
 pub use optimize::{optimize_hole, optimize_holes, random_configuration, Mode, RunSettings};
 pub use problem::{HoleProblem, Problem, Rejection};
 pub use reach::{reachability, reachability_of_holes, Reachability};

@@ -14,7 +14,7 @@ use crate::plan::Tour;
 use charts::{escape, grouped_bars, spreads, stacked_bars, Series, Spread};
 
 /// One point of the sweep over M (Fig. 7).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SweepRow {
     pub configs_per_hole: usize,
     pub selector: String,

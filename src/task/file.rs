@@ -249,7 +249,7 @@ pub fn default_task() -> Task {
 
 pub fn load_task_file(path: &Path) -> Result<Task, TaskError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| TaskError::Read { file: file.clone(), message: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|e| TaskError::Read { file: file.clone(), kind: e.kind(), message: e.to_string() })?;
     parse_task(&text, &file, path.parent().unwrap_or(Path::new(".")))
 }
 

@@ -30,7 +30,7 @@ impl Fnv {
 }
 
 /// The parts of a task a library depends on, each as a hex digest.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Fingerprint {
     pub robot: String,
     pub scene: String,
@@ -81,45 +81,4 @@ pub fn fingerprint(task: &Task) -> Fingerprint {
 pub fn is_default_panel(print: &Fingerprint) -> bool {
     let default = fingerprint(&crate::task::default_task());
     print.scene == default.scene && print.holes == default.holes
-}
-
-/// What of the task differs from what the library was made for, or `None`: the robot, the
-/// structure and the holes by fingerprint, the vibration and collision settings field by field
-/// (the metric and ω are the library's own choice).
-pub fn library_mismatch(recorded: &serde_json::Value, task: &Task) -> Option<String> {
-    let print = fingerprint(task);
-    let recorded_print = &recorded["fingerprint"];
-    if recorded_print.is_null() {
-        return Some("task.fingerprint: the library records no fingerprint of its robot, structure and holes (made by an earlier rivet)".into());
-    }
-    for (part, ours, what) in [("robot", &print.robot, "robot (its URDF or meshes)"), ("scene", &print.scene, "structure (the scene's obstacles or the robot's base)"), ("holes", &print.holes, "holes")] {
-        if recorded_print[part].as_str() != Some(ours.as_str()) {
-            return Some(format!("task.fingerprint.{part}: the task's {what} differ from the library's"));
-        }
-    }
-    let model = task.vibration.resolve(task.robot.dof()).ok()?;
-    let v = &task.vibration;
-    let vibration = [
-        ("stiffness", serde_json::json!(model.stiffness.as_slice())),
-        ("damping", serde_json::json!(model.damping.as_slice())),
-        ("amplitude", serde_json::json!(v.amplitude)),
-        ("duty", serde_json::json!(v.duty)),
-        ("harmonics", serde_json::json!(v.harmonics)),
-        ("rows", serde_json::json!(v.rows)),
-        ("force_direction", serde_json::json!(v.force_direction)),
-    ];
-    for (field, ours) in vibration {
-        let theirs = &recorded["vibration"][field];
-        if theirs != &ours {
-            return Some(format!("task.vibration.{field}: the task's {field} ({ours}) differs from the library's ({theirs})"));
-        }
-    }
-    let c = &task.collision;
-    for (field, ours) in [("rivet_tail", serde_json::json!(c.rivet_tail)), ("margin", serde_json::json!(c.margin)), ("ignore_pairs", serde_json::json!(c.ignore_pairs))] {
-        let theirs = &recorded["collision"][field];
-        if theirs != &ours {
-            return Some(format!("task.collision.{field}: the task's {field} ({ours}) differs from the library's ({theirs})"));
-        }
-    }
-    None
 }

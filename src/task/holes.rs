@@ -69,7 +69,7 @@ pub(super) fn check_holes(raw: Vec<(RawHole, Option<u64>)>, file: &str) -> Resul
 /// Reads `id,x,y,z,nx,ny,nz[,group[,cluster]]` with a header row (metres).
 pub fn load_holes_csv(path: &Path) -> Result<Vec<Hole>, TaskError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| TaskError::Read { file: file.clone(), message: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|e| TaskError::Read { file: file.clone(), kind: e.kind(), message: e.to_string() })?;
     parse_holes_csv(&text, &file)
 }
 

@@ -8,7 +8,7 @@ mod holes;
 mod scene;
 
 pub use file::{default_task, load_task_file, parse_task, CellSettings, OptimizeSettings, Order, PlanSettings, Task, DEFAULT_TASK_TOML};
-pub use fingerprint::{fingerprint, is_default_panel, library_mismatch, Fingerprint};
+pub use fingerprint::{fingerprint, is_default_panel, Fingerprint};
 pub use holes::{load_holes_csv, parse_holes_csv, Hole};
 pub use scene::{load_scene_file, panel64, parse_scene, Obstacle, ObstacleShape, Scene, PANEL64_JSON};
 
@@ -16,7 +16,7 @@ pub use scene::{load_scene_file, panel64, parse_scene, Obstacle, ObstacleShape, 
 #[derive(Debug, thiserror::Error)]
 pub enum TaskError {
     #[error("cannot read `{file}`: {message}")]
-    Read { file: String, message: String },
+    Read { file: String, kind: std::io::ErrorKind, message: String },
     #[error("{file}: {message}")]
     Parse { file: String, message: String },
     #[error("{file}: {field}: {message}")]

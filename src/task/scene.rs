@@ -143,7 +143,7 @@ pub(super) struct RawHole {
 /// Reads a scene file; mesh files are relative to it.
 pub fn load_scene_file(path: &Path) -> Result<Scene, TaskError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| TaskError::Read { file: file.clone(), message: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|e| TaskError::Read { file: file.clone(), kind: e.kind(), message: e.to_string() })?;
     parse_scene(&text, &file, path.parent().unwrap_or(Path::new(".")))
 }
 

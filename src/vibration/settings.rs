@@ -3,7 +3,8 @@
 use nalgebra::{DVector, Vector3};
 
 /// Which displacement is minimised and reported as `d`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Metric {
     /// `‖x(0)‖`, the tip displacement at the instant of impact (the authors' definition).
     #[default]

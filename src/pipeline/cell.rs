@@ -1,0 +1,378 @@
+//! `Cell`: the robot, the structure with its holes, the collision world, the vibration model
+//! and every setting, and the stages called on it.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use super::library::{has_omega, Library, LibrarySettings};
+use super::plan::{ordered, selector, unique_ids, visit_order, Plan, PlanSettingsRecord, ReplanInfo};
+use super::Error;
+use crate::collision::{links_without_geometry, Clearance, CollisionWorld, ConfigurationCheck};
+use crate::ik::{optimize_holes, reachability, HoleResult, HoleStatus, Mode, Problem, RunSettings};
+use crate::plan::{plan_tour, PlannerSettings, SegmentCache, SelectorKind, Tour, TourRequest};
+use crate::sequence::EdgeCostKind;
+use crate::task::{default_task, load_task_file, Order, Task};
+use crate::vibration::{Metric, VibrationModel};
+
+/// A riveting cell, ready for every stage.
+pub struct Cell {
+    pub task: Task,
+    pub world: CollisionWorld,
+    pub model: VibrationModel,
+}
+
+/// One configuration against the structure and the robot itself.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckResult {
+    pub check: ConfigurationCheck,
+    pub clearance: Clearance,
+}
+
+impl CheckResult {
+    pub fn valid(&self) -> bool {
+        self.check.valid()
+    }
+}
+
+/// What an optimisation is asked for; [`OptimizeRequest::of_task`] gives the task's settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizeRequest {
+    /// M, ≥ 1.
+    pub configs_per_hole: usize,
+    pub mode: Mode,
+    pub metric: Metric,
+    pub seed: u64,
+    /// rad/s, each > 0.
+    pub omegas: Vec<f64>,
+}
+
+impl OptimizeRequest {
+    /// The task's M, mode, metric and seed; its ω, else 70 rad/s.
+    pub fn of_task(task: &Task) -> OptimizeRequest {
+        OptimizeRequest {
+            configs_per_hole: task.optimize.configs_per_hole,
+            mode: task.optimize.mode,
+            metric: task.vibration.metric,
+            seed: task.optimize.seed,
+            omegas: task.omegas.clone().unwrap_or(vec![70.0]),
+        }
+    }
+
+    fn check(&self) -> Result<(), Error> {
+        if self.configs_per_hole == 0 {
+            return Err(Error::invalid("configs_per_hole", "expected at least 1, found 0"));
+        }
+        if self.omegas.is_empty() {
+            return Err(Error::invalid("omega", "expected at least one frequency"));
+        }
+        if let Some(w) = self.omegas.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+            return Err(Error::invalid("omega", format!("expected positive frequencies in rad/s, found {w}")));
+        }
+        Ok(())
+    }
+}
+
+/// What a plan is asked for; [`PlanRequest::of_task`] gives the task's settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanRequest {
+    /// rad/s of the library's configurations to plan with.
+    pub omega: f64,
+    pub selector: SelectorKind,
+    pub edge_cost: EdgeCostKind,
+    /// ≥ 0.
+    pub lambda: f64,
+    pub order: Order,
+    /// The robot's configuration before the first hole (layer 0 of the selection).
+    pub start: Option<Vec<f64>>,
+    pub seed: u64,
+}
+
+impl PlanRequest {
+    /// The task's selector, edge cost, λ, order, start and seed; its first ω, else 70 rad/s.
+    pub fn of_task(task: &Task) -> PlanRequest {
+        PlanRequest {
+            omega: task.omegas.as_ref().map(|w| w[0]).unwrap_or(70.0),
+            selector: task.plan.selector,
+            edge_cost: task.plan.edge_cost,
+            lambda: task.plan.lambda,
+            order: task.plan.order.clone(),
+            start: task.plan.start.clone(),
+            seed: task.plan.seed,
+        }
+    }
+}
+
+/// Franka's ready pose (0, −π/4, 0, −3π/4, 0, π/2, π/4): retracted, clear of the panel.
+fn panda_ready_pose() -> Vec<f64> {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+    vec![0.0, -FRAC_PI_4, 0.0, -3.0 * FRAC_PI_4, 0.0, FRAC_PI_2, FRAC_PI_4]
+}
+
+impl Cell {
+    /// The cell of a task; the task's vibration settings resolved for its robot and its
+    /// collision world built.
+    pub fn new(task: Task) -> Result<Cell, Error> {
+        let model = task.vibration.resolve(task.robot.dof()).map_err(|e| Error::Format(format!("{}: vibration.{e}", task.source)))?;
+        let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).map_err(|e| Error::Failed(format!("{}: collision model: {e}", task.source)))?;
+        Ok(Cell { task, world, model })
+    }
+
+    /// The cell of a task file.
+    pub fn load(path: &Path) -> Result<Cell, Error> {
+        Cell::new(load_task_file(path)?)
+    }
+
+    /// The embedded default: the Panda with its bucking bar before the 64-hole panel.
+    pub fn embedded() -> Cell {
+        Cell::new(default_task()).expect("the embedded task builds")
+    }
+
+    /// What deserves a word: the task's warnings, and links with mass but no collision
+    /// geometry (never checked).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = self.task.warnings.clone();
+        let missing = links_without_geometry(&self.task.robot);
+        if !missing.is_empty() {
+            out.push(format!("{}: links with mass but no collision geometry, never checked: {}", self.task.robot.source, missing.join(", ")));
+        }
+        out
+    }
+
+    /// A configuration against the joint limits, the structure and the robot itself, with its
+    /// clearance (m) and closest pair.
+    pub fn check(&self, q: &[f64]) -> Result<CheckResult, Error> {
+        self.task.robot.check_configuration(q).map_err(|e| Error::invalid("q", e.to_string()))?;
+        Ok(CheckResult { check: self.world.check(&self.task.robot, q), clearance: self.world.clearance(&self.task.robot, q) })
+    }
+
+    /// The library's settings for an optimisation of this cell.
+    pub fn library_settings(&self, request: &OptimizeRequest) -> LibrarySettings {
+        LibrarySettings::new(&self.task, &self.model, &run_settings(&self.task, request), request.metric)
+    }
+
+    /// Vibration-optimal configurations for every hole, in parallel (in the ambient rayon pool;
+    /// the result does not depend on its size). `resume`: a library of an interrupted run with
+    /// the same settings, whose holes are kept. `progress(done, total)` is told of every hole;
+    /// `stop` keeps holes not yet begun from beginning: the library then holds fewer holes
+    /// than the task (see [`Cell::missing_holes`]).
+    pub fn optimize(&self, request: &OptimizeRequest, resume: Option<&Library>, progress: &(dyn Fn(usize, usize) + Sync), stop: &AtomicBool) -> Result<Library, Error> {
+        request.check()?;
+        let settings = self.library_settings(request);
+        let known = match resume {
+            None => vec![None; self.task.scene.holes.len()],
+            Some(library) => self.resumable(library, &settings)?,
+        };
+        let run = run_settings(&self.task, request);
+        let problem = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, request.metric, self.task.collision.rivet_tail);
+        let total = self.task.scene.holes.len();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let started = Instant::now();
+        let results = optimize_holes(&problem, &self.task.scene.holes, &run, &|i| known[i].clone(), stop, &|_| {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+            progress(n, total);
+        });
+        let holes: Vec<HoleResult> = results.into_iter().flatten().collect();
+        Ok(Library::new(settings, holes, started.elapsed().as_secs_f64(), rayon::current_num_threads()))
+    }
+
+    /// The holes of an earlier library of the same settings, by the task's hole index.
+    fn resumable(&self, library: &Library, settings: &LibrarySettings) -> Result<Vec<Option<HoleResult>>, Error> {
+        let file = library.name();
+        if let Some(differs) = library.settings.mismatch(&self.task) {
+            return Err(Error::Format(format!("{file}: {differs}: resume needs the same task and settings")));
+        }
+        if &library.settings != settings {
+            return Err(Error::Format(format!("{file}: the library was made with other settings or another task; resume needs the same task, M, mode, metric, seed and ω")));
+        }
+        let ids = &settings.hole_ids;
+        let mut known = vec![None; ids.len()];
+        for (i, hole) in library.holes.iter().enumerate() {
+            let index = ids.iter().position(|id| id == &hole.id).ok_or_else(|| Error::Format(format!("{file}: holes[{i}]: unknown hole id `{}`", hole.id)))?;
+            known[index] = Some(hole.clone());
+        }
+        Ok(known)
+    }
+
+    /// The task's holes that `library` does not hold (an interrupted optimisation).
+    pub fn missing_holes(&self, library: &Library) -> Vec<String> {
+        self.task.scene.holes.iter().filter(|h| library.hole(&h.id).is_none()).map(|h| h.id.clone()).collect()
+    }
+
+    /// The library's holes without any configuration, each with its reason and the
+    /// reachability pre-check's explanation (`starts` seeded projections).
+    pub fn explain_unreachable(&self, library: &Library, starts: usize) -> Vec<(String, String)> {
+        library
+            .holes
+            .iter()
+            .filter(|h| h.status != HoleStatus::Ok)
+            .map(|h| {
+                let (index, hole) = self.task.scene.holes.iter().enumerate().find(|(_, x)| x.id == h.id).expect("a hole of the task");
+                let reach = reachability(&self.task.robot, &self.world, &self.task.scene.world_from_base, hole, self.task.collision.rivet_tail, starts, library.settings.optimize.seed, index as u64);
+                (h.id.clone(), format!("{}: {}; pre-check: {}", h.status.name(), h.reason, reach.explanation()))
+            })
+            .collect()
+    }
+
+    /// Planner settings; hubs: the start configuration, and for the embedded Panda its ready
+    /// pose (retracted, clear of the panel).
+    pub fn planner(&self, start: Option<&[f64]>) -> PlannerSettings {
+        let mut hubs: Vec<Vec<f64>> = start.into_iter().map(<[f64]>::to_vec).collect();
+        if self.task.robot.source.starts_with("embedded:") && self.task.robot.dof() == 7 {
+            hubs.push(panda_ready_pose());
+        }
+        PlannerSettings {
+            time_budget: self.task.plan.segment_time_budget,
+            iterations: self.task.plan.iterations.unwrap_or(PlannerSettings::default().iterations),
+            hubs,
+            ..Default::default()
+        }
+    }
+
+    /// Where a tour from `start` ends: back at it with `[plan] return`.
+    pub fn finish(&self, start: Option<&[f64]>) -> Option<Vec<f64>> {
+        start.filter(|_| self.task.plan.return_to_start).map(<[f64]>::to_vec)
+    }
+
+    /// The visiting order of `request` over the library's holes.
+    pub fn visit_order(&self, library: &Library, order: &Order, start: Option<&[f64]>) -> Vec<String> {
+        visit_order(&self.task, &library.holes, order, start)
+    }
+
+    fn check_start(&self, start: &[f64]) -> Result<(), Error> {
+        self.task.robot.check_configuration(start).map_err(|e| Error::invalid("start", e.to_string()))?;
+        if !self.world.is_valid(&self.task.robot, start) {
+            return Err(Error::invalid("start", "the start configuration is in collision or outside the joint limits"));
+        }
+        Ok(())
+    }
+
+    /// Order, configuration per hole and collision-free motion through them, at one ω of a
+    /// library made for this cell. Holes without configurations at ω are left out (listed in
+    /// the plan's `skipped` with the holes none of whose configurations can be approached).
+    pub fn plan(&self, library: &Library, request: &PlanRequest, cache: Option<&SegmentCache>, stop: Option<&AtomicBool>) -> Result<Plan, Error> {
+        Ok(self.plan_with_tour(library, request, cache, stop)?.0)
+    }
+
+    /// [`Cell::plan`], with the tour it was made from.
+    pub fn plan_with_tour(&self, library: &Library, request: &PlanRequest, cache: Option<&SegmentCache>, stop: Option<&AtomicBool>) -> Result<(Plan, Tour), Error> {
+        library.check_against(&self.task)?;
+        if !(request.omega.is_finite() && request.omega > 0.0) {
+            return Err(Error::invalid("omega", format!("expected a positive frequency in rad/s, found {}", request.omega)));
+        }
+        if !(request.lambda.is_finite() && request.lambda >= 0.0) {
+            return Err(Error::invalid("lambda", format!("expected a finite number ≥ 0, found {}", request.lambda)));
+        }
+        if !has_omega(&library.holes, request.omega) {
+            return Err(Error::Format(format!("{}: no configurations at ω = {} rad/s", library.name(), crate::ik::omega_key(request.omega))));
+        }
+        if let Some(q) = &request.start {
+            self.check_start(q)?;
+        }
+        if let Order::Ids(ids) = &request.order {
+            unique_ids("order", ids)?;
+        }
+        let ids = self.visit_order(library, &request.order, request.start.as_deref());
+        let (visit, skipped) = ordered(&library.holes, &ids, request.omega)?;
+        let finish = self.finish(request.start.as_deref());
+        let record = PlanSettingsRecord {
+            selector: request.selector,
+            edge_cost: request.edge_cost,
+            lambda: request.lambda,
+            omega: request.omega,
+            seed: request.seed,
+            standoff: self.task.cell.standoff,
+            task: self.task.source.clone(),
+            start: request.start.clone(),
+            finish: finish.clone(),
+        };
+        let tour = plan_tour(
+            &self.task.robot,
+            &self.world,
+            &TourRequest {
+                holes: visit,
+                omega_key: crate::ik::omega_key(request.omega),
+                selector: selector(request.selector, request.edge_cost, request.lambda),
+                start: request.start.clone(),
+                start_hole: None,
+                finish,
+                standoff: self.task.cell.standoff,
+                planner: self.planner(request.start.as_deref()),
+                seed: request.seed,
+                cache,
+                stop,
+            },
+        );
+        Ok((Plan::from_tour(&tour, &record, &skipped), tour))
+    }
+
+    /// The remaining holes replanned from hole `at` of `plan` (the robot in contact there, at
+    /// the plan's configuration), in the operator's new `order` (without `at`, without holes
+    /// visited before it), with the plan's settings.
+    pub fn replan(&self, plan: &Plan, library: &Library, at: &str, order: &[String], stop: Option<&AtomicBool>) -> Result<Plan, Error> {
+        Ok(self.replan_with_tour(plan, library, at, order, stop)?.0)
+    }
+
+    /// [`Cell::replan`], with the tour it was made from.
+    pub fn replan_with_tour(&self, plan: &Plan, library: &Library, at: &str, order: &[String], stop: Option<&AtomicBool>) -> Result<(Plan, Tour), Error> {
+        let started = Instant::now();
+        library.check_against(&self.task)?;
+        let done_count = plan.order.iter().position(|id| id == at).ok_or_else(|| Error::invalid("at", format!("hole `{at}` is not in the plan")))?;
+        let q = &plan.selected.iter().find(|s| s.hole == at).ok_or_else(|| Error::Format(format!("the plan: selected: no entry for hole `{at}` of its order")))?.q;
+        self.task.robot.check_configuration(q).map_err(|e| Error::Format(format!("the plan: selected `{at}`.q: {e}")))?;
+        if let Some(finish) = &plan.finish {
+            self.task.robot.check_within_limits(finish).map_err(|e| Error::Format(format!("the plan: finish: {e}")))?;
+        }
+        unique_ids("order", order)?;
+        if order.iter().any(|id| id == at) {
+            return Err(Error::invalid("order", format!("lists the at hole `{at}`; give the remaining holes only")));
+        }
+        if let Some(done) = order.iter().find(|id| plan.order[..done_count].contains(id)) {
+            return Err(Error::invalid("order", format!("hole `{done}` was visited before `{at}` in the plan: give the remaining holes only")));
+        }
+        let (visit, skipped) = ordered(&library.holes, order, plan.omega)?;
+        let record = PlanSettingsRecord {
+            selector: plan.selector,
+            edge_cost: plan.edge_cost,
+            lambda: plan.lambda,
+            omega: plan.omega,
+            seed: plan.seed,
+            standoff: plan.standoff,
+            task: self.task.source.clone(),
+            start: Some(q.clone()),
+            finish: plan.finish.clone(),
+        };
+        let tour = plan_tour(
+            &self.task.robot,
+            &self.world,
+            &TourRequest {
+                holes: visit,
+                omega_key: crate::ik::omega_key(plan.omega),
+                selector: selector(plan.selector, plan.edge_cost, plan.lambda),
+                start: Some(q.clone()),
+                start_hole: Some(at.to_string()),
+                finish: plan.finish.clone(),
+                standoff: plan.standoff,
+                planner: self.planner(Some(q)),
+                seed: plan.seed,
+                cache: None,
+                stop,
+            },
+        );
+        let mut out = Plan::from_tour(&tour, &record, &skipped);
+        out.replan = Some(ReplanInfo { at: at.to_string(), replan_s: started.elapsed().as_secs_f64() });
+        Ok((out, tour))
+    }
+}
+
+/// The optimiser's settings of a request on a task.
+fn run_settings(task: &Task, request: &OptimizeRequest) -> RunSettings {
+    RunSettings {
+        configs_per_hole: request.configs_per_hole,
+        mode: request.mode,
+        seed: request.seed,
+        distinct: task.optimize.distinct,
+        omegas: request.omegas.clone(),
+        starts_per_config: 30,
+    }
+}

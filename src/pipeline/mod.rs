@@ -1,0 +1,20 @@
+//! The pipeline as a library: a [`Cell`] (robot, structure, collision world, vibration model
+//! and every setting), the stages called on it (optimise, order, select and plan, replan, the
+//! whole study), and the documents they produce ([`Library`], [`Plan`], [`StudyResults`]),
+//! each read and written here. The command line, the Python package and any other program are
+//! doors onto these calls.
+
+mod cell;
+mod error;
+mod library;
+mod plan;
+mod study;
+
+pub use cell::{Cell, CheckResult, OptimizeRequest, PlanRequest};
+pub use error::Error;
+pub use library::{at_omega, Library, LibraryCollision, LibraryOptimize, LibrarySettings, LibraryTiming, LibraryVibration};
+pub use plan::{
+    ordered, problems, selector, trajectory_csv, unique_ids, visit_order, InvalidAt, Plan, PlanMetrics, PlanSegment, PlanSettingsRecord, ReplanInfo, SegmentFailureDoc,
+    SegmentStatus, SelectedConfiguration, SkippedHole, NO_CONFIGURATION,
+};
+pub use study::{library_file, render_table, summary, Comparison, Observer, Outputs, Quiet, ReplanSummary, Software, StageTime, Study, StudyResults, StudySettings, TableRow, TourMetrics};

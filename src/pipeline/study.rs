@@ -1,0 +1,599 @@
+//! `Study`: the paper end to end (what `rivet run` does): libraries at every ω, Table I,
+//! RoboTSP against the baseline, the sweep over M, one replanning, and the report, written
+//! into a folder as each stage ends, so that an interruption keeps what was finished.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::cell::{Cell, OptimizeRequest};
+use super::library::{at_omega, Library, LibrarySettings};
+use super::plan::{ordered, problems, selector, trajectory_csv, Plan, PlanMetrics, PlanSettingsRecord, ReplanInfo};
+use super::Error;
+use crate::ik::{omega_key, paper_reduction, table_one, HoleResult, Mode, TableCell};
+use crate::plan::{plan_tour, SegmentCache, Selector, SelectorKind, Tour, TourRequest};
+use crate::report::{self, Animation, Picture, Report, SweepRow};
+
+/// What a study is asked for; `None` takes the task's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StudySettings {
+    /// M [default: the task's; 50 with `quick`].
+    pub configs_per_hole: Option<usize>,
+    pub mode: Option<Mode>,
+    /// Seed of optimisation and planning [default: the task's `[optimize] seed` and `[plan] seed`].
+    pub seed: Option<u64>,
+    /// M = 50 and the sweep over M ∈ {1, 10, 50}.
+    pub quick: bool,
+    /// Keep the holes of the libraries already in the folder (an interrupted study).
+    pub resume: bool,
+}
+
+/// Told of a study's progress. Every method has a default that does nothing.
+pub trait Observer: Sync {
+    /// Stage `index` of `count` begins.
+    fn begin(&self, _index: usize, _count: usize, _name: &str) {}
+    /// The stage ended after `seconds`.
+    fn end(&self, _name: &str, _seconds: f64) {}
+    /// `done` of `total` items of the current stage (`what`: holes, tours).
+    fn progress(&self, _what: &str, _done: usize, _total: usize) {}
+    /// A line about the study (e.g. a tour's summary, a problem of a tour).
+    fn note(&self, _text: &str) {}
+    /// Table I, as printed.
+    fn table(&self, _text: &str) {}
+}
+
+/// An observer that ignores everything.
+pub struct Quiet;
+
+impl Observer for Quiet {}
+
+/// One cell of Table I, as `results.json` holds it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TableRow {
+    pub omega: f64,
+    pub group: String,
+    pub before_median: Option<f64>,
+    pub after_median: Option<f64>,
+    pub reduction_percent: Option<f64>,
+    /// The paper's figure (the default panel only).
+    pub paper_percent: Option<f64>,
+    pub before_count: usize,
+    pub after_count: usize,
+    pub worse_than_origin: usize,
+    pub with_origin: usize,
+}
+
+/// A tour's figures in `results.json`: the plan's, with its failed segments.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TourMetrics {
+    #[serde(flatten)]
+    pub metrics: PlanMetrics,
+    pub failed_segments: usize,
+}
+
+impl TourMetrics {
+    fn of(tour: &Tour) -> TourMetrics {
+        TourMetrics { metrics: PlanMetrics::of(tour), failed_segments: tour.segments.iter().filter(|s| s.failure.is_some()).count() }
+    }
+}
+
+/// RoboTSP against the baseline (the paper's Fig. 6).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Comparison {
+    pub omega: f64,
+    pub lambda: f64,
+    pub robotsp: TourMetrics,
+    pub baseline: TourMetrics,
+    pub trajectory_ratio: f64,
+    pub displacement_ratio: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReplanSummary {
+    pub at: String,
+    pub remaining: usize,
+    pub replan_s: f64,
+    pub metrics: TourMetrics,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Software {
+    pub name: String,
+    pub version: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Outputs {
+    pub libraries: Vec<String>,
+    pub plans: Vec<String>,
+    pub trajectory: String,
+    pub report: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StageTime {
+    pub name: String,
+    pub seconds: f64,
+}
+
+/// `results.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StudyResults {
+    pub software: Software,
+    pub task: LibrarySettings,
+    pub seed: u64,
+    pub plan_seed: u64,
+    pub mode: Mode,
+    pub order: Vec<String>,
+    pub quick: bool,
+    pub configs_per_hole: usize,
+    pub threads: usize,
+    pub table_one: Vec<TableRow>,
+    pub fig6: Comparison,
+    pub fig7: Vec<SweepRow>,
+    pub replan: Option<ReplanSummary>,
+    pub outputs: Outputs,
+    pub stages: Vec<StageTime>,
+    pub total_s: f64,
+}
+
+/// A finished study: its results, and whether some tour has failed segments or motions the
+/// final validation rejects.
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub results: StudyResults,
+    pub partial: bool,
+    /// The folder written.
+    pub out: PathBuf,
+}
+
+/// The sweep of the paper's Fig. 7.
+const SWEEP: [usize; 6] = [1, 10, 50, 100, 200, 500];
+const QUICK_SWEEP: [usize; 3] = [1, 10, 50];
+const STAGES: usize = 6;
+
+struct Stages<'a> {
+    observer: &'a dyn Observer,
+    done: Vec<(String, f64)>,
+    started: Instant,
+}
+
+impl Stages<'_> {
+    fn begin(&mut self, name: &str) {
+        self.started = Instant::now();
+        self.observer.begin(self.done.len() + 1, STAGES, name);
+        self.done.push((name.to_string(), 0.0));
+    }
+
+    fn end(&mut self) {
+        let s = self.started.elapsed().as_secs_f64();
+        if let Some(last) = self.done.last_mut() {
+            last.1 = s;
+            self.observer.end(&last.0, s);
+        }
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    crate::output::write_atomically(path, bytes).map_err(|e| Error::io(path, "write", &e))
+}
+
+/// A tour's summary line.
+pub fn summary(name: &str, tour: &Tour) -> String {
+    format!(
+        "{name:<18} trajectory {:>8.2} rad  selection {:>7.2} rad  mean d {:>7.4} mm  selection {:.3} s  planning {:.2} s  shortcut {:.2} s{}",
+        tour.trajectory_length,
+        tour.selection_length,
+        tour.mean_displacement * 1e3,
+        tour.selection_s,
+        tour.planning_s,
+        tour.shortcut_s,
+        if tour.partial() { "  (PARTIAL)" } else { "" }
+    )
+}
+
+/// Table I as printed; `paper`: with the paper's column (the default panel only).
+pub fn render_table(holes: &[HoleResult], paper: bool) -> String {
+    let mut out = String::from("Table I: median d (mm) of every configuration per group, Before → After, and the reduction\n");
+    let paper_header = if paper { format!(" {:>8}", "paper") } else { String::new() };
+    out += &format!("{:>8}  {:<10} {:>12} {:>12} {:>10}{paper_header}  {}\n", "ω rad/s", "group", "before [mm]", "after [mm]", "reduction", "After worse than its origin");
+    let mm = |m: Option<f64>| m.map(|v| format!("{:.3}", v * 1e3)).unwrap_or_else(|| "—".into());
+    for c in table_one(holes) {
+        let paper_cell = if paper { format!(" {:>8}", paper_reduction(&c.group, c.omega).map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into())) } else { String::new() };
+        let worse = if c.with_origin == 0 { "(not recorded)".to_string() } else { format!("{} of {}", c.worse_than_origin, c.with_origin) };
+        out += &format!(
+            "{:>8}  {:<10} {:>12} {:>12} {:>10}{paper_cell}  {worse}\n",
+            omega_key(c.omega),
+            if c.group.is_empty() { "(none)" } else { &c.group },
+            mm(c.before_median),
+            mm(c.after_median),
+            c.reduction_percent.map(|r| format!("{r:.1} %")).unwrap_or_else(|| "—".into()),
+        );
+    }
+    out
+}
+
+fn table_rows(cells: &[TableCell], paper: bool) -> Vec<TableRow> {
+    cells
+        .iter()
+        .map(|c| TableRow {
+            omega: c.omega,
+            group: c.group.clone(),
+            before_median: c.before_median,
+            after_median: c.after_median,
+            reduction_percent: c.reduction_percent,
+            paper_percent: if paper { paper_reduction(&c.group, c.omega) } else { None },
+            before_count: c.before_count,
+            after_count: c.after_count,
+            worse_than_origin: c.worse_than_origin,
+            with_origin: c.with_origin,
+        })
+        .collect()
+}
+
+fn sweep_row(m: usize, selector: &str, tour: &Tour) -> SweepRow {
+    SweepRow {
+        configs_per_hole: m,
+        selector: selector.to_string(),
+        selection_s: tour.selection_s,
+        planning_s: tour.planning_s,
+        shortcut_s: tour.shortcut_s,
+        trajectory_length: tour.trajectory_length,
+        selection_length: tour.selection_length,
+        mean_displacement: tour.mean_displacement,
+        valid: tour.valid,
+        segments: tour.segments.len(),
+        reused_segments: tour.segments.iter().filter(|s| s.reused).count(),
+    }
+}
+
+/// Whether the hole has a configuration to plan with (its one ω's After list is not empty).
+fn has_after(hole: &HoleResult) -> bool {
+    hole.solutions.first().is_some_and(|s| !s.after.is_empty())
+}
+
+/// The library file of one ω in a study's folder.
+pub fn library_file(omega: f64) -> String {
+    format!("library_{}.json", omega_key(omega))
+}
+
+impl Study {
+    /// Runs the study of `cell` into the folder `out` (which must exist and be writable), in
+    /// the ambient rayon pool. On `stop`, what is finished is written and the call returns
+    /// [`Error::Interrupted`].
+    pub fn run(cell: &Cell, settings: &StudySettings, out: &Path, observer: &dyn Observer, stop: &AtomicBool) -> Result<Study, Error> {
+        let total = Instant::now();
+        let task = &cell.task;
+        let configs_per_hole = settings.configs_per_hole.unwrap_or(if settings.quick { 50 } else { task.optimize.configs_per_hole });
+        if configs_per_hole == 0 {
+            return Err(Error::invalid("configs_per_hole", "expected at least 1, found 0"));
+        }
+        let threads = rayon::current_num_threads();
+        let omegas = task.omegas.clone().unwrap_or(vec![70.0, 100.0, 150.0]);
+        let plan_omega = omegas[0];
+        let seed = settings.seed.unwrap_or(task.optimize.seed);
+        let plan_seed = settings.seed.unwrap_or(task.plan.seed);
+        let mode = settings.mode.unwrap_or(task.optimize.mode);
+        let metric = task.vibration.metric;
+        let mut stages = Stages { observer, done: Vec::new(), started: Instant::now() };
+
+        // 1. The libraries.
+        stages.begin(&format!("optimize {} holes, M = {configs_per_hole}, ω = {}", task.scene.holes.len(), omegas.iter().map(|w| omega_key(*w)).collect::<Vec<_>>().join(", ")));
+        let request = OptimizeRequest { configs_per_hole, mode, metric, seed, omegas: omegas.clone() };
+        let resume = if settings.resume { Some(saved_library(cell, out, &request)?) } else { None };
+        if let Some(saved) = &resume {
+            observer.note(&format!("resuming: {} of {} holes from the saved libraries", saved.holes.len(), task.scene.holes.len()));
+        }
+        let library = cell.optimize(&request, resume.as_ref(), &|done, total| observer.progress("optimize", done, total), stop)?;
+        let holes = &library.holes;
+        let mut library_files = Vec::new();
+        for &omega in &omegas {
+            let one = library.at_omega(omega, usize::MAX);
+            let name = library_file(omega);
+            one.save(&out.join(&name))?;
+            library_files.push(name);
+        }
+        stages.end();
+        if holes.len() < task.scene.holes.len() {
+            observer.note(&format!("interrupted: {} of {} holes saved in {}", holes.len(), task.scene.holes.len(), out.display()));
+            return Err(Error::Interrupted);
+        }
+
+        // 2. Table I.
+        stages.begin("Table I");
+        let default_panel = crate::task::is_default_panel(&crate::task::fingerprint(task));
+        observer.table(&render_table(holes, default_panel));
+        let cells = table_one(holes);
+        stages.end();
+
+        // 3. RoboTSP against the baseline (Fig. 6), in the task's order.
+        stages.begin(&format!("plan at ω = {}, λ = {}: robotsp and the min-displacement baseline", omega_key(plan_omega), task.plan.lambda));
+        let plan_library = at_omega(holes, plan_omega, usize::MAX);
+        let key = omega_key(plan_omega);
+        let lambda = task.plan.lambda;
+        let robotsp = selector(SelectorKind::RoboTsp, task.plan.edge_cost, lambda);
+        let start = task.plan.start.clone();
+        let order = super::plan::visit_order(task, &plan_library, &task.plan.order, start.as_deref());
+        let cache = SegmentCache::default();
+        let finish = cell.finish(start.as_deref());
+        let planner = cell.planner(start.as_deref());
+        let make = |holes: Vec<&'_ HoleResult>, selector: Selector, cache: Option<&'_ SegmentCache>, start: Option<Vec<f64>>, start_hole: Option<String>| {
+            plan_tour(
+                &task.robot,
+                &cell.world,
+                &TourRequest {
+                    holes,
+                    omega_key: key.clone(),
+                    selector,
+                    start,
+                    start_hole,
+                    finish: finish.clone(),
+                    standoff: task.cell.standoff,
+                    planner: planner.clone(),
+                    seed: plan_seed,
+                    cache,
+                    stop: Some(stop),
+                },
+            )
+        };
+        let visit = ordered(&plan_library, &order, plan_omega)?.0;
+        observer.progress("plans (tours)", 0, 2);
+        let plan_tsp = make(visit.clone(), robotsp, Some(&cache), start.clone(), None);
+        observer.progress("plans (tours)", 1, 2);
+        let plan_base = make(visit, Selector::MinDisplacement, Some(&cache), start.clone(), None);
+        observer.progress("plans (tours)", 2, 2);
+        observer.note(&summary("robotsp", &plan_tsp));
+        observer.note(&summary("min-displacement", &plan_base));
+        note_problems(observer, "robotsp", &plan_tsp);
+        note_problems(observer, "min-displacement", &plan_base);
+        let skipped: Vec<String> = order.iter().filter(|id| plan_library.iter().any(|h| &h.id == *id && !has_after(h))).cloned().collect();
+        let record = |kind: SelectorKind, start: Option<Vec<f64>>| PlanSettingsRecord {
+            selector: kind,
+            edge_cost: task.plan.edge_cost,
+            lambda,
+            omega: plan_omega,
+            seed: plan_seed,
+            standoff: task.cell.standoff,
+            task: task.source.clone(),
+            start,
+            finish: finish.clone(),
+        };
+        Plan::from_tour(&plan_tsp, &record(SelectorKind::RoboTsp, start.clone()), &skipped).save(&out.join("plan_robotsp.json"))?;
+        Plan::from_tour(&plan_base, &record(SelectorKind::MinDisplacement, start.clone()), &skipped).save(&out.join("plan_baseline.json"))?;
+        write(&out.join("trajectory.csv"), trajectory_csv(&task.robot.joint_names(), &plan_tsp.path, &plan_tsp.path_holes).as_bytes())?;
+        stages.end();
+        interrupted(stop, observer, out, "the libraries and the plans so far")?;
+
+        // 4. The sweep over M (Fig. 7); segments already planned are reused, with their timings.
+        let sweep: Vec<usize> = {
+            let base: &[usize] = if settings.quick { &QUICK_SWEEP } else { &SWEEP };
+            let mut m: Vec<usize> = base.iter().copied().filter(|m| *m < configs_per_hole).collect();
+            m.push(configs_per_hole);
+            m
+        };
+        stages.begin(&format!("sweep over M = {}", sweep.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")));
+        let mut rows = Vec::new();
+        let mut partial = plan_tsp.partial() || plan_base.partial() || !plan_tsp.valid || !plan_base.valid;
+        for (k, &m) in sweep.iter().enumerate() {
+            let sub = at_omega(holes, plan_omega, m);
+            let visit = ordered(&sub, &order, plan_omega)?.0;
+            for (j, (name, selector)) in [("robotsp", robotsp), ("min-displacement", Selector::MinDisplacement)].into_iter().enumerate() {
+                let tour = if m == configs_per_hole {
+                    if name == "robotsp" { plan_tsp.clone() } else { plan_base.clone() }
+                } else {
+                    make(visit.clone(), selector, Some(&cache), start.clone(), None)
+                };
+                note_problems(observer, &format!("sweep M = {m}, {name}"), &tour);
+                partial |= tour.partial() || !tour.valid;
+                rows.push(sweep_row(m, name, &tour));
+                observer.progress("sweep (tours)", 2 * k + j + 1, 2 * sweep.len());
+            }
+            if stop.load(Ordering::SeqCst) {
+                break;
+            }
+            let last = &rows[rows.len() - 2..];
+            observer.note(&format!("M = {m:>3}: robotsp {:.1} rad, baseline {:.1} rad", last[0].trajectory_length, last[1].trajectory_length));
+        }
+        stages.end();
+        interrupted(stop, observer, out, "the libraries and the plans")?;
+
+        // 5. Replanning: halfway through the tour, the operator reverses the remaining holes.
+        stages.begin("replan halfway, remaining holes reversed");
+        let half = plan_tsp.selected.len() / 2;
+        let replan = plan_tsp.selected.get(half).map(|at| {
+            let remaining: Vec<&HoleResult> = plan_tsp.selected[half + 1..].iter().rev().map(|s| plan_library.iter().find(|h| h.id == s.hole).expect("a planned hole")).collect();
+            let started = Instant::now();
+            let tour = make(remaining, robotsp, None, Some(at.q.clone()), Some(at.hole.clone()));
+            (at.hole.clone(), at.q.clone(), tour, started.elapsed().as_secs_f64())
+        });
+        if let Some((at, q, tour, seconds)) = &replan {
+            note_problems(observer, "replan", tour);
+            partial |= tour.partial() || !tour.valid;
+            let mut doc = Plan::from_tour(tour, &record(SelectorKind::RoboTsp, Some(q.clone())), &[]);
+            doc.replan = Some(ReplanInfo { at: at.clone(), replan_s: *seconds });
+            doc.save(&out.join("plan_replan.json"))?;
+            observer.note(&format!("at {at}, {} holes: {seconds:.3} s", tour.selected.len()));
+        }
+        stages.end();
+        interrupted(stop, observer, out, "the libraries and the plans")?;
+
+        // 6. results.json and the report.
+        stages.begin("report");
+        let fig6 = Comparison {
+            omega: plan_omega,
+            lambda,
+            robotsp: TourMetrics::of(&plan_tsp),
+            baseline: TourMetrics::of(&plan_base),
+            trajectory_ratio: plan_tsp.trajectory_length / plan_base.trajectory_length,
+            displacement_ratio: plan_tsp.mean_displacement / plan_base.mean_displacement,
+        };
+        let stage_times: Vec<(String, f64)> = stages.done.iter().filter(|s| s.0 != "report").cloned().collect();
+        let report = Report {
+            title: format!("rivet run — {} with {}", task.scene.name, task.robot.name),
+            settings: vec![
+                ("task".into(), task.source.clone()),
+                ("robot".into(), format!("{} ({})", task.robot.name, task.robot.source)),
+                ("scene".into(), format!("{} ({} holes)", task.scene.name, task.scene.holes.len())),
+                ("M (configurations per hole)".into(), configs_per_hole.to_string()),
+                ("ω (rad/s)".into(), omegas.iter().map(|w| omega_key(*w)).collect::<Vec<_>>().join(", ")),
+                ("metric".into(), metric.name().into()),
+                ("seed".into(), seed.to_string()),
+                ("threads".into(), threads.to_string()),
+                ("version".into(), env!("CARGO_PKG_VERSION").into()),
+            ],
+            holes,
+            cells: &cells,
+            robotsp: &plan_tsp,
+            baseline: &plan_base,
+            sweep: &rows,
+            replan: replan.as_ref().map(|(at, _, tour, s)| (at.as_str(), tour.selected.len(), *s)),
+            stages: &stage_times,
+            paper: default_panel,
+        };
+        let stage = report::draw::Stage::new(&task.robot, &task.scene).map_err(|e| Error::Failed(format!("{}: geometry for the pictures: {e}", task.source)))?;
+        let pictures = pictures(&stage, cell, &plan_tsp);
+        let animation = animation(&stage, &plan_tsp);
+        interrupted(stop, observer, out, "the libraries and the plans")?;
+        write(&out.join("report.html"), report::html(&report, &pictures, animation.as_ref()).as_bytes())?;
+        stages.end();
+        let results = StudyResults {
+            software: Software { name: "rivet".into(), version: env!("CARGO_PKG_VERSION").into() },
+            task: cell.library_settings(&request),
+            seed,
+            plan_seed,
+            mode,
+            order,
+            quick: settings.quick,
+            configs_per_hole,
+            threads,
+            table_one: table_rows(&cells, default_panel),
+            fig6,
+            fig7: rows,
+            replan: replan.as_ref().map(|(at, _, tour, seconds)| ReplanSummary { at: at.clone(), remaining: tour.selected.len(), replan_s: *seconds, metrics: TourMetrics::of(tour) }),
+            outputs: Outputs {
+                libraries: library_files,
+                plans: vec!["plan_robotsp.json".into(), "plan_baseline.json".into(), "plan_replan.json".into()],
+                trajectory: "trajectory.csv".into(),
+                report: "report.html".into(),
+            },
+            stages: stages.done.iter().map(|(name, seconds)| StageTime { name: name.clone(), seconds: *seconds }).collect(),
+            total_s: total.elapsed().as_secs_f64(),
+        };
+        let doc = serde_json::to_value(&results).expect("results serialise");
+        write(&out.join("results.json"), crate::output::to_json_lines(&doc).as_bytes())?;
+        Ok(Study { results, partial, out: out.to_path_buf() })
+    }
+}
+
+fn note_problems(observer: &dyn Observer, name: &str, tour: &Tour) {
+    for p in problems(tour) {
+        observer.note(&format!("{name}: {p}"));
+    }
+}
+
+/// On `stop`: what is complete is written; the study ends.
+fn interrupted(stop: &AtomicBool, observer: &dyn Observer, out: &Path, kept: &str) -> Result<(), Error> {
+    if stop.load(Ordering::SeqCst) {
+        observer.note(&format!("interrupted: {kept} are saved in {}", out.display()));
+        return Err(Error::Interrupted);
+    }
+    Ok(())
+}
+
+/// The holes an earlier study saved in `dir`: those in every ω's library, their solutions
+/// joined, as one library of the request's settings. Each library must have been made for this
+/// cell with these settings.
+fn saved_library(cell: &Cell, dir: &Path, request: &OptimizeRequest) -> Result<Library, Error> {
+    let resume = |e: Error| Error::Format(format!("resume: {e}"));
+    let mut per_omega: Vec<Library> = Vec::new();
+    for &omega in &request.omegas {
+        let path = dir.join(library_file(omega));
+        let library = Library::load(&path).map_err(resume)?;
+        if let Some(differs) = library.settings.mismatch(&cell.task) {
+            return Err(resume(Error::Format(format!("{}: {differs}", path.display()))));
+        }
+        let one = OptimizeRequest { omegas: vec![omega], ..request.clone() };
+        if library.settings != cell.library_settings(&one) {
+            return Err(resume(Error::Format(format!("{}: made with other settings (M, mode, seed, distinct or metric); resume needs the same", path.display()))));
+        }
+        per_omega.push(library);
+    }
+    let holes: Vec<HoleResult> = cell
+        .task
+        .scene
+        .holes
+        .iter()
+        .filter_map(|hole| {
+            let found: Vec<&HoleResult> = per_omega.iter().filter_map(|l| l.hole(&hole.id)).collect();
+            if found.len() < per_omega.len() {
+                return None;
+            }
+            let mut merged = found[0].clone();
+            merged.solutions = found.iter().flat_map(|h| h.solutions.iter().cloned()).collect();
+            Some(merged)
+        })
+        .collect();
+    let mut library = Library::new(cell.library_settings(request), holes, 0.0, 1);
+    library.file = Some(dir.to_path_buf());
+    Ok(library)
+}
+
+/// Views of the robot at the first hole of each group on the planned tour.
+fn pictures(stage: &report::draw::Stage, cell: &Cell, tour: &Tour) -> Vec<Picture> {
+    let configurations: Vec<Vec<f64>> = tour.selected.iter().map(|s| s.q.clone()).collect();
+    let camera = view(stage, &configurations);
+    let mut seen: Vec<&str> = Vec::new();
+    let mut out = Vec::new();
+    for s in &tour.selected {
+        let Some(index) = cell.task.scene.holes.iter().position(|h| h.id == s.hole) else { continue };
+        let group = cell.task.scene.holes[index].group.as_str();
+        if seen.contains(&group) {
+            continue;
+        }
+        seen.push(group);
+        out.push(Picture {
+            caption: format!("hole {} ({}), d = {:.3} mm", s.hole, if group.is_empty() { "no group" } else { group }, s.d * 1e3),
+            svg: stage.picture(&camera, Some(&s.q), Some(index)),
+            width: camera.width,
+            height: camera.height,
+        });
+    }
+    out
+}
+
+fn view(stage: &report::draw::Stage, configurations: &[Vec<f64>]) -> report::draw::Camera {
+    report::draw::Camera::framing(nalgebra::Vector3::new(-1.0, -0.35, 0.7), &stage.frame_points(configurations), 560.0, 420.0)
+}
+
+/// Frames of the animation, evenly spaced along the planned path in joint space.
+const FRAMES: usize = 90;
+
+/// The planned path, resampled at `FRAMES + 1` evenly spaced points of its joint-space length.
+fn animation(stage: &report::draw::Stage, tour: &Tour) -> Option<Animation> {
+    if tour.path.len() < 2 {
+        return None;
+    }
+    let lengths: Vec<f64> = tour.path.windows(2).map(|w| crate::ik::distance(&w[0], &w[1])).collect();
+    let total: f64 = lengths.iter().sum();
+    let (mut edge, mut before) = (0, 0.0);
+    let mut frames = Vec::with_capacity(FRAMES + 1);
+    for k in 0..=FRAMES {
+        let s = total * k as f64 / FRAMES as f64;
+        while edge + 1 < lengths.len() && before + lengths[edge] < s {
+            before += lengths[edge];
+            edge += 1;
+        }
+        let t = if lengths[edge] > 0.0 { ((s - before) / lengths[edge]).clamp(0.0, 1.0) } else { 0.0 };
+        let (a, b) = (&tour.path[edge], &tour.path[edge + 1]);
+        frames.push(a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect::<Vec<f64>>());
+    }
+    let camera = view(stage, &tour.selected.iter().map(|s| s.q.clone()).collect::<Vec<_>>());
+    Some(Animation {
+        background: stage.background(&camera),
+        frames: frames.iter().map(|q| stage.robot_layer(&camera, q)).collect(),
+        width: camera.width,
+        height: camera.height,
+    })
+}
