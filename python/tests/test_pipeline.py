@@ -1,0 +1,138 @@
+"""The pipeline from Python: the same library, plan and replan as the command line, bit for bit."""
+
+import json
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import rivet
+from conftest import GOLDEN_TASK, ROOT, read_json, run_cli, timeless
+
+
+@pytest.fixture(scope="module")
+def cli_outputs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli")
+    task = str(GOLDEN_TASK.relative_to(ROOT))
+    run_cli("optimize", "--task", task, "--out", str(out / "library.json"))
+    run_cli("plan", "--task", task, "--library", str(out / "library.json"), "--omega", "100", "--out", str(out / "plan.json"))
+    run_cli(
+        "replan", "--task", task, "--library", str(out / "library.json"), "--plan", str(out / "plan.json"),
+        "--at", "R-M05", "--order", "L-T05,L-M06,R-B05,R-M06", "--out", str(out / "replan.json"),
+    )
+    return out
+
+
+@pytest.fixture(scope="module")
+def cell():
+    # The task's path as the command line was given it, so that the recorded `source` agrees.
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        return rivet.Cell.load(str(GOLDEN_TASK.relative_to(ROOT)))
+    finally:
+        os.chdir(cwd)
+
+
+def test_a_library_made_from_python_is_the_commands(cell, cli_outputs, tmp_path):
+    library = cell.optimize(threads=2)
+    theirs = rivet.Library.load(cli_outputs / "library.json")
+    assert library == theirs
+    assert timeless(json.loads(library.to_json())) == timeless(read_json(cli_outputs / "library.json"))
+    library.save(tmp_path / "again.json")
+    assert rivet.Library.load(tmp_path / "again.json") == library
+    m = library.configurations("R-T05", 70.0)
+    assert m.shape == (6, 7) and library.displacements("R-T05").shape == (6,)
+    assert np.array_equal(library.displacements("R-T05"), [a["d"] for a in read_json(cli_outputs / "library.json")["holes"][1]["solutions"]["70"]["after"]])
+
+
+def test_plan_and_replan_from_python_are_the_commands(cell, cli_outputs):
+    library = rivet.Library.load(cli_outputs / "library.json")
+    plan = cell.plan(library, omega=100.0)
+    assert timeless(plan.to_dict()) == timeless(read_json(cli_outputs / "plan.json"))
+    assert plan.valid and plan.path.shape[1] == 7
+    assert plan.path.shape[0] == len(plan.path_holes)
+    replanned = cell.replan(rivet.Plan.load(cli_outputs / "plan.json"), library, at="R-M05", order=["L-T05", "L-M06", "R-B05", "R-M06"])
+    assert timeless(replanned.to_dict()) == timeless(read_json(cli_outputs / "replan.json"))
+    assert replanned.order == ["L-T05", "L-M06", "R-B05", "R-M06"]
+    assert np.array_equal(replanned.path[0], np.array(plan.selected[plan.order.index("R-M05")]["q"]))
+
+
+def test_check_finds_the_collision_the_command_finds(cell):
+    inside = np.array([0.0, 0.9, 0.0, -0.3, 0.0, 1.2, 0.0])
+    free = np.array([0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398])
+    assert cell.check(free)["valid"] and cell.check(free)["clearance"] > 0
+    result = cell.check(inside)
+    assert not result["valid"] and result["collisions"], result
+
+
+def test_ctrl_c_raises_keyboard_interrupt_within_a_second_and_keeps_the_finished_holes():
+    cell = rivet.Cell.default()
+    sent = []
+
+    def interrupt():
+        sent.append(time.monotonic())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Timer(1.0, interrupt)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt) as caught:
+        cell.optimize(configs_per_hole=40, omega=[70.0], seed=2, threads=2)
+    latency = time.monotonic() - sent[0]
+    assert latency < 1.0, latency
+    partial = caught.value.partial
+    assert 0 < len(partial) < 64
+    # What was finished is what an uninterrupted run makes of those holes.
+    whole = cell.optimize(configs_per_hole=40, omega=[70.0], seed=2, resume=partial, threads=2)
+    assert len(whole) == 64
+    for hole in partial.hole_ids:
+        assert np.array_equal(partial.configurations(hole), whole.configurations(hole))
+
+
+def test_bad_input_raises_the_right_exception_with_a_message(cell, cli_outputs, tmp_path):
+    robot = rivet.Robot.panda()
+    cases = [
+        (lambda: robot.forward_kinematics(np.zeros(6)), ValueError, "shape"),
+        (lambda: robot.jacobian(np.zeros((3, 2, 7))), ValueError, "shape"),
+        (lambda: robot.mass_matrix([0, 0, np.nan, 0, 0, 0, 0]), ValueError, "q[2]"),
+        (lambda: robot.forward_kinematics(np.array([["a"] * 7])), ValueError, "float64"),
+        (lambda: robot.forward_kinematics("seven"), ValueError, "q"),
+        (lambda: rivet.VibrationModel(robot).displacement(np.zeros(7), -70.0), ValueError, "omega"),
+        (lambda: rivet.VibrationModel(robot, stiffness=[1.0, 2.0]), ValueError, "stiffness"),
+        (lambda: rivet.VibrationModel(robot).displacement(np.zeros(7), 70.0, metric="rms"), ValueError, "metric"),
+        (lambda: rivet.Robot.from_urdf(tmp_path / "none.urdf", "tip"), FileNotFoundError, "none.urdf"),
+        (lambda: rivet.Cell.load(tmp_path / "none.toml"), FileNotFoundError, "none.toml"),
+        (lambda: rivet.Library.load(tmp_path / "none.json"), FileNotFoundError, "none.json"),
+        (lambda: cell.plan(rivet.Library.load(cli_outputs / "library.json"), order=["R-T05", "X-99"]), ValueError, "X-99"),
+        (lambda: cell.plan(rivet.Library.load(cli_outputs / "library.json"), start=np.zeros(3)), ValueError, "start"),
+        (lambda: cell.plan(rivet.Library.load(cli_outputs / "library.json"), lambda_=-1.0), ValueError, "lambda"),
+        (lambda: cell.replan(rivet.Plan.load(cli_outputs / "plan.json"), rivet.Library.load(cli_outputs / "library.json"), at="Z-1", order=["R-T05"]), ValueError, "Z-1"),
+        (lambda: rivet.Library.configurations(rivet.Library.load(cli_outputs / "library.json"), "nope"), ValueError, "nope"),
+        (lambda: cell.check(np.zeros(8)), ValueError, "shape"),
+    ]
+    bad_task = tmp_path / "bad.toml"
+    bad_task.write_text("[plan]\nlambda = \"ten\"\n")
+    cases.append((lambda: rivet.Cell.load(bad_task), rivet.FormatError, "lambda"))
+    bad_library = tmp_path / "bad.json"
+    bad_library.write_text('{"holes": 3}')
+    cases.append((lambda: rivet.Library.load(bad_library), rivet.FormatError, "bad.json"))
+    for call, kind, needle in cases:
+        with pytest.raises(kind) as caught:
+            call()
+        assert isinstance(caught.value, rivet.Error), caught.value
+        assert needle in str(caught.value), (needle, str(caught.value))
+
+
+def test_the_readme_example_runs_as_written():
+    text = (ROOT / "README.md").read_text()
+    start = text.index("```python\n") + len("```python\n")
+    code = text[start : text.index("```", start)]
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        exec(compile(code, "README.md", "exec"), {})
+    finally:
+        os.chdir(cwd)
