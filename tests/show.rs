@@ -35,3 +35,20 @@ fn show_draws_four_views_with_every_hole_marked() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains(".svg or .html"));
 }
+
+#[test]
+fn show_on_a_mesh_scene_marks_each_hole_with_the_surface_it_lies_on() {
+    let out = scratch("mesh-cell.svg", "");
+    let task = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/show/task.toml");
+    let o = rivet(&["show", "--task", task.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let doc = roxmltree::Document::parse(&text).expect("well-formed SVG");
+    let dots: Vec<roxmltree::Node> = doc.descendants().filter(|n| n.attribute("data-hole").is_some()).collect();
+    assert_eq!(dots.len(), 4 * 12, "every hole in every view");
+    // Obstacle 1 is the wall (an OBJ mesh); every hole lies on its face, which faces the front view.
+    assert!(dots.iter().all(|d| d.attribute("data-on") == Some("1")));
+    let front = doc.descendants().find(|n| n.attribute("data-view") == Some("front (along +x)")).unwrap();
+    assert_eq!(front.descendants().filter(|n| n.attribute("data-facing").is_some()).count(), 12);
+    assert!(doc.descendants().any(|n| n.attribute("data-o") == Some("1")), "the wall's polygons are tagged");
+}

@@ -227,7 +227,17 @@ impl Library {
     }
 
     fn assemble(parsed: ParsedLibrary, file: &str) -> Result<Library, Error> {
-        let settings: LibrarySettings = serde_path_to_error::deserialize(parsed.task).map_err(|e| Error::Format(format!("{file}: task.{}: {}", e.path(), e.inner())))?;
+        // A library without recorded settings (hand-made, or of an early version) is read with
+        // empty ones; planning from it then fails on the checks against the task, by name.
+        let settings: LibrarySettings = if parsed.task.is_null() {
+            LibrarySettings::default()
+        } else {
+            serde_path_to_error::deserialize(parsed.task).map_err(|e| {
+                let path = e.path().to_string();
+                let at = if path == "." { "task".to_string() } else { format!("task.{path}") };
+                Error::Format(format!("{file}: {at}: {}", e.inner()))
+            })?
+        };
         let timing: LibraryTiming = if parsed.timing.is_null() { LibraryTiming::default() } else { serde_json::from_value(parsed.timing).map_err(|e| Error::Format(format!("{file}: timing: {e}")))? };
         Ok(Library { settings, holes: parsed.holes, timing, file: None })
     }

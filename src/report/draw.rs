@@ -26,6 +26,8 @@ struct Triangle {
     color: [f64; 3],
     /// Closed surfaces are seen from outside only: their back faces are left out.
     closed: bool,
+    /// The obstacle it belongs to (`None`: the robot's).
+    owner: Option<usize>,
 }
 
 /// A colour for each hole group, in order of first appearance (top, middle, bottom in the
@@ -34,6 +36,9 @@ pub const GROUP_COLORS: [&str; 6] = ["#d62728", "#2ca02c", "#1f77b4", "#9467bd",
 
 /// A hole drawn as a dot in its group's colour.
 pub struct Dot {
+    pub id: String,
+    /// The obstacle whose surface is nearest to the hole (the one it lies on).
+    pub on: Option<usize>,
     pub position: Vector3<f64>,
     pub normal: Vector3<f64>,
     pub color: &'static str,
@@ -139,11 +144,44 @@ fn subdivide(t: Triangle, out: &mut Vec<Triangle>) {
     subdivide(Triangle { points: [a, m, c], ..t }, out);
 }
 
-fn placed(shape: &SharedShape, world_from_shape: &Pose, color: [f64; 3], out: &mut Vec<Triangle>) {
+fn placed(shape: &SharedShape, world_from_shape: &Pose, color: [f64; 3], owner: Option<usize>, out: &mut Vec<Triangle>) {
     let (triangles, closed) = shape_triangles(shape);
     for t in triangles {
-        subdivide(Triangle { points: t.map(|p| world_from_shape.transform_point(&p)), color, closed }, out);
+        subdivide(Triangle { points: t.map(|p| world_from_shape.transform_point(&p)), color, closed, owner }, out);
     }
+}
+
+/// The distance from `p` to the triangle `[a, b, c]` (the closest point by its Voronoi regions).
+fn point_triangle_distance(p: &Vector3<f64>, [a, b, c]: &[Vector3<f64>; 3]) -> f64 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.norm();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.norm();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (p - (a + ab * (d1 / (d1 - d3)))).norm();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.norm();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (p - (a + ac * (d2 / (d2 - d6)))).norm();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm()
 }
 
 /// The structure and the robot's geometry, ready to draw at any configuration.
@@ -152,16 +190,34 @@ pub struct Stage<'a> {
     world_from_base: Pose,
     shapes: Vec<RobotShape>,
     structure: Vec<Triangle>,
+    /// Corners of every obstacle's bounding box but the background slabs (a floor, a table
+    /// top: thinner than 5 cm, wider than 1.5 m both ways), which pictures need not hold whole.
+    framed: Vec<Vector3<f64>>,
     pub dots: Vec<Dot>,
+    /// Mark the robot's polygons (`class="robot"`), the structure's with their obstacle
+    /// (`data-o`), and every hole's marker (`data-hole`, `data-on` the obstacle it lies on, and
+    /// `data-facing` when it faces the camera), so that a browser test can tell what covers what.
+    pub tagged: bool,
 }
 
 impl<'a> Stage<'a> {
     pub fn new(robot: &'a Robot, scene: &Scene) -> Result<Stage<'a>, crate::collision::CollisionError> {
         let shapes = robot_shapes(robot)?.into_iter().map(|s| RobotShape { shape: for_drawing(&s.shape), ..s }).collect();
         let mut structure = Vec::new();
-        for o in &scene.obstacles {
+        let mut framed = Vec::new();
+        for (k, o) in scene.obstacles.iter().enumerate() {
             let (shape, pose) = obstacle_shape(o)?;
-            placed(&shape, &pose, [0.72, 0.74, 0.78], &mut structure);
+            let first = structure.len();
+            placed(&shape, &pose, [0.72, 0.74, 0.78], Some(k), &mut structure);
+            let (lo, hi) = structure[first..].iter().flat_map(|t| t.points.iter()).fold(
+                (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+                |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+            );
+            let mut size: Vec<f64> = (hi - lo).iter().copied().collect();
+            size.sort_by(f64::total_cmp);
+            if first < structure.len() && !(size[0] < 0.05 && size[1] > 1.5) {
+                framed.extend((0..8).map(|c| Vector3::new(if c & 1 == 0 { lo.x } else { hi.x }, if c & 2 == 0 { lo.y } else { hi.y }, if c & 4 == 0 { lo.z } else { hi.z })));
+            }
         }
         let mut groups: Vec<&str> = Vec::new();
         let dots = scene
@@ -172,10 +228,11 @@ impl<'a> Stage<'a> {
                     groups.push(&h.group);
                     groups.len() - 1
                 });
-                Dot { position: h.position, normal: h.normal, color: GROUP_COLORS[g % GROUP_COLORS.len()] }
+                let on = structure.iter().map(|t| (point_triangle_distance(&h.position, &t.points), t.owner)).min_by(|a, b| a.0.total_cmp(&b.0)).and_then(|(_, o)| o);
+                Dot { id: h.id.clone(), position: h.position, normal: h.normal, color: GROUP_COLORS[g % GROUP_COLORS.len()], on }
             })
             .collect();
-        Ok(Stage { robot, world_from_base: scene.world_from_base, shapes, structure, dots })
+        Ok(Stage { robot, world_from_base: scene.world_from_base, shapes, structure, framed, dots, tagged: false })
     }
 
     fn robot_triangles(&self, q: &[f64]) -> Vec<Triangle> {
@@ -184,15 +241,16 @@ impl<'a> Stage<'a> {
         let mut out = Vec::new();
         for s in &self.shapes {
             let color = if s.body == tip_body && s.link != tip_link(self.robot) { [0.25, 0.25, 0.28] } else { [0.93, 0.93, 0.95] };
-            placed(&s.shape, &kin.world_from_body[s.body].compose(&s.body_from_shape), color, &mut out);
+            placed(&s.shape, &kin.world_from_body[s.body].compose(&s.body_from_shape), color, None, &mut out);
         }
         out
     }
 
-    /// Points a picture of the robot at `configurations` should hold: the holes, the robot's
-    /// base and every body origin.
+    /// Points a picture of the robot at `configurations` should hold: the holes, every obstacle
+    /// but the background slabs, the robot's base and every body origin.
     pub fn frame_points(&self, configurations: &[Vec<f64>]) -> Vec<Vector3<f64>> {
         let mut points: Vec<Vector3<f64>> = self.dots.iter().map(|d| d.position).collect();
+        points.extend(self.framed.iter().copied());
         for q in configurations {
             let kin = forward_kinematics_from(self.robot, q, &self.world_from_base);
             points.extend(kin.world_from_body.iter().map(|p| p.translation));
@@ -205,10 +263,25 @@ impl<'a> Stage<'a> {
     pub fn picture(&self, camera: &Camera, q: Option<&[f64]>, highlight: Option<usize>) -> String {
         let mut items = Vec::new();
         push_triangles(camera, &self.structure, &mut items);
-        if let Some(q) = q {
-            push_triangles(camera, &self.robot_triangles(q), &mut items);
+        if self.tagged {
+            items.iter_mut().for_each(|i| i.tag = i.owner.map(|k| format!(" data-o=\"{k}\"")));
         }
+        if let Some(q) = q {
+            let first = items.len();
+            push_triangles(camera, &self.robot_triangles(q), &mut items);
+            if self.tagged {
+                items[first..].iter_mut().for_each(|i| i.tag = Some(" class=\"robot\"".into()));
+            }
+        }
+        let first = items.len();
         push_dots(camera, &self.dots, highlight, &mut items);
+        if self.tagged {
+            for (item, d) in items[first..].iter_mut().zip(&self.dots) {
+                let facing = if d.normal.dot(&camera.toward_eye) > 0.0 { " data-facing=\"1\"" } else { "" };
+                let on = d.on.map(|k| format!(" data-on=\"{k}\"")).unwrap_or_default();
+                item.tag = Some(format!(" data-hole=\"{}\"{facing}{on}", super::charts::escape(&d.id)));
+            }
+        }
         draw(items)
     }
 
@@ -260,6 +333,10 @@ struct Item {
     fill: String,
     /// A hole's dot (radius px, ringed) instead of a polygon.
     dot: Option<(f64, bool)>,
+    /// Attributes added to the element.
+    tag: Option<String>,
+    /// The obstacle a polygon belongs to.
+    owner: Option<usize>,
 }
 
 fn push_triangles(camera: &Camera, triangles: &[Triangle], items: &mut Vec<Item>) {
@@ -283,6 +360,8 @@ fn push_triangles(camera: &Camera, triangles: &[Triangle], items: &mut Vec<Item>
             points: projected.iter().map(|p| (p.0, p.1)).collect(),
             fill: format!("#{r:02x}{g:02x}{b:02x}"),
             dot: None,
+            tag: None,
+            owner: t.owner,
         });
     }
 }
@@ -296,7 +375,7 @@ fn push_dots(camera: &Camera, dots: &[Dot], highlight: Option<usize>, items: &mu
         let (x, y, depth) = camera.project(&(d.position + d.normal * 0.004));
         let depth = if d.normal.dot(&camera.toward_eye) > 0.0 { depth + HOLE_LIFT } else { depth };
         let dot = if highlight == Some(i) { (7.0, true) } else { (3.5, false) };
-        items.push(Item { points: vec![(x, y)], depth, fill: d.color.to_string(), dot: Some(dot) });
+        items.push(Item { points: vec![(x, y)], depth, fill: d.color.to_string(), dot: Some(dot), tag: None, owner: None });
     }
 }
 
@@ -307,10 +386,10 @@ fn draw(mut items: Vec<Item>) -> String {
         if let Some((radius, ringed)) = item.dot {
             let (x, y) = item.points[0];
             let ring = if ringed { " stroke=\"#000\" stroke-width=\"2.5\"" } else { "" };
-            let _ = write!(out, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{radius}\" fill=\"{}\"{ring}/>", item.fill);
+            let _ = write!(out, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{radius}\" fill=\"{}\"{ring}{}/>", item.fill, item.tag.as_deref().unwrap_or(""));
         } else {
             let points: Vec<String> = item.points.iter().map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
-            let _ = write!(out, "<polygon points=\"{}\" fill=\"{}\" stroke=\"{}\" stroke-width=\"0.3\"/>", points.join(" "), item.fill, item.fill);
+            let _ = write!(out, "<polygon points=\"{}\" fill=\"{}\" stroke=\"{}\" stroke-width=\"0.3\"{}/>", points.join(" "), item.fill, item.fill, item.tag.as_deref().unwrap_or(""));
         }
     }
     out

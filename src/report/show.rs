@@ -19,7 +19,8 @@ const VIEW_HEIGHT: f64 = 420.0;
 
 /// The four views, 2 × 2, as one SVG document.
 pub fn cell_svg(robot: &Robot, scene: &Scene, q: &[f64]) -> Result<String, crate::collision::CollisionError> {
-    let stage = Stage::new(robot, scene)?;
+    let mut stage = Stage::new(robot, scene)?;
+    stage.tagged = true;
     let frame = stage.frame_points(&[q.to_vec()]);
     let ids: Vec<String> = scene.holes.iter().map(|h| h.id.clone()).collect();
     let (w, h) = (2.0 * VIEW_WIDTH, 2.0 * VIEW_HEIGHT + 40.0);
