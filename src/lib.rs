@@ -17,6 +17,7 @@ pub mod plan;
 pub mod report;
 pub mod sequence;
 pub mod task;
+pub mod timing;
 pub mod vibration;
 
 pub use pipeline::{Cell, Error, Library, Plan, Study, StudyResults};

@@ -106,24 +106,33 @@ fn quick_run_writes_consistent_outputs() {
     let ratio = robotsp["metrics"]["trajectory_length"].as_f64().unwrap() / baseline["metrics"]["trajectory_length"].as_f64().unwrap();
     assert_eq!(results["fig6"]["trajectory_ratio"].as_f64().unwrap(), ratio);
 
+    // trajectory.csv: the timed tour at 100 Hz (t, q, q̇, q̈, the step, its hole, the hole in contact).
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next().unwrap(), "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7,hole");
-    let (rows, holes): (Vec<Vec<f64>>, Vec<String>) = lines
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 1 + 21 + 3);
+    assert_eq!((header[0], header[1], header[8], header[15]), ("t", "panda_joint1", "qd_panda_joint1", "qdd_panda_joint1"));
+    let rows: Vec<(Vec<f64>, String)> = lines
         .map(|l| {
-            let (q, hole) = l.rsplit_once(',').unwrap();
-            (q.split(',').map(|x| x.parse().unwrap()).collect(), hole.to_string())
+            let cells: Vec<&str> = l.split(',').collect();
+            (cells[..22].iter().map(|x| x.parse().unwrap()).collect(), cells[24].to_string())
         })
-        .unzip();
+        .collect();
+    assert!(rows.windows(2).all(|w| (w[1].0[0] - w[0].0[0] - 0.01).abs() < 1e-9), "100 Hz");
     let path: Vec<Vec<f64>> = robotsp["path"].as_array().unwrap().iter().map(numbers).collect();
-    assert_eq!(rows, path, "one row per waypoint, at full precision");
-    // The hole column names each contact configuration, in the tour's order, and nothing else.
-    let contacts: Vec<&String> = holes.iter().filter(|h| !h.is_empty()).collect();
+    assert_eq!(rows[0].0[1..8], path[0][..], "from the path's start");
+    assert!(rows.last().unwrap().0[1..8].iter().zip(path.last().unwrap()).all(|(a, b)| (a - b).abs() < 1e-12), "to its end");
+    let duration = robotsp["timing"]["total_s"].as_f64().unwrap();
+    assert!(rows.last().unwrap().0[0] >= duration && rows.last().unwrap().0[0] < duration + 0.01);
+    // The hole column names the holes in contact, in the tour's order, each at its configuration.
+    let mut contacts: Vec<&str> = rows.iter().map(|r| r.1.as_str()).filter(|h| !h.is_empty()).collect();
+    contacts.dedup();
     let order: Vec<&str> = robotsp["order"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
-    assert_eq!(contacts, order, "one contact row per hole, in order");
-    for (k, hole) in holes.iter().enumerate().filter(|(_, h)| !h.is_empty()) {
+    assert_eq!(contacts, order, "every hole in contact, in order");
+    for (r, hole) in rows.iter().filter(|r| !r.1.is_empty()).map(|r| (r, &r.1)) {
         let selected = robotsp["selected"].as_array().unwrap().iter().find(|s| s["hole"] == hole.as_str()).unwrap();
-        assert_eq!(rows[k], numbers(&selected["q"]), "{hole}: the row is its contact configuration");
+        assert_eq!(r.0[1..8], numbers(&selected["q"])[..], "{hole}: in contact at its configuration");
+        assert!(r.0[8..22].iter().all(|x| *x == 0.0), "at rest in contact");
     }
 
     // Fig. 7: both selectors at M = 1, 10, 50; M = 50 is the plans above; at M = 1 there is

@@ -49,6 +49,15 @@ pub struct PlanArgs {
     /// Use the sub-library of the first M After entries of each hole.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     configs_per_hole: Option<usize>,
+    /// Also time the plan (velocity, acceleration and jerk limits of `[limits]`; approach,
+    /// dwell and retreat at every hole): the plan gets `timing`, and `<PLAN>_trajectory.csv`
+    /// (t, q, q̇, q̈ at --rate) and `<PLAN>_trajectory.json` (the parametrisation) are written
+    /// beside it.
+    #[arg(long)]
+    timed: bool,
+    /// Samples per second of the timed trajectory's CSV (1000 for a controller).
+    #[arg(long, value_name = "HZ", default_value_t = 100.0, value_parser = super::args::finite, allow_hyphen_values = true)]
+    rate: f64,
     /// Output plan (JSON).
     #[arg(long, value_name = "PLAN.json")]
     out: PathBuf,
@@ -126,7 +135,24 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     if let Some(seed) = args.seed {
         request.seed = seed;
     }
-    let (plan, tour) = pool.install(|| cell.plan_with_tour(&library, &request, None, None)).map_err(fail)?;
+    if args.timed && !(args.rate > 0.0) {
+        return Err(Failure::Usage(anyhow!("--rate: expected a positive number of samples per second, found {}", args.rate)));
+    }
+    let (mut plan, tour) = pool.install(|| cell.plan_with_tour(&library, &request, None, None)).map_err(fail)?;
+    if args.timed && !plan.partial() {
+        let (trajectory, timing) = pool.install(|| cell.time_plan(&plan)).map_err(fail)?;
+        let stem = args.out.with_extension("");
+        let csv = stem.with_file_name(format!("{}_trajectory.csv", stem.file_name().and_then(|n| n.to_str()).unwrap_or("plan")));
+        rivet::output::write_atomically(&csv, rivet::pipeline::timed_csv(&cell.task.robot, &plan, &trajectory, args.rate).as_bytes())
+            .map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", csv.display())))?;
+        let json = csv.with_extension("json");
+        rivet::output::write_atomically(&json, serde_json::to_string(&trajectory).expect("serialises").as_bytes()).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", json.display())))?;
+        println!(
+            "timed: tour {:.2} s (moves {:.2} s, approach {:.2} s, dwell {:.2} s, retreat {:.2} s); largest ratio to a limit at 1 kHz {:.3}; {} and {}",
+            timing.total_s, timing.move_s, timing.approach_s, timing.dwell_s, timing.retreat_s, timing.check.worst(), csv.display(), json.display()
+        );
+        plan.timing = Some(timing);
+    }
     plan.save(&args.out).map_err(fail)?;
     let kind = request.selector;
     println!("{}", summary(kind.name(), &tour));

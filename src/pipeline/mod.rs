@@ -9,6 +9,7 @@ mod error;
 mod library;
 mod plan;
 mod study;
+mod timing;
 
 pub use cell::{Cell, CheckResult, OptimizeRequest, PlanRequest};
 pub use error::Error;
@@ -18,3 +19,4 @@ pub use plan::{
     SegmentStatus, SelectedConfiguration, SkippedHole, NO_CONFIGURATION,
 };
 pub use study::{library_file, render_table, summary, Comparison, Observer, Outputs, Quiet, ReplanSummary, Software, StageTime, Study, StudyResults, StudySettings, TableRow, TourMetrics};
+pub use timing::{timed_csv, HoleTiming, PlanTiming};

@@ -151,6 +151,9 @@ pub struct Plan {
     pub metrics: PlanMetrics,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub replan: Option<ReplanInfo>,
+    /// Seconds per hole and of the tour, once timed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<super::timing::PlanTiming>,
 }
 
 /// The settings a plan is made with.
@@ -211,6 +214,7 @@ impl Plan {
                 .collect(),
             metrics: PlanMetrics::of(tour),
             replan: None,
+            timing: None,
         }
     }
 

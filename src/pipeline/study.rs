@@ -109,6 +109,8 @@ pub struct Outputs {
     pub libraries: Vec<String>,
     pub plans: Vec<String>,
     pub trajectory: String,
+    /// The timed trajectory's parametrisation, when the tour is timed.
+    pub trajectory_json: Option<String>,
     pub report: String,
 }
 
@@ -116,6 +118,74 @@ pub struct Outputs {
 pub struct StageTime {
     pub name: String,
     pub seconds: f64,
+}
+
+/// A timed tour's figures.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TimingSummary {
+    pub total_s: f64,
+    pub move_s: f64,
+    pub approach_s: f64,
+    pub dwell_s: f64,
+    pub retreat_s: f64,
+    pub jerk_cost_s: f64,
+    /// The largest ratio to any limit at 1 kHz.
+    pub worst_ratio: f64,
+}
+
+impl TimingSummary {
+    fn of(t: &super::timing::PlanTiming) -> TimingSummary {
+        TimingSummary { total_s: t.total_s, move_s: t.move_s, approach_s: t.approach_s, dwell_s: t.dwell_s, retreat_s: t.retreat_s, jerk_cost_s: t.jerk_cost_s, worst_ratio: t.check.worst() }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TimingResults {
+    pub robotsp: Option<TimingSummary>,
+    pub baseline: Option<TimingSummary>,
+}
+
+/// Samples per second of `trajectory.csv`.
+pub const TRAJECTORY_RATE: f64 = 100.0;
+
+/// The report's figure of a timed tour: its steps on the timeline, and the largest ratios of
+/// |q̇| and |q̈| to their limits over the joints, at most 1500 points (the maximum per bucket).
+fn timing_figure(trajectory: &crate::timing::Trajectory, timing: &super::timing::PlanTiming) -> report::TimingFigure {
+    use crate::timing::StepKind;
+    let mut items = Vec::new();
+    let mut start = 0.0;
+    for step in &trajectory.steps {
+        let lane = match step.kind {
+            StepKind::Move => 0,
+            StepKind::Approach => 1,
+            StepKind::Dwell => 2,
+            StepKind::Retreat => 3,
+        };
+        let d = step.duration();
+        items.push((lane, start, d));
+        start += d;
+    }
+    let samples = trajectory.sampled(TRAJECTORY_RATE);
+    let bucket = samples.len().div_ceil(1500).max(1);
+    let l = &trajectory.limits;
+    let ratio = |values: &[f64], limits: &[f64]| values.iter().zip(limits).map(|(v, m)| v.abs() / m).fold(0.0, f64::max);
+    let mut velocity = Vec::new();
+    let mut acceleration = Vec::new();
+    for chunk in samples.chunks(bucket) {
+        let t = chunk[0].t;
+        velocity.push((t, chunk.iter().map(|s| ratio(&s.qd, &l.velocity)).fold(0.0, f64::max)));
+        acceleration.push((t, chunk.iter().map(|s| ratio(&s.qdd, &l.acceleration)).fold(0.0, f64::max)));
+    }
+    let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    report::TimingFigure {
+        total_s: timing.total_s,
+        per_kind: [timing.move_s, timing.approach_s, timing.dwell_s, timing.retreat_s],
+        jerk_cost_s: timing.jerk_cost_s,
+        items,
+        velocity,
+        acceleration,
+        worst: [max(&timing.check.velocity), max(&timing.check.acceleration), max(&timing.check.jerk)],
+    }
 }
 
 /// `results.json`.
@@ -133,6 +203,8 @@ pub struct StudyResults {
     pub table_one: Vec<TableRow>,
     pub fig6: Comparison,
     pub fig7: Vec<SweepRow>,
+    /// The tours' cycle times (absent where a tour cannot be timed).
+    pub timing: TimingResults,
     pub replan: Option<ReplanSummary>,
     pub outputs: Outputs,
     pub stages: Vec<StageTime>,
@@ -360,9 +432,33 @@ impl Study {
             start,
             finish: finish.clone(),
         };
-        Plan::from_tour(&plan_tsp, &record(SelectorKind::RoboTsp, start.clone()), &skipped).save(&out.join("plan_robotsp.json"))?;
-        Plan::from_tour(&plan_base, &record(SelectorKind::MinDisplacement, start.clone()), &skipped).save(&out.join("plan_baseline.json"))?;
-        write(&out.join("trajectory.csv"), trajectory_csv(&task.robot.joint_names(), &plan_tsp.path, &plan_tsp.path_holes).as_bytes())?;
+        let mut doc_tsp = Plan::from_tour(&plan_tsp, &record(SelectorKind::RoboTsp, start.clone()), &skipped);
+        let mut doc_base = Plan::from_tour(&plan_base, &record(SelectorKind::MinDisplacement, start.clone()), &skipped);
+        // Both tours timed (when the robot's limits are known and every segment is solved).
+        let mut timed = None;
+        for (name, doc) in [("robotsp", &mut doc_tsp), ("min-displacement", &mut doc_base)] {
+            match cell.time_plan(doc) {
+                Ok((trajectory, timing)) => {
+                    observer.note(&format!("{name} timed: {:.1} s (moves {:.1} s)", timing.total_s, timing.move_s));
+                    doc.timing = Some(timing);
+                    if name == "robotsp" {
+                        timed = Some(trajectory);
+                    }
+                }
+                Err(e) => observer.note(&format!("{name} not timed: {e}")),
+            }
+        }
+        doc_tsp.save(&out.join("plan_robotsp.json"))?;
+        doc_base.save(&out.join("plan_baseline.json"))?;
+        match &timed {
+            Some(trajectory) => {
+                write(&out.join("trajectory.csv"), super::timing::timed_csv(&task.robot, &doc_tsp, trajectory, TRAJECTORY_RATE).as_bytes())?;
+                write(&out.join("trajectory.json"), serde_json::to_string(trajectory).expect("serialises").as_bytes())?;
+            }
+            None => write(&out.join("trajectory.csv"), trajectory_csv(&task.robot.joint_names(), &plan_tsp.path, &plan_tsp.path_holes).as_bytes())?,
+        }
+        let timing_results = TimingResults { robotsp: doc_tsp.timing.as_ref().map(TimingSummary::of), baseline: doc_base.timing.as_ref().map(TimingSummary::of) };
+        let timing_figure = timed.as_ref().zip(doc_tsp.timing.as_ref()).map(|(t, timing)| timing_figure(t, timing));
         stages.end();
         interrupted(stop, observer, out, "the libraries and the plans so far")?;
 
@@ -451,6 +547,7 @@ impl Study {
             replan: replan.as_ref().map(|(at, _, tour, s)| (at.as_str(), tour.selected.len(), *s)),
             stages: &stage_times,
             paper: default_panel,
+            timing: timing_figure.as_ref(),
         };
         let stage = report::draw::Stage::new(&task.robot, &task.scene).map_err(|e| Error::Failed(format!("{}: geometry for the pictures: {e}", task.source)))?;
         let pictures = pictures(&stage, cell, &plan_tsp);
@@ -471,11 +568,13 @@ impl Study {
             table_one: table_rows(&cells, default_panel),
             fig6,
             fig7: rows,
+            timing: timing_results,
             replan: replan.as_ref().map(|(at, _, tour, seconds)| ReplanSummary { at: at.clone(), remaining: tour.selected.len(), replan_s: *seconds, metrics: TourMetrics::of(tour) }),
             outputs: Outputs {
                 libraries: library_files,
                 plans: vec!["plan_robotsp.json".into(), "plan_baseline.json".into(), "plan_replan.json".into()],
                 trajectory: "trajectory.csv".into(),
+                trajectory_json: timed.as_ref().map(|_| "trajectory.json".into()),
                 report: "report.html".into(),
             },
             stages: stages.done.iter().map(|(name, seconds)| StageTime { name: name.clone(), seconds: *seconds }).collect(),

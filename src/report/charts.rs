@@ -280,6 +280,66 @@ pub fn spreads(title: &str, figure: &str, y_label: &str, categories: &[String], 
     f.finish()
 }
 
+/// Seconds as axis ticks along x: `(x pixel, label)`.
+fn time_axis(f: &mut Frame, top: f64, ticks: &[f64], x: &dyn Fn(f64) -> f64, label: &str) {
+    for t in ticks {
+        let _ = write!(f.svg, "<line x1=\"{0:.1}\" x2=\"{0:.1}\" y1=\"{TOP}\" y2=\"{1}\" stroke=\"#eee\"/><text x=\"{0:.1}\" y=\"{2}\" text-anchor=\"middle\">{3}</text>", x(*t), H - BOTTOM, H - BOTTOM + 15.0, tick_label(*t));
+    }
+    let _ = write!(f.svg, "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{}</text>", (LEFT + W - RIGHT) / 2.0, H - BOTTOM + 32.0, escape(label));
+    let _ = top;
+}
+
+/// A timeline: one row per lane, a bar per `(lane, start, duration)` item in its lane's colour.
+pub fn timeline(title: &str, figure: &str, lanes: &[Series], items: &[(usize, f64, f64)]) -> String {
+    let end = items.iter().map(|(_, s, d)| s + d).fold(0.0f64, f64::max);
+    let (top, ticks) = linear_ticks(end);
+    let x = |t: f64| LEFT + t / top.max(f64::MIN_POSITIVE) * (W - LEFT - RIGHT);
+    let mut f = Frame::new(title, figure);
+    let row = (H - BOTTOM - TOP - 8.0) / lanes.len().max(1) as f64;
+    for (k, lane) in lanes.iter().enumerate() {
+        let y = TOP + 4.0 + row * k as f64;
+        let _ = write!(f.svg, "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>", LEFT - 6.0, y + row / 2.0 + 4.0, escape(lane.name));
+    }
+    time_axis(&mut f, top, &ticks, &x, "time (s)");
+    for &(lane, start, duration) in items {
+        let y = TOP + 4.0 + row * lane as f64;
+        let _ = write!(
+            f.svg,
+            "<rect x=\"{:.2}\" y=\"{:.1}\" width=\"{:.2}\" height=\"{:.1}\" fill=\"{}\"><title>{}: {:.3} s at {:.3} s</title></rect>",
+            x(start),
+            y + 2.0,
+            (x(start + duration) - x(start)).max(0.3),
+            row - 4.0,
+            lanes[lane].color,
+            escape(lanes[lane].name),
+            duration,
+            start
+        );
+    }
+    let _ = write!(f.svg, "<line x1=\"{LEFT}\" x2=\"{}\" y1=\"{}\" y2=\"{}\" stroke=\"#333\"/>", W - RIGHT, H - BOTTOM, H - BOTTOM);
+    f.finish()
+}
+
+/// Lines over time, one per series (`(t, value)` points), with a dashed line at `limit`.
+pub fn lines(title: &str, figure: &str, y_label: &str, series: &[Series], points: &[Vec<(f64, f64)>], limit: f64) -> String {
+    let end = points.iter().flatten().map(|p| p.0).fold(0.0f64, f64::max);
+    let max = points.iter().flatten().map(|p| p.1).fold(limit, f64::max);
+    let (top_t, ticks_t) = linear_ticks(end);
+    let (top, ticks) = linear_ticks(max * 1.05);
+    let x = |t: f64| LEFT + t / top_t.max(f64::MIN_POSITIVE) * (W - LEFT - RIGHT);
+    let y = scale_linear(top);
+    let mut f = Frame::new(title, figure);
+    f.y_axis(&ticks.iter().map(|t| (y(*t), tick_label(*t))).collect::<Vec<_>>(), y_label);
+    time_axis(&mut f, top_t, &ticks_t, &x, "time (s)");
+    for (s, pts) in series.iter().zip(points) {
+        let path: Vec<String> = pts.iter().map(|(t, v)| format!("{:.1},{:.1}", x(*t), y(*v))).collect();
+        let _ = write!(f.svg, "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1\"/>", path.join(" "), s.color);
+    }
+    let _ = write!(f.svg, "<line x1=\"{LEFT}\" x2=\"{}\" y1=\"{1:.1}\" y2=\"{1:.1}\" stroke=\"#b00\" stroke-dasharray=\"4 3\"/>", W - RIGHT, y(limit));
+    f.legend(series);
+    f.finish()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

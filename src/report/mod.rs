@@ -13,6 +13,7 @@ use crate::ik::{omega_key, paper_reduction, HoleResult, TableCell};
 use crate::plan::Tour;
 use charts::{escape, grouped_bars, spreads, stacked_bars, Series, Spread};
 
+
 /// One point of the sweep over M (Fig. 7).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SweepRow {
@@ -46,6 +47,23 @@ pub struct Report<'a> {
     pub stages: &'a [(String, f64)],
     /// Show the paper's Table I beside ours (its figures are for the default panel only).
     pub paper: bool,
+    /// The RoboTSP tour timed, when its limits are known.
+    pub timing: Option<&'a TimingFigure>,
+}
+
+/// A timed tour for the report: its steps on a timeline (lane 0 move, 1 approach, 2 dwell,
+/// 3 retreat: start and duration, s) and the largest ratio over the joints of |q̇| and |q̈|
+/// to their limits over time.
+pub struct TimingFigure {
+    pub total_s: f64,
+    /// Seconds per kind of step: move, approach, dwell, retreat; and what the jerk bound costs.
+    pub per_kind: [f64; 4],
+    pub jerk_cost_s: f64,
+    pub items: Vec<(usize, f64, f64)>,
+    pub velocity: Vec<(f64, f64)>,
+    pub acceleration: Vec<(f64, f64)>,
+    /// The largest ratio to each limit at 1 kHz (velocity, acceleration, jerk).
+    pub worst: [f64; 3],
 }
 
 /// A still picture (SVG content, without the `<svg>` element).
@@ -113,9 +131,36 @@ pub fn html(report: &Report, pictures: &[Picture], animation: Option<&Animation>
     fig6(&mut out, report);
     fig7(&mut out, report);
     robot_section(&mut out, pictures, animation);
+    if let Some(t) = report.timing {
+        timed_tour(&mut out, t);
+    }
     timings(&mut out, report);
     let _ = write!(out, "<script>{SCRIPT}</script></body></html>");
     out
+}
+
+fn timed_tour(out: &mut String, t: &TimingFigure) {
+    let _ = write!(
+        out,
+        "<h2>The timed tour (RoboTSP)</h2><p>Cycle time {:.1} s: moves {:.1} s, approach {:.1} s, riveting {:.1} s, retreat {:.1} s; the jerk bound adds {:.2} s. Sampled at 1 kHz and differentiated as the controller does, the largest ratios to the limits are {:.4} (velocity), {:.4} (acceleration), {:.4} (jerk).</p><div class=\"figs\">",
+        t.total_s, t.per_kind[0], t.per_kind[1], t.per_kind[2], t.per_kind[3], t.jerk_cost_s, t.worst[0], t.worst[1], t.worst[2]
+    );
+    let lanes = [
+        Series { name: "move", color: "#4c72b0" },
+        Series { name: "approach", color: "#55a868" },
+        Series { name: "dwell", color: "#c44e52" },
+        Series { name: "retreat", color: "#8172b2" },
+    ];
+    out.push_str(&charts::timeline("Timeline of the tour", "timeline", &lanes, &t.items));
+    out.push_str(&charts::lines(
+        "Joint velocity and acceleration against their limits",
+        "limits",
+        "largest ratio to the limit",
+        &[Series { name: "velocity", color: "#4c72b0" }, Series { name: "acceleration", color: "#dd8452" }],
+        &[t.velocity.clone(), t.acceleration.clone()],
+        1.0,
+    ));
+    out.push_str("</div>");
 }
 
 fn groups(cells: &[TableCell]) -> Vec<String> {

@@ -37,6 +37,8 @@ pub struct Task {
     pub collision: CollisionSettings,
     pub plan: PlanSettings,
     pub cell: CellSettings,
+    pub limits: LimitSettings,
+    pub timing: TimingSettings,
     /// What was read but deserves a word (e.g. a deprecated field), each naming file and field.
     pub warnings: Vec<String>,
 }
@@ -48,11 +50,61 @@ pub struct CellSettings {
     /// joint-space motions join these standoff poses, and a straight line along the axis leads
     /// to contact and back. Default 0.02.
     pub standoff: f64,
+    /// m/s of the tip along the hole's axis, in and out. Default 0.05.
+    pub approach_speed: f64,
+    /// s in contact at each hole (the riveting). Default 2.
+    pub dwell_s: f64,
 }
 
 impl Default for CellSettings {
     fn default() -> Self {
-        CellSettings { standoff: 0.02 }
+        CellSettings { standoff: 0.02, approach_speed: 0.05, dwell_s: 2.0 }
+    }
+}
+
+/// One value for every joint, or one per joint.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JointValues {
+    All(f64),
+    Each(Vec<f64>),
+}
+
+impl JointValues {
+    pub fn values(&self, dof: usize) -> Vec<f64> {
+        match self {
+            JointValues::All(v) => vec![*v; dof],
+            JointValues::Each(v) => v.clone(),
+        }
+    }
+}
+
+/// `[limits]`: joint limits of timed trajectories; absent values come from the URDF
+/// (velocity) or, for the embedded Panda, Franka's published values. `scale` multiplies all
+/// three. Default scale 0.9.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LimitSettings {
+    pub velocity: Option<JointValues>,
+    pub acceleration: Option<JointValues>,
+    pub jerk: Option<JointValues>,
+    pub scale: f64,
+}
+
+impl Default for LimitSettings {
+    fn default() -> Self {
+        LimitSettings { velocity: None, acceleration: None, jerk: None, scale: 0.9 }
+    }
+}
+
+/// `[timing]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimingSettings {
+    /// rad (joint space): how far a blend may leave the checked path at a corner. Default 0.02.
+    pub blend_deviation: f64,
+}
+
+impl Default for TimingSettings {
+    fn default() -> Self {
+        TimingSettings { blend_deviation: 0.02 }
     }
 }
 
@@ -135,12 +187,33 @@ struct RawTask {
     plan: RawPlan,
     #[serde(default)]
     cell: RawCell,
+    #[serde(default)]
+    limits: RawLimits,
+    #[serde(default)]
+    timing: RawTiming,
 }
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawCell {
     standoff: Option<f64>,
+    approach_speed: Option<f64>,
+    dwell_s: Option<f64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawLimits {
+    velocity: Option<NumberOrList>,
+    acceleration: Option<NumberOrList>,
+    jerk: Option<NumberOrList>,
+    scale: Option<f64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawTiming {
+    blend_deviation: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -396,9 +469,49 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
         robot.check_within_limits(start).map_err(|e| invalid("plan.start", e.to_string()))?;
     }
     check_holes_against_robot(&robot, &scene).map_err(|(field, message)| invalid(&field, message))?;
-    let cell = CellSettings { standoff: raw.cell.standoff.unwrap_or(CellSettings::default().standoff) };
+    let cd = CellSettings::default();
+    let cell = CellSettings {
+        standoff: raw.cell.standoff.unwrap_or(cd.standoff),
+        approach_speed: raw.cell.approach_speed.unwrap_or(cd.approach_speed),
+        dwell_s: raw.cell.dwell_s.unwrap_or(cd.dwell_s),
+    };
     if !(cell.standoff.is_finite() && cell.standoff >= 0.0) {
         return Err(invalid("cell.standoff", format!("expected a non-negative length in m, found {}", cell.standoff)));
     }
-    Ok(Task { source: file.to_string(), robot, scene, vibration, omegas: v.omegas, optimize, collision, plan, cell, warnings })
+    if !(cell.approach_speed.is_finite() && cell.approach_speed > 0.0) {
+        return Err(invalid("cell.approach_speed", format!("expected a positive speed in m/s, found {}", cell.approach_speed)));
+    }
+    if !(cell.dwell_s.is_finite() && cell.dwell_s >= 0.0) {
+        return Err(invalid("cell.dwell_s", format!("expected a non-negative time in s, found {}", cell.dwell_s)));
+    }
+    let l = raw.limits;
+    let per_joint = |v: Option<NumberOrList>, field: &str| -> Result<Option<JointValues>, TaskError> {
+        let values = match v {
+            None => return Ok(None),
+            Some(NumberOrList::Number(x)) => JointValues::All(x),
+            Some(NumberOrList::List(l)) => JointValues::Each(l),
+        };
+        let list = values.values(robot.dof());
+        if list.len() != robot.dof() {
+            return Err(invalid(field, format!("expected one value or {} (one per joint), found {}", robot.dof(), list.len())));
+        }
+        if let Some((j, bad)) = list.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x > 0.0)) {
+            return Err(invalid(field, format!("expected positive finite limits, found {bad} for joint `{}`", robot.joints[j].name)));
+        }
+        Ok(Some(values))
+    };
+    let limits = LimitSettings {
+        velocity: per_joint(l.velocity, "limits.velocity")?,
+        acceleration: per_joint(l.acceleration, "limits.acceleration")?,
+        jerk: per_joint(l.jerk, "limits.jerk")?,
+        scale: l.scale.unwrap_or(LimitSettings::default().scale),
+    };
+    if !(limits.scale.is_finite() && limits.scale > 0.0 && limits.scale <= 1.0) {
+        return Err(invalid("limits.scale", format!("expected a factor in (0, 1], found {}", limits.scale)));
+    }
+    let timing = TimingSettings { blend_deviation: raw.timing.blend_deviation.unwrap_or(TimingSettings::default().blend_deviation) };
+    if !(timing.blend_deviation.is_finite() && timing.blend_deviation >= 0.0) {
+        return Err(invalid("timing.blend_deviation", format!("expected a non-negative distance in rad, found {}", timing.blend_deviation)));
+    }
+    Ok(Task { source: file.to_string(), robot, scene, vibration, omegas: v.omegas, optimize, collision, plan, cell, limits, timing, warnings })
 }

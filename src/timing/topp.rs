@@ -6,12 +6,18 @@
 
 use super::path::Path;
 
-/// `ṡ²` at grid points `s_i = i Δ` (Δ = length / n), constant `s̈` between them.
+/// `ṡ²` at grid points `s_i = i Δ` (Δ = length / n); between two grid points the path
+/// accelerates at `umax` from the first, decelerates at `umin` into the second, and cruises at
+/// `cap` between (the largest ṡ² the limits allow there), whichever is lowest.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Profile {
     pub length: f64,
     /// ṡ² at each grid point, 0 at both ends.
     pub x: Vec<f64>,
+    /// Per interval: the largest and smallest s̈ and the largest ṡ².
+    pub umax: Vec<f64>,
+    pub umin: Vec<f64>,
+    pub cap: Vec<f64>,
 }
 
 /// Per grid point, the bounds `u ≥ α_j + β_j x`, `u ≤ γ_j + η_j x` (one pair per joint that
@@ -73,7 +79,7 @@ pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], max_spee
         })
         .collect();
     // Backward: the largest x_i from which x_{i+1} ≤ k[i+1] can be reached.
-    let mut k = vec![0.0; n + 1];
+    let mut k: Vec<f64> = vec![0.0; n + 1];
     for i in (0..n).rev() {
         let s = &stages[i];
         let mut best = s.x_max;
@@ -87,7 +93,7 @@ pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], max_spee
         k[i] = best.max(0.0);
     }
     // Forward: the largest admissible u that stays controllable.
-    let mut x = vec![0.0; n + 1];
+    let mut x: Vec<f64> = vec![0.0; n + 1];
     for i in 0..n {
         let s = &stages[i];
         let xi = x[i].min(k[i]);
@@ -95,7 +101,47 @@ pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], max_spee
         x[i + 1] = (xi + 2.0 * delta * u).clamp(0.0, k[i + 1]);
     }
     x[n] = 0.0;
-    Profile { length, x }
+    let mut umax = Vec::with_capacity(n);
+    let mut umin = Vec::with_capacity(n);
+    let mut cap = Vec::with_capacity(n);
+    for i in 0..n {
+        let (a, b) = (&stages[i], &stages[i + 1]);
+        umax.push(highest_u(a, x[i]).min(highest_u(b, x[i + 1])));
+        umin.push(lowest_u(a, x[i]).max(lowest_u(b, x[i + 1])));
+        cap.push(a.x_max.min(b.x_max).max(x[i]).max(x[i + 1]));
+    }
+    Profile { length, x, umax, umin, cap }
+}
+
+/// The pieces of constant s̈ of interval `[s0, s0 + delta]` from `x0` to `x1` (ṡ²): the
+/// envelope of accelerating at `umax`, cruising at `cap` and decelerating at `umin`; the
+/// straight chord when those bounds cannot join the ends.
+fn envelope(s0: f64, delta: f64, x0: f64, x1: f64, umax: f64, umin: f64, cap: f64) -> Vec<(f64, f64, f64)> {
+    let chord = vec![(s0, delta, x0), (s0 + delta, 0.0, x1)];
+    if !(umax > 0.0 && umin < 0.0) || !umax.is_finite() || !umin.is_finite() || x0 + 2.0 * umax * delta < x1 - 1e-12 || x1 - 2.0 * umin * delta < x0 - 1e-12 {
+        return chord;
+    }
+    // (s, x) corners of the envelope.
+    let up = |s: f64| x0 + 2.0 * umax * (s - s0);
+    let down = |s: f64| x1 - 2.0 * umin * (s0 + delta - s);
+    let sa = s0 + (cap - x0) / (2.0 * umax);
+    let sb = s0 + delta - (cap - x1) / (-2.0 * umin);
+    let mut corners = vec![(s0, x0)];
+    if sa <= sb {
+        if sa > s0 {
+            corners.push((sa.min(s0 + delta), up(sa.min(s0 + delta))));
+        }
+        if sb < s0 + delta && sb > sa {
+            corners.push((sb.max(s0), cap));
+        }
+    } else {
+        let sc = ((x1 - x0) + 2.0 * umax * s0 - 2.0 * umin * (s0 + delta)) / (2.0 * (umax - umin));
+        let sc = sc.clamp(s0, s0 + delta);
+        corners.push((sc, up(sc).min(down(sc))));
+    }
+    corners.push((s0 + delta, x1));
+    corners.dedup_by(|b, a| (b.0 - a.0).abs() < 1e-15);
+    corners.windows(2).map(|w| (w[0].0, w[1].0 - w[0].0, w[0].1)).chain(std::iter::once((s0 + delta, 0.0, x1))).collect()
 }
 
 /// `s(t)` of a profile: per grid interval its start time, `s`, `ṡ` and the constant `s̈`.
@@ -114,16 +160,29 @@ impl Timed {
     pub fn of(profile: &Profile) -> Timed {
         let n = profile.x.len() - 1;
         let delta = profile.length / n as f64;
+        // Knots (s, ṡ²): every grid point and the envelope's corners between them.
+        let mut knots: Vec<(f64, f64)> = Vec::with_capacity(2 * n + 1);
+        for i in 0..n {
+            let pieces = if profile.umax.len() == n {
+                envelope(delta * i as f64, delta, profile.x[i], profile.x[i + 1], profile.umax[i], profile.umin[i], profile.cap[i])
+            } else {
+                vec![(delta * i as f64, delta, profile.x[i]), (delta * (i + 1) as f64, 0.0, profile.x[i + 1])]
+            };
+            knots.extend(pieces[..pieces.len() - 1].iter().map(|(s, _, x)| (*s, *x)));
+        }
+        knots.push((profile.length, profile.x[n]));
+        let n = knots.len() - 1;
         let mut t = vec![0.0; n + 1];
         let mut s = vec![0.0; n + 1];
         let mut v = vec![0.0; n + 1];
         let mut a = vec![0.0; n];
         let mut area = vec![0.0; n + 1];
         for i in 0..=n {
-            v[i] = profile.x[i].max(0.0).sqrt();
-            s[i] = delta * i as f64;
+            v[i] = knots[i].1.max(0.0).sqrt();
+            s[i] = knots[i].0;
         }
         for i in 0..n {
+            let delta = s[i + 1] - s[i];
             let dt = if v[i] + v[i + 1] > 0.0 { 2.0 * delta / (v[i] + v[i + 1]) } else { 0.0 };
             a[i] = if dt > 0.0 { (v[i + 1] - v[i]) / dt } else { 0.0 };
             t[i + 1] = t[i] + dt;
