@@ -85,6 +85,15 @@ fn cases() -> Vec<Case> {
     let good_box = r#"{"name": "b", "shape": "box", "size": [0.1, 0.1, 0.1], "pose": {"position": [1, 1, 0.05], "rpy": [0, 0, 0]}}"#;
     vec![
         // URDF
+        // Timing limits and the cell's approach and dwell.
+        toml("limits zero", "[limits]\nacceleration = 0\n", &["t.toml", "limits.acceleration", "positive"]),
+        toml("limits wrong count", "[limits]\njerk = [1.0, 2.0]\n", &["t.toml", "limits.jerk", "7"]),
+        toml("limits NaN", "[limits]\nvelocity = nan\n", &["t.toml", "limits.velocity"]),
+        toml("limits negative for one joint", "[limits]\nvelocity = [2, 2, 2, -2, 2, 2, 2]\n", &["t.toml", "limits.velocity", "panda_joint4"]),
+        toml("limits scale above one", "[limits]\nscale = 1.5\n", &["t.toml", "limits.scale"]),
+        toml("dwell negative", "[cell]\ndwell_s = -1\n", &["t.toml", "cell.dwell_s"]),
+        toml("approach speed zero", "[cell]\napproach_speed = 0\n", &["t.toml", "cell.approach_speed"]),
+        case("timed plan at rate 0", &[], &format!("plan --task {lib_task} --library {lib} --timed --rate 0 --out {{dir}}/p.json"), 2, &["--rate"]),
         urdf("urdf truncated", "<robot name=\"r\"><link name=\"base\">", &["r.urdf:1:", "malformed"]),
         urdf("urdf not XML", "this is not a robot", &["r.urdf"]),
         urdf("urdf unknown parent link", &URDF_OK.replace("<parent link=\"base\"/>", "<parent link=\"nowhere\"/>"), &["r.urdf", "nowhere"]),

@@ -180,3 +180,32 @@ fn a_timed_plan_follows_the_holes_axes_and_stays_free_and_within_limits() {
     let _ = scratch("unused", "");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_robot_without_limits_is_refused_by_name_when_timing_is_asked() {
+    let text = std::fs::read_to_string("robots/panda_bucking_bar.urdf").unwrap();
+    // Joint 3 without its velocity limit.
+    let joint = text.find("name=\"panda_joint3\"").unwrap();
+    let at = joint + text[joint..].find("<limit").unwrap();
+    let end = at + text[at..].find("/>").unwrap();
+    let stripped = text[at..end].replace("velocity=\"2.175\"", "");
+    assert_ne!(stripped, text[at..end], "the URDF gives joint 3 a velocity limit");
+    let text = format!("{}{}{}", &text[..at], stripped, &text[end..]);
+    let mut task = rivet::task::default_task();
+    task.robot = rivet::model::load_urdf_str(&text, "own.urdf", "bar_tip", std::path::Path::new("robots")).unwrap();
+    let cell = rivet::Cell::new(task.clone()).unwrap();
+    let e = cell.limits().unwrap_err().to_string();
+    assert!(e.contains("panda_joint3") && e.contains("velocity"), "{e}");
+    // With velocities given, a robot that is not the embedded Panda still needs its
+    // acceleration and jerk.
+    task.limits.velocity = Some(rivet::task::JointValues::All(2.0));
+    let e = rivet::Cell::new(task).unwrap().limits().unwrap_err().to_string();
+    assert!(e.contains("limits.acceleration"), "{e}");
+}
+
+#[test]
+fn a_limit_too_small_for_a_day_says_so() {
+    let l = limits(&[1e-9, 1e-9], &[1e-9, 1e-9], f64::INFINITY);
+    let e = parametrize(&[vec![0.0, 0.0], vec![1.0, 1.0]], &l, &TimingOptions::default()).unwrap_err();
+    assert!(e.contains("day"), "{e}");
+}

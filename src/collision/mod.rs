@@ -19,7 +19,7 @@ mod validate;
 mod world;
 
 pub use geometry::{obstacle_shape, parry_pose, parry_rotation, robot_shapes, RobotShape};
-pub use validate::{validate_motion, MotionValidation};
+pub use validate::{validate_motion, validate_motion_with_margin, MotionValidation};
 pub use world::{Clearance, CollisionWorld, ConfigurationCheck, MotionCollision, Pair};
 
 use crate::model::Robot;

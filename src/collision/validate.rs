@@ -77,6 +77,12 @@ const SPHERE_SHORTCUT: f64 = 0.05;
 /// whose box is further than [`SPHERE_SHORTCUT`] from the shape's bounding sphere count by that
 /// gap, without an exact query.
 pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[f64]) -> MotionValidation {
+    validate_motion_with_margin(world, robot, q0, q1, 0.0)
+}
+
+/// [`validate_motion`] with every pair required to stay `extra` m beyond the world's margin
+/// as well (e.g. the most a curve can leave the straight motion that stands for it).
+pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[f64], extra: f64) -> MotionValidation {
     let mut out = MotionValidation { valid: true, checks: 0, min_distance: f64::INFINITY, failure: None };
     if !robot.within_limits(q0) || !robot.within_limits(q1) {
         out.valid = false;
@@ -92,7 +98,7 @@ pub fn validate_motion(world: &CollisionWorld, robot: &Robot, q0: &[f64], q1: &[
         .iter()
         .map(|r| (0..dq.len()).map(|k| (k + 1..dq.len()).map(|m| r[m] * dq[m]).sum()).collect())
         .collect();
-    let margin = world.margin();
+    let margin = world.margin() + extra;
     let mut queue: std::collections::BinaryHeap<Due> = std::collections::BinaryHeap::new();
     for i in 0..world.shape_reach().len() {
         if world.checked_obstacles(i).next().is_some() {

@@ -386,7 +386,7 @@ impl CollisionWorld {
     }
 
     /// Per robot shape and joint, the bound on the distance of its points from the joint's axis.
-    pub(super) fn shape_reach(&self) -> &[Vec<f64>] {
+    pub(crate) fn shape_reach(&self) -> &[Vec<f64>] {
         &self.shape_reach
     }
 

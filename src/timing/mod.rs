@@ -11,7 +11,7 @@ pub mod topp;
 
 use serde::{Deserialize, Serialize};
 
-use crate::collision::{validate_motion, CollisionWorld};
+use crate::collision::{validate_motion_with_margin, CollisionWorld};
 use crate::kinematics::forward_kinematics;
 use crate::model::Robot;
 pub use path::{blended, spline, Path, Piece};
@@ -118,6 +118,31 @@ impl TimedPath {
             timed.at(tau)
         };
         (s, v / self.scale, a / (self.scale * self.scale))
+    }
+
+    /// Positions every `CONTROL_PERIOD` from 0 to the end.
+    fn control_positions(&self) -> Vec<Vec<f64>> {
+        let timed = self.timed();
+        let d = self.duration();
+        let count = (d / CONTROL_PERIOD - 1e-9).ceil().max(0.0) as usize;
+        let n = self.path.pieces.first().map(|p| p.position_dim()).unwrap_or(0);
+        (0..=count)
+            .map(|k| {
+                let (s, _, _) = self.path_state(&timed, (k as f64 * CONTROL_PERIOD).min(d));
+                let mut q = vec![0.0; n];
+                self.path.position_into(s, &mut q);
+                q
+            })
+            .collect()
+    }
+
+    /// Stretches the time so that the duration is a whole number of control periods.
+    fn round_to_period(&mut self) {
+        let base = self.timed().duration() + self.window;
+        if base > 0.0 {
+            let periods = (base * self.scale / CONTROL_PERIOD - 1e-9).ceil();
+            self.scale = (periods * CONTROL_PERIOD / base).max(self.scale);
+        }
     }
 
     /// `q, q̇, q̈` at `t`.
@@ -290,11 +315,33 @@ fn window(limits: &Limits) -> f64 {
     limits.acceleration.iter().zip(&limits.jerk).map(|(a, j)| 2.0 * a / j).fold(0.0, f64::max)
 }
 
+/// Grid points along `path`: `grid_per_rad` per unit of `s` on straight parts (at least 50 on
+/// the whole path), 16 at least across each blend (whose curvature changes fast), 4 per knot
+/// interval of a spline.
+fn grid(path: &Path, grid_per_rad: f64) -> Vec<f64> {
+    let total = path.length();
+    let per_unit = grid_per_rad.max(50.0 / total.max(1e-12));
+    let mut out = vec![0.0];
+    let mut start = 0.0;
+    for piece in &path.pieces {
+        let len = piece.length();
+        let n = match piece {
+            Piece::Line { .. } => (len * per_unit).ceil() as usize,
+            Piece::Blend { .. } => ((len * per_unit).ceil() as usize).max(16),
+            Piece::Spline { at, .. } => ((len * per_unit).ceil() as usize).max(4 * (at.len() - 1)),
+        }
+        .clamp(1, 20_000);
+        out.extend((1..=n).map(|k| start + len * k as f64 / n as f64));
+        start += len;
+    }
+    *out.last_mut().unwrap() = total;
+    out
+}
+
 /// The time-optimal, jerk-bounded parametrisation of `path` from rest to rest; `max_speed`
 /// bounds the path speed ṡ. Not yet checked: see [`Trajectory::enforce`].
 pub fn time_path(path: Path, limits: &Limits, max_speed: f64, options: &TimingOptions) -> Result<TimedPath, String> {
-    let n = ((path.length() * options.grid_per_rad).ceil() as usize).clamp(50, 20_000);
-    let profile = topp::parametrize(&path, &limits.velocity, &limits.acceleration, max_speed, n);
+    let profile = topp::parametrize(&path, &limits.velocity, &limits.acceleration, Some(&limits.jerk), max_speed, &grid(&path, options.grid_per_rad));
     let timed = TimedPath::new(path, profile, window(limits));
     if !timed.duration().is_finite() || timed.duration() > 86_400.0 {
         return Err(format!("the path cannot be followed within the limits in less than a day ({} s)", timed.duration()));
@@ -303,42 +350,45 @@ pub fn time_path(path: Path, limits: &Limits, max_speed: f64, options: &TimingOp
 }
 
 impl Trajectory {
-    /// Samples the whole trajectory every `CONTROL_PERIOD` from its start, differentiates as
-    /// libfranka does, and stretches in time each motion whose samples exceed a limit, until
-    /// none does (at most 12 rounds). Returns the final check.
+    /// Makes every step last a whole number of control periods (so that a controller's 1 kHz
+    /// clock from the start meets every step at its own start), samples each motion every
+    /// `CONTROL_PERIOD`, differentiates as libfranka does (backward differences, at rest before
+    /// and after), and stretches in time each motion whose samples exceed a limit, until none
+    /// does (at most 12 rounds per motion). Returns the check of the whole.
     pub fn enforce(&mut self, robot: Option<&Robot>) -> Result<LimitCheck, String> {
-        for _ in 0..12 {
-            let samples = self.sampled(1.0 / CONTROL_PERIOD);
-            // Per step: the largest ratio to a limit, and the stretch in time that brings it down.
-            let mut worst = vec![0.0f64; self.steps.len()];
-            let mut stretch = vec![1.0f64; self.steps.len()];
-            let h = CONTROL_PERIOD;
-            let n = self.limits.velocity.len();
-            let at = |k: isize| &samples[k.clamp(0, samples.len() as isize - 1) as usize].q;
-            for k in 0..samples.len() as isize {
-                let (p0, p1, p2, p3) = (at(k - 3), at(k - 2), at(k - 1), at(k));
-                let step = samples[k as usize].step;
-                for j in 0..n {
-                    let v = ((p3[j] - p2[j]) / h / self.limits.velocity[j]).abs();
-                    let a = ((p3[j] - 2.0 * p2[j] + p1[j]) / (h * h) / self.limits.acceleration[j]).abs();
-                    let jerk = ((p3[j] - 3.0 * p2[j] + 3.0 * p1[j] - p0[j]) / (h * h * h) / self.limits.jerk[j]).abs();
-                    worst[step] = worst[step].max(v).max(a).max(jerk);
-                    stretch[step] = stretch[step].max(v).max(a.sqrt()).max(jerk.cbrt());
-                }
-            }
-            if worst.iter().all(|w| *w <= 1.0 + LIMIT_TOLERANCE) {
-                let positions: Vec<Vec<f64>> = samples.into_iter().map(|s| s.q).collect();
-                return Ok(check_positions(&positions, &self.limits, robot));
-            }
-            for ((step, s), w) in self.steps.iter_mut().zip(&stretch).zip(&worst) {
-                if *w > 1.0 + LIMIT_TOLERANCE {
-                    if let Some(m) = &mut step.motion {
-                        m.scale *= s * (1.0 + 1e-6);
+        use rayon::prelude::*;
+        let limits = self.limits.clone();
+        let n = limits.velocity.len();
+        let checks: Result<Vec<LimitCheck>, String> = self
+            .steps
+            .par_iter_mut()
+            .map(|step| {
+                let Some(m) = &mut step.motion else {
+                    step.dwell_s = (step.dwell_s / CONTROL_PERIOD - 1e-9).ceil().max(0.0) * CONTROL_PERIOD;
+                    return Ok(LimitCheck { velocity: vec![0.0; n], acceleration: vec![0.0; n], jerk: vec![0.0; n], position_excess: 0.0 });
+                };
+                for _ in 0..12 {
+                    m.round_to_period();
+                    let check = check_positions(&m.control_positions(), &limits, robot);
+                    if check.worst() <= 1.0 + LIMIT_TOLERANCE {
+                        return Ok(check);
                     }
+                    let stretch = check.velocity.iter().copied().chain(check.acceleration.iter().map(|r| r.sqrt())).chain(check.jerk.iter().map(|r| r.cbrt())).fold(1.0, f64::max);
+                    m.scale *= stretch * (1.0 + 1e-6);
                 }
+                Err("the parametrisation does not come within the limits".to_string())
+            })
+            .collect();
+        let mut out = LimitCheck { velocity: vec![0.0; n], acceleration: vec![0.0; n], jerk: vec![0.0; n], position_excess: 0.0 };
+        for c in &checks? {
+            for j in 0..n {
+                out.velocity[j] = out.velocity[j].max(c.velocity[j]);
+                out.acceleration[j] = out.acceleration[j].max(c.acceleration[j]);
+                out.jerk[j] = out.jerk[j].max(c.jerk[j]);
             }
+            out.position_excess = out.position_excess.max(c.position_excess);
         }
-        Err("the parametrisation does not come within the limits".into())
+        Ok(out)
     }
 }
 
@@ -354,9 +404,16 @@ pub fn parametrize(waypoints: &[Vec<f64>], limits: &Limits, options: &TimingOpti
     Ok(trajectory)
 }
 
-/// A blended motion whose blends are certified collision-free by the final validation (on a
-/// polyline through points of each blend at most 0.002 rad apart); a rejected blend is halved,
-/// up to four times, then dropped (the motion stops at that corner).
+/// How far (m) any point of the robot may be from where the chords that stand for a blend
+/// put it: the chords are validated with this much clearance beyond the world's margin.
+pub const BLEND_CLEARANCE: f64 = 5e-4;
+
+/// A blended motion whose blends are certified collision-free by the final validation: each
+/// blend is replaced by chords close enough that no point of the robot strays more than
+/// [`BLEND_CLEARANCE`] from them (the chord's sagitta in joint space, `|q″|max Δs²/8`, times
+/// the most a point moves per rad of joint motion), and the chords are validated with that
+/// clearance; a rejected blend is halved, up to four times, then dropped (the motion stops at
+/// that corner).
 pub fn blended_checked(robot: &Robot, world: &CollisionWorld, waypoints: &[Vec<f64>], deviation: f64) -> Vec<Path> {
     let mut points: Vec<Vec<f64>> = Vec::new();
     for w in waypoints {
@@ -366,19 +423,23 @@ pub fn blended_checked(robot: &Robot, world: &CollisionWorld, waypoints: &[Vec<f
     }
     let waypoints = &points;
     let corners = waypoints.len();
+    let reach = world.shape_reach();
+    let lever = (0..robot.dof()).map(|m| reach.iter().map(|r| r[m]).fold(0.0, f64::max).powi(2)).sum::<f64>().sqrt().max(1e-9);
+    let tolerance = BLEND_CLEARANCE / lever;
     let mut halvings = vec![0u32; corners];
     loop {
         let scale = |k: usize| if halvings[k] > 4 { 0.0 } else { 0.5f64.powi(halvings[k] as i32) };
         let paths = blended(waypoints, deviation, 2.9, &scale);
-        // Blend k of the polyline is the k-th interior corner that was blended.
         let mut rejected = None;
         let mut corner = 0usize;
         'outer: for p in &paths {
             for piece in &p.pieces {
-                if let Piece::Blend { p: at, .. } = piece {
+                if let Piece::Blend { p: at, d1, d2, l } = piece {
                     corner = (corner + 1..corners).find(|&k| waypoints[k] == *at).unwrap_or(corner);
-                    let samples = Path { pieces: vec![piece.clone()] }.samples(0.002);
-                    if samples.windows(2).any(|w| !validate_motion(world, robot, &w[0], &w[1]).valid) {
+                    let curvature = 1.5 * path::distance(d1, d2) / (2.0 * l);
+                    let step = (8.0 * tolerance / curvature.max(1e-12)).sqrt();
+                    let samples = Path { pieces: vec![piece.clone()] }.samples(step);
+                    if samples.windows(2).any(|w| !validate_motion_with_margin(world, robot, &w[0], &w[1], BLEND_CLEARANCE).valid) {
                         rejected = Some(corner);
                         break 'outer;
                     }

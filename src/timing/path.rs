@@ -34,6 +34,63 @@ pub enum Piece {
 }
 
 impl Piece {
+    /// `q(s)` alone, into `out`.
+    pub fn position_into(&self, s: f64, out: &mut [f64]) {
+        match self {
+            Piece::Line { a, b } => {
+                let len = distance(a, b);
+                let t = if len > 0.0 { s / len } else { 0.0 };
+                for j in 0..a.len() {
+                    out[j] = a[j] + t * (b[j] - a[j]);
+                }
+            }
+            Piece::Blend { p, d1, d2, l } => {
+                let t = (s / (2.0 * l)).clamp(0.0, 1.0);
+                let big = smoothstep_integral(t);
+                for j in 0..p.len() {
+                    out[j] = p[j] - l * d1[j] + 2.0 * l * ((t - big) * d1[j] + big * d2[j]);
+                }
+            }
+            Piece::Spline { .. } => {
+                let (q, _, _) = self.eval(s);
+                out.copy_from_slice(&q);
+            }
+        }
+    }
+
+    /// `q‴(s)`, into `out` (zero on lines; piecewise constant on splines).
+    pub fn third_into(&self, s: f64, out: &mut [f64]) {
+        match self {
+            Piece::Line { .. } => out.iter_mut().for_each(|x| *x = 0.0),
+            Piece::Blend { d1, d2, l, .. } => {
+                let t = (s / (2.0 * l)).clamp(0.0, 1.0);
+                let (_, _, ddh) = smoothstep(t);
+                for j in 0..d1.len() {
+                    out[j] = ddh / (4.0 * l * l) * (d2[j] - d1[j]);
+                }
+            }
+            Piece::Spline { at, second, .. } => {
+                let k = match at.partition_point(|x| *x <= s) {
+                    0 => 0,
+                    i => (i - 1).min(at.len() - 2),
+                };
+                let h = at[k + 1] - at[k];
+                for j in 0..out.len() {
+                    out[j] = (second[k + 1][j] - second[k][j]) / h;
+                }
+            }
+        }
+    }
+
+    /// The number of joints.
+    pub fn position_dim(&self) -> usize {
+        match self {
+            Piece::Line { a, .. } => a.len(),
+            Piece::Blend { p, .. } => p.len(),
+            Piece::Spline { knots, .. } => knots.first().map(Vec::len).unwrap_or(0),
+        }
+    }
+
     pub fn length(&self) -> f64 {
         match self {
             Piece::Line { a, b } => distance(a, b),
@@ -116,6 +173,30 @@ impl Path {
             rest -= len;
         }
         unreachable!("a path has pieces")
+    }
+
+    /// `q‴(s)` into `out` (s clamped to the path).
+    pub fn third_into(&self, s: f64, out: &mut [f64]) {
+        let mut rest = s.max(0.0);
+        for (k, p) in self.pieces.iter().enumerate() {
+            let len = p.length();
+            if rest <= len || k + 1 == self.pieces.len() {
+                return p.third_into(rest.min(len), out);
+            }
+            rest -= len;
+        }
+    }
+
+    /// `q(s)` alone, into `out` (s clamped to the path).
+    pub fn position_into(&self, s: f64, out: &mut [f64]) {
+        let mut rest = s.max(0.0);
+        for (k, p) in self.pieces.iter().enumerate() {
+            let len = p.length();
+            if rest <= len || k + 1 == self.pieces.len() {
+                return p.position_into(rest.min(len), out);
+            }
+            rest -= len;
+        }
     }
 
     /// Points along the path at most `step` apart in `s`, both ends included.

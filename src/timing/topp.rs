@@ -12,6 +12,8 @@ use super::path::Path;
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Profile {
     pub length: f64,
+    /// The grid points' `s`, from 0 to `length`.
+    pub s: Vec<f64>,
     /// ṡ² at each grid point, 0 at both ends.
     pub x: Vec<f64>,
     /// Per interval: the largest and smallest s̈ and the largest ṡ².
@@ -67,21 +69,34 @@ fn highest_u(stage: &Stage, x: f64) -> f64 {
 
 /// The time-optimal `ṡ²` profile along `path`, from rest to rest, under per-joint `velocity`
 /// and `acceleration` limits and a path speed limit `max_speed` (∞ for none), on `n` grid
-/// intervals.
-pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], max_speed: f64, n: usize) -> Profile {
+/// intervals. With `jerk`, the path speed is also kept where the geometry's own jerk
+/// `q‴ ṡ³` uses at most half of each joint's jerk limit.
+pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], jerk: Option<&[f64]>, max_speed: f64, grid: &[f64]) -> Profile {
     let length = path.length();
-    let n = n.max(2);
-    let delta = length / n as f64;
+    let n = grid.len() - 1;
+    let dof = velocity.len();
+    let mut third = vec![0.0; dof];
     let stages: Vec<Stage> = (0..=n)
         .map(|i| {
-            let (_, dq, ddq) = path.eval(delta * i as f64);
-            stage(&dq, &ddq, velocity, acceleration, max_speed)
+            let s = grid[i];
+            let (_, dq, ddq) = path.eval(s);
+            let mut st = stage(&dq, &ddq, velocity, acceleration, max_speed);
+            if let Some(jerk) = jerk {
+                path.third_into(s, &mut third);
+                for j in 0..dof {
+                    if third[j].abs() > 1e-12 && jerk[j].is_finite() {
+                        st.x_max = st.x_max.min((0.5 * jerk[j] / third[j].abs()).powf(2.0 / 3.0));
+                    }
+                }
+            }
+            st
         })
         .collect();
     // Backward: the largest x_i from which x_{i+1} ≤ k[i+1] can be reached.
     let mut k: Vec<f64> = vec![0.0; n + 1];
     for i in (0..n).rev() {
         let s = &stages[i];
+        let delta = grid[i + 1] - grid[i];
         let mut best = s.x_max;
         // x + 2Δ (α_j + β_j x) ≤ k_{i+1} for the lowest u, every j.
         for &(alpha, beta) in &s.lower {
@@ -96,6 +111,7 @@ pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], max_spee
     let mut x: Vec<f64> = vec![0.0; n + 1];
     for i in 0..n {
         let s = &stages[i];
+        let delta = grid[i + 1] - grid[i];
         let xi = x[i].min(k[i]);
         let u = highest_u(s, xi).min((k[i + 1] - xi) / (2.0 * delta)).max(lowest_u(s, xi));
         x[i + 1] = (xi + 2.0 * delta * u).clamp(0.0, k[i + 1]);
@@ -106,11 +122,15 @@ pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], max_spee
     let mut cap = Vec::with_capacity(n);
     for i in 0..n {
         let (a, b) = (&stages[i], &stages[i + 1]);
-        umax.push(highest_u(a, x[i]).min(highest_u(b, x[i + 1])));
-        umin.push(lowest_u(a, x[i]).max(lowest_u(b, x[i + 1])));
-        cap.push(a.x_max.min(b.x_max).max(x[i]).max(x[i + 1]));
+        let c = a.x_max.min(b.x_max).max(x[i]).max(x[i + 1]);
+        // The bounds hold at both ends for every ṡ² the envelope can reach (they are linear in
+        // ṡ², so checking the lowest and the highest suffices).
+        let lo = x[i].min(x[i + 1]);
+        umax.push([highest_u(a, lo), highest_u(a, c), highest_u(b, lo), highest_u(b, c)].into_iter().fold(f64::INFINITY, f64::min));
+        umin.push([lowest_u(a, lo), lowest_u(a, c), lowest_u(b, lo), lowest_u(b, c)].into_iter().fold(f64::NEG_INFINITY, f64::max));
+        cap.push(c);
     }
-    Profile { length, x, umax, umin, cap }
+    Profile { length, s: grid.to_vec(), x, umax, umin, cap }
 }
 
 /// The pieces of constant s̈ of interval `[s0, s0 + delta]` from `x0` to `x1` (ṡ²): the
@@ -159,15 +179,11 @@ pub struct Timed {
 impl Timed {
     pub fn of(profile: &Profile) -> Timed {
         let n = profile.x.len() - 1;
-        let delta = profile.length / n as f64;
         // Knots (s, ṡ²): every grid point and the envelope's corners between them.
         let mut knots: Vec<(f64, f64)> = Vec::with_capacity(2 * n + 1);
         for i in 0..n {
-            let pieces = if profile.umax.len() == n {
-                envelope(delta * i as f64, delta, profile.x[i], profile.x[i + 1], profile.umax[i], profile.umin[i], profile.cap[i])
-            } else {
-                vec![(delta * i as f64, delta, profile.x[i]), (delta * (i + 1) as f64, 0.0, profile.x[i + 1])]
-            };
+            let (s0, delta) = (profile.s[i], profile.s[i + 1] - profile.s[i]);
+            let pieces = envelope(s0, delta, profile.x[i], profile.x[i + 1], profile.umax[i], profile.umin[i], profile.cap[i]);
             knots.extend(pieces[..pieces.len() - 1].iter().map(|(s, _, x)| (*s, *x)));
         }
         knots.push((profile.length, profile.x[n]));
