@@ -76,13 +76,36 @@ pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], jerk: Op
     let n = grid.len() - 1;
     let dof = velocity.len();
     let mut third = vec![0.0; dof];
+    let derivatives: Vec<(Vec<f64>, Vec<f64>)> = grid.iter().map(|&s| {
+        let (_, dq, ddq) = path.eval(s);
+        (dq, ddq)
+    }).collect();
     let stages: Vec<Stage> = (0..=n)
         .map(|i| {
-            let s = grid[i];
-            let (_, dq, ddq) = path.eval(s);
-            let mut st = stage(&dq, &ddq, velocity, acceleration, max_speed);
+            let (dq, ddq) = &derivatives[i];
+            let mut st = stage(dq, ddq, velocity, acceleration, max_speed);
+            // The interpolation scheme: the interval's acceleration must also hold at its far
+            // end, where ṡ² = x + 2Δu: a′u + b′(x + 2Δu) = (a′ + 2Δb′) u + b′ x.
+            if i < n {
+                let delta = grid[i + 1] - grid[i];
+                let (dq1, ddq1) = &derivatives[i + 1];
+                let effective: Vec<f64> = (0..dof).map(|j| dq1[j] + 2.0 * delta * ddq1[j]).collect();
+                let far = stage(&effective, ddq1, &vec![f64::INFINITY; dof], acceleration, f64::INFINITY);
+                st.lower.extend(far.lower);
+                st.upper.extend(far.upper);
+                st.x_max = st.x_max.min(far.x_max);
+                for &(alpha, beta) in &st.lower {
+                    for &(gamma, eta) in &st.upper {
+                        let (coef, rhs) = (beta - eta, gamma - alpha);
+                        if coef > 1e-300 {
+                            st.x_max = st.x_max.min(rhs / coef);
+                        }
+                    }
+                }
+                st.x_max = st.x_max.max(0.0);
+            }
             if let Some(jerk) = jerk {
-                path.third_into(s, &mut third);
+                path.third_into(grid[i], &mut third);
                 for j in 0..dof {
                     if third[j].abs() > 1e-12 && jerk[j].is_finite() {
                         st.x_max = st.x_max.min((0.5 * jerk[j] / third[j].abs()).powf(2.0 / 3.0));
