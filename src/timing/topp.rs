@@ -47,16 +47,21 @@ fn stage(dq: &[f64], ddq: &[f64], velocity: &[f64], acceleration: &[f64], max_sp
             x_max = x_max.min(amax / b.abs());
         }
     }
-    // x is admissible when some u satisfies every pair of bounds: α_j + β_j x ≤ γ_k + η_k x.
-    for &(alpha, beta) in &lower {
-        for &(gamma, eta) in &upper {
+    Stage { lower, upper, x_max }
+}
+
+/// Lowers `x_max` to where some u still satisfies every pair of bounds:
+/// α_j + β_j x ≤ γ_k + η_k x.
+fn admissible(st: &mut Stage) {
+    for &(alpha, beta) in &st.lower {
+        for &(gamma, eta) in &st.upper {
             let (coef, rhs) = (beta - eta, gamma - alpha);
             if coef > 1e-300 {
-                x_max = x_max.min(rhs / coef);
+                st.x_max = st.x_max.min(rhs / coef);
             }
         }
     }
-    Stage { lower, upper, x_max: x_max.max(0.0) }
+    st.x_max = st.x_max.max(0.0);
 }
 
 fn lowest_u(stage: &Stage, x: f64) -> f64 {
@@ -76,6 +81,7 @@ pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], jerk: Op
     let n = grid.len() - 1;
     let dof = velocity.len();
     let mut third = vec![0.0; dof];
+    let unlimited = vec![f64::INFINITY; dof];
     let derivatives: Vec<(Vec<f64>, Vec<f64>)> = grid.iter().map(|&s| {
         let (_, dq, ddq) = path.eval(s);
         (dq, ddq)
@@ -90,20 +96,12 @@ pub fn parametrize(path: &Path, velocity: &[f64], acceleration: &[f64], jerk: Op
                 let delta = grid[i + 1] - grid[i];
                 let (dq1, ddq1) = &derivatives[i + 1];
                 let effective: Vec<f64> = (0..dof).map(|j| dq1[j] + 2.0 * delta * ddq1[j]).collect();
-                let far = stage(&effective, ddq1, &vec![f64::INFINITY; dof], acceleration, f64::INFINITY);
+                let far = stage(&effective, ddq1, &unlimited, acceleration, f64::INFINITY);
                 st.lower.extend(far.lower);
                 st.upper.extend(far.upper);
                 st.x_max = st.x_max.min(far.x_max);
-                for &(alpha, beta) in &st.lower {
-                    for &(gamma, eta) in &st.upper {
-                        let (coef, rhs) = (beta - eta, gamma - alpha);
-                        if coef > 1e-300 {
-                            st.x_max = st.x_max.min(rhs / coef);
-                        }
-                    }
-                }
-                st.x_max = st.x_max.max(0.0);
             }
+            admissible(&mut st);
             if let Some(jerk) = jerk {
                 path.third_into(grid[i], &mut third);
                 for j in 0..dof {
