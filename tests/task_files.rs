@@ -328,3 +328,23 @@ fn tip_allowance_is_read_as_the_rivet_tail_with_a_warning() {
     let o = common::rivet(&["check", "--task", path.to_str().unwrap(), "--configs", write(&d, "q.json", "[[0, -0.785, 0, -2.356, 0, 1.571, 0.785]]").to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("warning: ") && String::from_utf8_lossy(&o.stderr).contains("tip_allowance"));
 }
+
+#[test]
+fn the_readme_task_file_reads_as_written() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let start = readme.find("```toml\n").unwrap() + "```toml\n".len();
+    let text = &readme[start..start + readme[start..].find("```").unwrap()];
+    // Its hole CSV is the user's own: the panel's holes stand in for it.
+    let dir = std::env::temp_dir().join(format!("rivet-readme-task-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = text.replace("\"robots/", &format!("\"{root}/robots/")).replace("\"scenes/", &format!("\"{root}/scenes/"));
+    let panel = rivet::task::default_task();
+    let ids: Vec<&str> = panel.scene.holes.iter().map(|h| h.id.as_str()).take(3).collect();
+    std::fs::write(dir.join("holes.csv"), common::panel_holes_csv(&ids)).unwrap();
+    let task = rivet::task::parse_task(&text, "README.md", &dir).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(task.cell.dwell_s, 2.0);
+    assert_eq!(task.limits.scale, 0.9);
+    assert_eq!(task.scene.holes.len(), 3);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

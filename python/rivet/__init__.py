@@ -7,7 +7,7 @@ interpreter released; long calls end within a second of Ctrl-C with KeyboardInte
 """
 
 from ._errors import Error, FileError, FormatError, InvalidInputError, ModelError, NotFoundError, PlanningError
-from ._rivet import Cell, Library, Plan, Robot, VibrationModel, __version__
+from ._rivet import Cell, Library, Plan, Robot, Trajectory, VibrationModel, __version__
 
 __all__ = [
     "Cell",
@@ -21,6 +21,7 @@ __all__ = [
     "Plan",
     "PlanningError",
     "Robot",
+    "Trajectory",
     "VibrationModel",
     "__version__",
 ]

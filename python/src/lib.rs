@@ -602,6 +602,15 @@ impl Plan {
         rivet::output::to_json_lines(&self.plan.to_json())
     }
 
+    /// Seconds per hole and of the tour (`None` until timed: `Cell.time_plan`).
+    #[getter]
+    fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.plan.timing {
+            Some(t) => json_to_python(py, &serde_json::to_value(t).expect("serialises")),
+            None => Ok(py.None().into_bound(py)),
+        }
+    }
+
     /// The document as Python objects.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         json_to_python(py, &self.plan.to_json())
@@ -609,6 +618,74 @@ impl Plan {
 
     fn __repr__(&self) -> String {
         format!("rivet.Plan({} holes, {:.3} rad, valid = {})", self.plan.order.len(), self.plan.metrics.trajectory_length, self.plan.valid())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Trajectory
+
+/// A timed trajectory: steps (move, approach, dwell, retreat) one after another, each from rest
+/// to rest, within the joints' velocity, acceleration and jerk limits at 1 kHz.
+#[pyclass(module = "rivet", name = "Trajectory", frozen)]
+struct Trajectory {
+    trajectory: rivet::timing::Trajectory,
+}
+
+#[pymethods]
+impl Trajectory {
+    /// The trajectory of its JSON form (`trajectory.json`), re-sampled exactly.
+    #[staticmethod]
+    fn from_json(py: Python<'_>, text: &str) -> PyResult<Trajectory> {
+        serde_json::from_str(text).map(|trajectory| Trajectory { trajectory }).map_err(|e| error(py, "FormatError", format!("trajectory: {e}")))
+    }
+
+    fn to_json(&self) -> String {
+        serde_json::to_string(&self.trajectory).expect("serialises")
+    }
+
+    /// Seconds.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.trajectory.duration()
+    }
+
+    /// The steps' kinds, holes and durations.
+    #[getter]
+    fn steps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let steps: Vec<serde_json::Value> = self.trajectory.steps.iter().map(|s| serde_json::json!({"kind": s.kind, "hole": s.hole, "duration": s.duration()})).collect();
+        json_to_python(py, &serde_json::Value::Array(steps))
+    }
+
+    /// `(q, q̇, q̈)` at `t` s, each (n,).
+    fn sample<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+        if !t.is_finite() {
+            return Err(invalid(py, format!("t: expected a finite time in s, found {t}")));
+        }
+        let (q, qd, qdd) = self.trajectory.sample(t);
+        Ok(pyo3::types::PyTuple::new(py, [PyArray1::from_vec(py, q), PyArray1::from_vec(py, qd), PyArray1::from_vec(py, qdd)])?.into_any())
+    }
+
+    /// Every `1/rate` s: a dict of `t` (N,), `q`, `qd`, `qdd` (N, n) and `step` (N,).
+    fn sampled<'py>(&self, py: Python<'py>, rate: f64) -> PyResult<Bound<'py, PyDict>> {
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(invalid(py, format!("rate: expected a positive number of samples per second, found {rate}")));
+        }
+        let samples = py.detach(|| self.trajectory.sampled(rate));
+        let n = self.trajectory.limits.velocity.len();
+        let d = PyDict::new(py);
+        d.set_item("t", PyArray1::from_vec(py, samples.iter().map(|s| s.t).collect()))?;
+        for (name, pick) in [("q", 0usize), ("qd", 1), ("qdd", 2)] {
+            let values: Vec<f64> = samples.iter().flat_map(|s| [&s.q, &s.qd, &s.qdd][pick].iter().copied()).collect();
+            d.set_item(name, array(py, values, samples.len(), false, &[n])?)?;
+        }
+        d.set_item("step", samples.iter().map(|s| s.step).collect::<Vec<usize>>())?;
+        Ok(d)
+    }
+
+    /// The joint limits it keeps: `velocity`, `acceleration`, `jerk`.
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_python(py, &serde_json::to_value(&self.trajectory.limits).expect("serialises"))
     }
 }
 
@@ -791,6 +868,23 @@ impl Cell {
         Ok(Plan { plan })
     }
 
+    /// The plan timed: a copy of it with `timing` (seconds per hole and of the tour), and the
+    /// trajectory (the cell's `[limits]`, `[cell] approach_speed` and `dwell_s`).
+    fn time_plan(&self, py: Python<'_>, plan: &Plan) -> PyResult<(Plan, Trajectory)> {
+        let cell = &self.cell;
+        let (trajectory, timing) = py.detach(|| cell.time_plan(&plan.plan)).map_err(|e| raise(py, e))?;
+        let mut timed = plan.plan.clone();
+        timed.timing = Some(timing);
+        Ok((Plan { plan: timed }, Trajectory { trajectory }))
+    }
+
+    /// The joint limits of timed trajectories: `velocity`, `acceleration`, `jerk` per joint.
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let limits = self.cell.limits().map_err(|e| raise(py, e))?;
+        json_to_python(py, &serde_json::to_value(&limits).expect("serialises"))
+    }
+
     fn __repr__(&self) -> String {
         format!("rivet.Cell({:?}: {} with {} holes)", self.cell.task.source, self.cell.task.robot.name, self.cell.task.scene.holes.len())
     }
@@ -811,6 +905,7 @@ fn _rivet(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Cell>()?;
     m.add_class::<Library>()?;
     m.add_class::<Plan>()?;
+    m.add_class::<Trajectory>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -136,3 +136,32 @@ def test_the_readme_example_runs_as_written():
         exec(compile(code, "README.md", "exec"), {})
     finally:
         os.chdir(cwd)
+
+
+def test_a_plan_timed_from_python_is_the_commands(cell, cli_outputs, tmp_path):
+    library = rivet.Library.load(cli_outputs / "library.json")
+    task = str(GOLDEN_TASK.relative_to(ROOT))
+    out = tmp_path / "timed.json"
+    run_cli("plan", "--task", task, "--library", str(cli_outputs / "library.json"), "--omega", "100", "--timed", "--out", str(out))
+    plan = cell.plan(library, omega=100.0)
+    timed, trajectory = cell.time_plan(plan)
+    theirs = read_json(out)
+    # Durations are computed, not measured: equal to the last digit.
+    assert timed.timing == theirs["timing"]
+    assert trajectory.duration == theirs["timing"]["total_s"]
+    again = rivet.Trajectory.from_json((tmp_path / "timed_trajectory.json").read_text())
+    for t in (0.0, 0.5, trajectory.duration / 2, trajectory.duration):
+        for ours, cli in zip(trajectory.sample(t), again.sample(t)):
+            assert np.array_equal(ours, cli)
+    # At 1 kHz, differentiated as the controller does, within the limits.
+    s = trajectory.sampled(1000.0)
+    q = s["q"]
+    limits = {k: np.array(v) for k, v in trajectory.limits.items()}
+    v = np.diff(q, axis=0) * 1e3
+    a = np.diff(v, axis=0) * 1e3
+    j = np.diff(a, axis=0) * 1e3
+    for name, values in (("velocity", v), ("acceleration", a), ("jerk", j)):
+        assert np.all(np.abs(values).max(axis=0) <= limits[name] * (1 + 1e-6)), name
+    assert np.all(s["qd"][0] == 0) and np.all(s["qd"][-1] == 0)
+    with pytest.raises(ValueError):
+        trajectory.sampled(0.0)
