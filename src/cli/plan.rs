@@ -86,6 +86,12 @@ pub struct ReplanArgs {
     /// Worker threads [default: all cores]; the plan does not depend on it.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     threads: Option<usize>,
+    /// Also time the new plan, as `rivet plan --timed` does.
+    #[arg(long)]
+    timed: bool,
+    /// Samples per second of the timed trajectory's CSV.
+    #[arg(long, value_name = "HZ", default_value_t = 100.0, value_parser = super::args::finite, allow_hyphen_values = true)]
+    rate: f64,
     /// Output plan (JSON).
     #[arg(long, value_name = "PLAN.json")]
     out: PathBuf,
@@ -140,18 +146,7 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     }
     let (mut plan, tour) = pool.install(|| cell.plan_with_tour(&library, &request, None, None)).map_err(fail)?;
     if args.timed && !plan.partial() {
-        let (trajectory, timing) = pool.install(|| cell.time_plan(&plan)).map_err(fail)?;
-        let stem = args.out.with_extension("");
-        let csv = stem.with_file_name(format!("{}_trajectory.csv", stem.file_name().and_then(|n| n.to_str()).unwrap_or("plan")));
-        rivet::output::write_atomically(&csv, rivet::pipeline::timed_csv(&cell.task.robot, &plan, &trajectory, args.rate).as_bytes())
-            .map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", csv.display())))?;
-        let json = csv.with_extension("json");
-        rivet::output::write_atomically(&json, serde_json::to_string(&trajectory).expect("serialises").as_bytes()).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", json.display())))?;
-        println!(
-            "timed: tour {:.2} s (moves {:.2} s, approach {:.2} s, dwell {:.2} s, retreat {:.2} s); largest ratio to a limit at 1 kHz {:.3}; {} and {}",
-            timing.total_s, timing.move_s, timing.approach_s, timing.dwell_s, timing.retreat_s, timing.check.worst(), csv.display(), json.display()
-        );
-        plan.timing = Some(timing);
+        time_and_write(&pool, &cell, &mut plan, &args.out, args.rate)?;
     }
     plan.save(&args.out).map_err(fail)?;
     let kind = request.selector;
@@ -171,6 +166,30 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
         return Err(Failure::Partial);
     }
     left_out(&plan)
+}
+
+/// Times the plan (its `timing` set) and writes `<PLAN>_trajectory.csv` at `rate` and
+/// `<PLAN>_trajectory.json` beside `out`.
+fn time_and_write(pool: &rayon::ThreadPool, cell: &Cell, plan: &mut Plan, out: &std::path::Path, rate: f64) -> Result<(), Failure> {
+    let (trajectory, timing) = pool.install(|| cell.time_plan(plan)).map_err(fail)?;
+    let stem = out.with_extension("");
+    let csv = stem.with_file_name(format!("{}_trajectory.csv", stem.file_name().and_then(|n| n.to_str()).unwrap_or("plan")));
+    rivet::output::write_atomically(&csv, rivet::pipeline::timed_csv(&cell.task.robot, plan, &trajectory, rate).as_bytes()).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", csv.display())))?;
+    let json = csv.with_extension("json");
+    rivet::output::write_atomically(&json, serde_json::to_string(&trajectory).expect("serialises").as_bytes()).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", json.display())))?;
+    println!(
+        "timed: tour {:.2} s (moves {:.2} s, approach {:.2} s, dwell {:.2} s, retreat {:.2} s); largest ratio to a limit at 1 kHz {:.6}; {} and {}",
+        timing.total_s,
+        timing.move_s,
+        timing.approach_s,
+        timing.dwell_s,
+        timing.retreat_s,
+        timing.check.worst(),
+        csv.display(),
+        json.display()
+    );
+    plan.timing = Some(timing);
+    Ok(())
 }
 
 /// Holes without configurations at ω, and holes none of whose configurations can be
@@ -196,10 +215,16 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
     }
     let order = hole_ids(&args.order);
     let started = std::time::Instant::now();
-    let (replanned, tour) = pool.install(|| cell.replan_with_tour(&plan, &library, &args.at, &order, None)).map_err(|e| match e {
+    if args.timed && !(args.rate > 0.0) {
+        return Err(Failure::Usage(anyhow!("--rate: expected a positive number of samples per second, found {}", args.rate)));
+    }
+    let (mut replanned, tour) = pool.install(|| cell.replan_with_tour(&plan, &library, &args.at, &order, None)).map_err(|e| match e {
         rivet::Error::Format(m) => Failure::Failed(anyhow!("{}", m.replace("the plan:", &format!("{}:", args.plan.display())))),
         other => fail(other),
     })?;
+    if args.timed && !replanned.partial() {
+        time_and_write(&pool, &cell, &mut replanned, &args.out, args.rate)?;
+    }
     replanned.save(&args.out).map_err(fail)?;
     println!("{}  (replanned in {:.3} s)", summary(replanned.selector.name(), &tour), started.elapsed().as_secs_f64());
     report_problems(replanned.selector.name(), &tour);
