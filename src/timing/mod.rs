@@ -456,16 +456,22 @@ pub fn blended_checked(robot: &Robot, world: &CollisionWorld, waypoints: &[Vec<f
 /// A line along a hole's axis (joint configurations, contact or standoff first) as a spline
 /// parametrised by the tip's distance travelled.
 pub fn line_path(robot: &Robot, line: &[Vec<f64>]) -> Option<Path> {
-    if line.len() < 2 {
+    let mut at = Vec::with_capacity(line.len());
+    let mut knots: Vec<Vec<f64>> = Vec::with_capacity(line.len());
+    let mut previous: Option<nalgebra::Vector3<f64>> = None;
+    for q in line {
+        let tip = forward_kinematics(robot, q).tip_position();
+        match previous {
+            None => at.push(0.0),
+            // Knots closer than a nanometre of tip travel are one.
+            Some(p) if (tip - p).norm() <= 1e-9 => continue,
+            Some(p) => at.push(at.last().unwrap() + (tip - p).norm()),
+        }
+        knots.push(q.clone());
+        previous = Some(tip);
+    }
+    if knots.len() < 2 {
         return None;
     }
-    let tips: Vec<_> = line.iter().map(|q| forward_kinematics(robot, q).tip_position()).collect();
-    let mut at = vec![0.0];
-    for w in tips.windows(2) {
-        at.push(at.last().unwrap() + (w[1] - w[0]).norm());
-    }
-    if *at.last().unwrap() <= 1e-9 {
-        return None;
-    }
-    Some(Path { pieces: vec![spline(&at, line)] })
+    Some(Path { pieces: vec![spline(&at, &knots)] })
 }
