@@ -140,15 +140,21 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         "\nrobotsp trajectory {:.1} rad = {:.3} × the baseline's {:.1} rad; mean d {:.3} × the baseline's",
         fig6.robotsp.metrics.trajectory_length, fig6.trajectory_ratio, fig6.baseline.metrics.trajectory_length, fig6.displacement_ratio
     );
+    let trajectory = match &r.outputs.trajectory_json {
+        Some(json) => format!("{}, {json}", r.outputs.trajectory),
+        None => r.outputs.trajectory.clone(),
+    };
     eprintln!(
-        "finished in {:.1} s; outputs in {}/: results.json, {}, {}, {}, {}",
+        "finished in {:.1} s; outputs in {}/: results.json, {}, {}, {trajectory}, {}",
         r.total_s,
         out.display(),
         r.outputs.libraries.join(", "),
         r.outputs.plans.join(", "),
-        r.outputs.trajectory,
         r.outputs.report
     );
+    if let Some(t) = &r.timing.robotsp {
+        eprintln!("robotsp tour: cycle time {:.1} s (moves {:.1} s, approach {:.1} s, dwell {:.1} s, retreat {:.1} s)", t.total_s, t.move_s, t.approach_s, t.dwell_s, t.retreat_s);
+    }
     if study.partial {
         eprintln!("some tours have failed segments or motions the final validation rejects: see the plans' `segments` and results.json");
         return Err(Failure::Partial);
