@@ -52,3 +52,28 @@ fn show_on_a_mesh_scene_marks_each_hole_with_the_surface_it_lies_on() {
     assert_eq!(front.descendants().filter(|n| n.attribute("data-facing").is_some()).count(), 12);
     assert!(doc.descendants().any(|n| n.attribute("data-o") == Some("1")), "the wall's polygons are tagged");
 }
+
+#[test]
+fn pictures_frame_every_obstacle_but_background_slabs_and_every_hole() {
+    use rivet::report::draw::{Camera, Stage};
+    let task = rivet::task::load_task_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/show/task.toml"))).unwrap();
+    let stage = Stage::new(&task.robot, &task.scene).unwrap();
+    let q = vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let camera = Camera::framing(nalgebra::Vector3::new(-1.0, -0.35, 0.7), &stage.frame_points(&[q]), 560.0, 420.0);
+    let inside = |p: &nalgebra::Vector3<f64>| {
+        let (x, y, _) = camera.project(p);
+        (0.0..=560.0).contains(&x) && (0.0..=420.0).contains(&y)
+    };
+    // The clamp (a small box at the wall's corner) and the wall's corners, whole.
+    for o in task.scene.obstacles.iter().filter(|o| o.name != "floor") {
+        let pose = &o.world_from_obstacle;
+        let local: Vec<nalgebra::Vector3<f64>> = match &o.shape {
+            rivet::task::ObstacleShape::Box { size } => (0..8).map(|k| nalgebra::Vector3::new(if k & 1 == 0 { -size[0] } else { size[0] }, if k & 2 == 0 { -size[1] } else { size[1] }, if k & 4 == 0 { -size[2] } else { size[2] }) / 2.0).collect(),
+            rivet::task::ObstacleShape::Mesh { mesh, .. } => mesh.vertices.iter().map(|v| nalgebra::Vector3::new(v[0], v[1], v[2])).collect(),
+            _ => vec![nalgebra::Vector3::zeros()],
+        };
+        let corners: Vec<nalgebra::Vector3<f64>> = local.iter().map(|p| pose.transform_point(p)).collect();
+        assert!(corners.iter().all(inside), "{} framed whole", o.name);
+    }
+    assert!(task.scene.holes.iter().all(|h| inside(&h.position)));
+}

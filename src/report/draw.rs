@@ -73,8 +73,8 @@ impl Camera {
         Camera { toward_eye, right, up, center: right * cx + up * cy, half_width, width, height }
     }
 
-    /// Picture coordinates (px) and depth (larger is nearer the viewer).
-    fn project(&self, p: &Vector3<f64>) -> (f64, f64, f64) {
+    /// Picture coordinates (px) and depth (larger is nearer the viewer) of a world point.
+    pub fn project(&self, p: &Vector3<f64>) -> (f64, f64, f64) {
         let s = self.width / 2.0 / self.half_width;
         let d = p - self.center;
         (self.width / 2.0 + d.dot(&self.right) * s, self.height / 2.0 - d.dot(&self.up) * s, p.dot(&self.toward_eye))
