@@ -77,16 +77,20 @@ def test_ctrl_c_raises_keyboard_interrupt_within_a_second_and_keeps_the_finished
         sent.append(time.monotonic())
         os.kill(os.getpid(), signal.SIGINT)
 
-    timer = threading.Timer(1.0, interrupt)
+    # About 3 s of work on two cores; the signal comes after 0.3 s.
+    timer = threading.Timer(0.3, interrupt)
     timer.start()
-    with pytest.raises(KeyboardInterrupt) as caught:
-        cell.optimize(configs_per_hole=40, omega=[70.0], seed=2, threads=2)
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            cell.optimize(configs_per_hole=200, omega=[70.0], seed=2, threads=2)
+    finally:
+        timer.cancel()
     latency = time.monotonic() - sent[0]
     assert latency < 1.0, latency
     partial = caught.value.partial
     assert 0 < len(partial) < 64
     # What was finished is what an uninterrupted run makes of those holes.
-    whole = cell.optimize(configs_per_hole=40, omega=[70.0], seed=2, resume=partial, threads=2)
+    whole = cell.optimize(configs_per_hole=200, omega=[70.0], seed=2, resume=partial, threads=2)
     assert len(whole) == 64
     for hole in partial.hole_ids:
         assert np.array_equal(partial.configurations(hole), whole.configurations(hole))
