@@ -7,11 +7,14 @@ Every waypoint of each plan (the contact configurations, the standoff lines, the
 motions) gets exact distances to every obstacle; every edge is sampled at most `--step` rad
 apart in joint space and tested for collision. Fails (exit 1) on any penetration, printing
 where. Pinocchio's meshes are the raw meshes, which rivet's convex hulls contain, so a plan
-rivet calls valid must pass here.
+rivet calls valid must pass here. With `--trajectory trajectory.csv` the timed trajectory (its
+blended corners and axis splines, not the plan's polyline) is checked the same way: every row,
+and the straight steps between consecutive rows sampled at most `--step` rad apart.
 
     pip install pin numpy
     python3 examples/independent_check.py --urdf robots/panda_bucking_bar.urdf \
-        --scene scenes/panel64.json rivet-out/plan_robotsp.json rivet-out/plan_replan.json
+        --scene scenes/panel64.json rivet-out/plan_robotsp.json rivet-out/plan_replan.json \
+        --trajectory rivet-out/trajectory.csv
 """
 
 import argparse
@@ -58,7 +61,8 @@ def main():
     parser.add_argument("--package-dir", default=None, help="folder the URDF's mesh paths are relative to [the URDF's]")
     parser.add_argument("--ignore", action="append", default=["panda_link1,floor"], help="link,obstacle pairs not checked (the root link never is)")
     parser.add_argument("--step", type=float, default=0.01, help="largest joint-space step (rad) between samples of an edge")
-    parser.add_argument("plans", nargs="+")
+    parser.add_argument("--trajectory", action="append", default=[], help="a timed trajectory.csv (t, q…, …): every row and the straight steps between rows checked too")
+    parser.add_argument("plans", nargs="*")
     args = parser.parse_args()
 
     model = pin.buildModelFromUrdf(args.urdf)
@@ -111,6 +115,30 @@ def main():
         for i, t in hits[:10]:
             print(f"  edge {i}: collision {100 * t:.1f} % along")
         if worst[0] < 0 or hits:
+            failed = True
+    for path in args.trajectory:
+        with open(path) as f:
+            rows = [line.rstrip("\n").split(",") for line in f][1:]
+        qs = [np.array([float(x) for x in r[1 : 1 + model.nq]]) for r in rows]
+        samples, hits, worst = 0, [], (np.inf, None)
+        for i, q in enumerate(qs):
+            if i % 25 == 0:
+                pin.computeDistances(model, data, geom, gdata, q)
+                d = min(r.min_distance for r in gdata.distanceResults)
+                if d < worst[0]:
+                    worst = (d, i)
+            if i + 1 < len(qs):
+                a, b = q, qs[i + 1]
+                steps = max(1, int(np.ceil(np.max(np.abs(b - a)) / args.step)))
+                for s in range(steps):
+                    samples += 1
+                    if pin.computeCollisions(model, data, geom, gdata, a + (b - a) * (s / steps), True):
+                        hits.append((i, s / steps))
+                        break
+        print(f"{path}: {len(qs)} rows, smallest distance {worst[0] * 1e3:.3f} mm (row {worst[1]}, every 25th row); {samples} samples, {len(hits)} steps in collision")
+        for i, t in hits[:10]:
+            print(f"  row {i} (t = {rows[i][0]} s, {rows[i][-3]}): collision {100 * t:.1f} % toward the next row")
+        if hits:
             failed = True
     sys.exit(1 if failed else 0)
 
