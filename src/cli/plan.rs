@@ -146,7 +146,11 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     }
     let (mut plan, tour) = pool.install(|| cell.plan_with_tour(&library, &request, None, None)).map_err(fail)?;
     if args.timed && !plan.partial() {
-        time_and_write(&pool, &cell, &mut plan, &args.out, args.rate)?;
+        if let Err(e) = time_and_write(&pool, &cell, &mut plan, &args.out, args.rate) {
+            // What was planned is kept.
+            plan.save(&args.out).map_err(fail)?;
+            return Err(e);
+        }
     }
     plan.save(&args.out).map_err(fail)?;
     let kind = request.selector;
@@ -174,7 +178,7 @@ fn time_and_write(pool: &rayon::ThreadPool, cell: &Cell, plan: &mut Plan, out: &
     let (trajectory, timing) = pool.install(|| cell.time_plan(plan)).map_err(fail)?;
     let stem = out.with_extension("");
     let csv = stem.with_file_name(format!("{}_trajectory.csv", stem.file_name().and_then(|n| n.to_str()).unwrap_or("plan")));
-    rivet::output::write_atomically(&csv, rivet::pipeline::timed_csv(&cell.task.robot, plan, &trajectory, rate).as_bytes()).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", csv.display())))?;
+    rivet::output::write_atomically(&csv, rivet::pipeline::timed_csv(&cell.task.robot, &trajectory, rate).as_bytes()).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", csv.display())))?;
     let json = csv.with_extension("json");
     rivet::output::write_atomically(&json, serde_json::to_string(&trajectory).expect("serialises").as_bytes()).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", json.display())))?;
     println!(
@@ -223,7 +227,10 @@ pub fn replan(args: ReplanArgs) -> Result<(), Failure> {
         other => fail(other),
     })?;
     if args.timed && !replanned.partial() {
-        time_and_write(&pool, &cell, &mut replanned, &args.out, args.rate)?;
+        if let Err(e) = time_and_write(&pool, &cell, &mut replanned, &args.out, args.rate) {
+            replanned.save(&args.out).map_err(fail)?;
+            return Err(e);
+        }
     }
     replanned.save(&args.out).map_err(fail)?;
     println!("{}  (replanned in {:.3} s)", summary(replanned.selector.name(), &tour), started.elapsed().as_secs_f64());

@@ -260,15 +260,10 @@ impl Plan {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read plan", &e))?;
         Plan::parse(&text, &path.display().to_string())
     }
-
-    /// The plan's path as `trajectory.csv`: a header of joint names and `hole`, one waypoint per
-    /// row (full precision), the hole it is in contact with (empty between holes).
-    pub fn trajectory_csv(&self, joint_names: &[&str]) -> String {
-        trajectory_csv(joint_names, &self.path, &self.path_holes)
-    }
 }
 
-/// A path as CSV: joint names and `hole` as header, one waypoint per row.
+/// A path as CSV: joint names and `hole` as header, one waypoint per row (full precision), the
+/// hole it is in contact with (empty between holes).
 pub fn trajectory_csv(joint_names: &[&str], path: &[Vec<f64>], holes: &[Option<String>]) -> String {
     let mut csv = joint_names.join(",") + ",hole\n";
     for (q, hole) in path.iter().zip(holes) {

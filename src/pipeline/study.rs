@@ -321,11 +321,6 @@ fn sweep_row(m: usize, selector: &str, tour: &Tour) -> SweepRow {
     }
 }
 
-/// Whether the hole has a configuration to plan with (its one ω's After list is not empty).
-fn has_after(hole: &HoleResult) -> bool {
-    hole.solutions.first().is_some_and(|s| !s.after.is_empty())
-}
-
 /// The library file of one ω in a study's folder.
 pub fn library_file(omega: f64) -> String {
     format!("library_{}.json", omega_key(omega))
@@ -410,7 +405,7 @@ impl Study {
                 },
             )
         };
-        let visit = ordered(&plan_library, &order, plan_omega)?.0;
+        let (visit, skipped) = ordered(&plan_library, &order, plan_omega)?;
         observer.progress("plans (tours)", 0, 2);
         let plan_tsp = make(visit.clone(), robotsp, Some(&cache), start.clone(), None);
         observer.progress("plans (tours)", 1, 2);
@@ -420,7 +415,6 @@ impl Study {
         observer.note(&summary("min-displacement", &plan_base));
         note_problems(observer, "robotsp", &plan_tsp);
         note_problems(observer, "min-displacement", &plan_base);
-        let skipped: Vec<String> = order.iter().filter(|id| plan_library.iter().any(|h| &h.id == *id && !has_after(h))).cloned().collect();
         let record = |kind: SelectorKind, start: Option<Vec<f64>>| PlanSettingsRecord {
             selector: kind,
             edge_cost: task.plan.edge_cost,
@@ -452,7 +446,7 @@ impl Study {
         doc_base.save(&out.join("plan_baseline.json"))?;
         match &timed {
             Some(trajectory) => {
-                write(&out.join("trajectory.csv"), super::timing::timed_csv(&task.robot, &doc_tsp, trajectory, TRAJECTORY_RATE).as_bytes())?;
+                write(&out.join("trajectory.csv"), super::timing::timed_csv(&task.robot, trajectory, TRAJECTORY_RATE).as_bytes())?;
                 write(&out.join("trajectory.json"), serde_json::to_string(trajectory).expect("serialises").as_bytes())?;
             }
             None => write(&out.join("trajectory.csv"), trajectory_csv(&task.robot.joint_names(), &plan_tsp.path, &plan_tsp.path_holes).as_bytes())?,

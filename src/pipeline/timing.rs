@@ -151,7 +151,7 @@ fn summarise(plan: &Plan, trajectory: &Trajectory, limits: &Limits) -> PlanTimin
 /// The trajectory sampled at `rate` as CSV: `t`, the joints' positions, velocities and
 /// accelerations, the step's kind (`move`, `approach`, `dwell`, `retreat`) and the hole it
 /// belongs to (`step_hole`), and `hole`: the hole in contact (dwell rows), empty between holes.
-pub fn timed_csv(robot: &crate::model::Robot, _plan: &Plan, trajectory: &Trajectory, rate: f64) -> String {
+pub fn timed_csv(robot: &crate::model::Robot, trajectory: &Trajectory, rate: f64) -> String {
     let names = robot.joint_names();
     let mut out = String::from("t");
     for prefix in ["", "qd_", "qdd_"] {

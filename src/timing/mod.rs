@@ -78,21 +78,18 @@ pub struct TimedPath {
     pub profile: Profile,
     pub window: f64,
     pub scale: f64,
+    /// `s(t)` of the profile, made once (also after deserialisation).
     #[serde(skip)]
-    timed: Option<Timed>,
+    timed: std::sync::OnceLock<Timed>,
 }
 
 impl TimedPath {
     fn new(path: Path, profile: Profile, window: f64) -> TimedPath {
-        let timed = Some(Timed::of(&profile));
-        TimedPath { path, profile, window, scale: 1.0, timed }
+        TimedPath { path, profile, window, scale: 1.0, timed: std::sync::OnceLock::new() }
     }
 
-    fn timed(&self) -> std::borrow::Cow<'_, Timed> {
-        match &self.timed {
-            Some(t) => std::borrow::Cow::Borrowed(t),
-            None => std::borrow::Cow::Owned(Timed::of(&self.profile)),
-        }
+    fn timed(&self) -> &Timed {
+        self.timed.get_or_init(|| Timed::of(&self.profile))
     }
 
     /// Seconds, from rest to rest.
@@ -128,7 +125,7 @@ impl TimedPath {
         let n = self.path.pieces.first().map(|p| p.position_dim()).unwrap_or(0);
         (0..=count)
             .map(|k| {
-                let (s, _, _) = self.path_state(&timed, (k as f64 * CONTROL_PERIOD).min(d));
+                let (s, _, _) = self.path_state(timed, (k as f64 * CONTROL_PERIOD).min(d));
                 let mut q = vec![0.0; n];
                 self.path.position_into(s, &mut q);
                 q
@@ -148,7 +145,7 @@ impl TimedPath {
     /// `q, q̇, q̈` at `t`.
     pub fn sample(&self, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let timed = self.timed();
-        let (s, v, a) = self.path_state(&timed, t.clamp(0.0, self.duration()));
+        let (s, v, a) = self.path_state(timed, t.clamp(0.0, self.duration()));
         let (q, dq, ddq) = self.path.eval(s);
         let qd = dq.iter().map(|d| d * v).collect();
         let qdd = dq.iter().zip(&ddq).map(|(d, dd)| d * a + dd * v * v).collect();
