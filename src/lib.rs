@@ -16,6 +16,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod report;
 pub mod sequence;
+pub mod station;
 pub mod task;
 pub mod timing;
 pub mod vibration;

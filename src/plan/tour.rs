@@ -82,12 +82,18 @@ pub struct TourRequest<'a> {
 /// Solved segments by everything they depend on (seed, planner settings, both ends), and the
 /// standoff lines of contact configurations. A segment's random stream is drawn from its key
 /// alone, so a reused segment is the one that would be planned again (bar its timings, which
-/// are those of its first planning). Failures are never kept.
+/// are those of its first planning). Failures are never kept. The continuous validation of a
+/// segment is kept by the segment's every waypoint: the same motion in the same world is not
+/// validated twice.
 #[derive(Default)]
 pub struct SegmentCache {
     segments: Mutex<HashMap<Vec<u64>, SegmentOutcome>>,
     lines: Mutex<HashMap<Vec<u64>, Option<Vec<Vec<f64>>>>>,
+    validations: Mutex<HashMap<Vec<u64>, Validation>>,
 }
+
+/// A segment's validation: valid, where it is not, and the configurations checked.
+type Validation = (bool, Option<(SegmentPart, usize, f64, [String; 2])>, usize);
 
 impl SegmentCache {
     fn key(seed: u64, planner: &PlannerSettings, q0: &[f64], q1: &[f64]) -> Vec<u64> {
@@ -318,7 +324,7 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
             .map(|(k, w)| plan_leg(robot, world, request, cache, &w[0], &w[1], k == 0 && start_blocked, k == 0 && free_start, false))
             .collect();
         let validation_started = Instant::now();
-        let legs: Vec<Segment> = legs.into_par_iter().map(|s| validated(robot, world, s)).collect();
+        let legs: Vec<Segment> = legs.into_par_iter().map(|s| validated(robot, world, s, cache)).collect();
         validation_s += validation_started.elapsed().as_secs_f64();
         // A motion the planner's sampled check let through: planned again at a finer resolution
         // and validated again, finer still if need be.
@@ -331,7 +337,7 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
                         break;
                     }
                     let w = &stops[k..k + 2];
-                    s = validated(robot, world, plan_leg(robot, fine, request, cache, &w[0], &w[1], false, k == 0 && free_start, true));
+                    s = validated(robot, world, plan_leg(robot, fine, request, cache, &w[0], &w[1], false, k == 0 && free_start, true), cache);
                 }
                 s
             })
@@ -516,8 +522,17 @@ fn leg(from: &Stop, to: &Stop, q0: Vec<f64>, q1: Vec<f64>, retreat: Vec<Vec<f64>
     }
 }
 
-/// The segment with every edge of its three parts validated continuously.
-fn validated(robot: &Robot, world: &CollisionWorld, mut s: Segment) -> Segment {
+/// The segment with every edge of its three parts validated continuously (once per motion and
+/// world: a repeated motion takes the validation kept in `cache`).
+fn validated(robot: &Robot, world: &CollisionWorld, mut s: Segment, cache: &SegmentCache) -> Segment {
+    let mut key = vec![world.resolution().to_bits(), u64::from(s.failure.is_none()), s.retreat.len() as u64, s.path.len() as u64, s.approach.len() as u64];
+    key.extend(s.retreat.iter().chain(&s.path).chain(&s.approach).flatten().map(|x| x.to_bits()));
+    if let Some((valid, invalid_at, checks)) = cache.validations.lock().unwrap().get(&key).cloned() {
+        s.valid = valid;
+        s.invalid_at = invalid_at;
+        s.validation_checks = checks;
+        return s;
+    }
     let parts = [(SegmentPart::Retreat, &s.retreat), (SegmentPart::Motion, &s.path), (SegmentPart::Approach, &s.approach)];
     let mut valid = s.failure.is_none();
     let mut checks = 0;
@@ -534,6 +549,7 @@ fn validated(robot: &Robot, world: &CollisionWorld, mut s: Segment) -> Segment {
             }
         }
     }
+    cache.validations.lock().unwrap().insert(key, (valid, invalid_at.clone(), checks));
     s.valid = valid;
     s.invalid_at = invalid_at;
     s.validation_checks = checks;

@@ -297,6 +297,13 @@ impl<'a> Stage<'a> {
         out
     }
 
+    /// The structure alone: no holes, no robot.
+    pub fn structure_picture(&self, camera: &Camera) -> String {
+        let mut items = Vec::new();
+        push_triangles(camera, &self.structure, &mut items);
+        draw(items)
+    }
+
     /// The structure and holes alone (the background of an animation).
     pub fn background(&self, camera: &Camera) -> String {
         self.picture(camera, None, None)
