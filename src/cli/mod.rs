@@ -7,6 +7,7 @@ mod json;
 mod optimize;
 mod plan;
 mod run;
+mod serve;
 mod show;
 
 use std::process::ExitCode;
@@ -69,6 +70,9 @@ enum Command {
     /// A picture of the cell (structure, holes with ids and normals, the robot) from three
     /// standard views and a free one, before any optimisation.
     Show(show::ShowArgs),
+    /// The operator's station: a local web page and JSON API that replan the tour from the
+    /// robot's position after every action (next hole, new order, done, skip, selector, λ).
+    Serve(serve::ServeArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -82,6 +86,7 @@ pub fn main() -> ExitCode {
         Command::Plan(args) => plan::run(args),
         Command::Replan(args) => plan::replan(args),
         Command::Show(args) => show::run(args),
+        Command::Serve(args) => serve::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
