@@ -108,6 +108,15 @@ fn kept_segments_change_no_tour_and_a_stop_cancels() {
     assert_eq!(with_cache.selected, cold.selected);
     assert_eq!(with_cache.metrics.trajectory_length, cold.metrics.trajectory_length);
     assert!(matches!(warm.plan(&p2, Some(&AtomicBool::new(true))), Err(Error::Interrupted)));
+    // The motion to the current hole alone: the whole tour's first leg, to its configuration.
+    let leg = station().next_leg(&p2).unwrap();
+    assert_eq!(leg.selected[0], cold.selected[0]);
+    assert_eq!(leg.segments[0].motion, cold.segments[0].motion);
+    assert!(leg.segments[0].valid && leg.order == cold.order[..1]);
+    // The selection alone: the whole tour's order and configurations, no motion planned.
+    let preview = station().preview(&p2).unwrap();
+    assert_eq!(preview.selected, cold.selected);
+    assert!(preview.segments.iter().all(|s| s.status == SegmentStatus::Failed));
     assert!(with_cache.segments.iter().all(|s| s.status == SegmentStatus::Ok));
 }
 

@@ -84,10 +84,15 @@ struct App {
     events: broadcast::Sender<(String, String)>,
     token: Option<String>,
     state_dir: Option<PathBuf>,
+    /// Threads of their own for what an action waits for (the selection, the motion to the
+    /// current hole), so that it does not queue behind the planning of whole tours.
+    quick: Arc<rayon::ThreadPool>,
 }
 
 struct Ready {
     station: Arc<Station>,
+    /// Every configuration's standoff line computed ahead ([`Station::warm`]).
+    warmed: AtomicBool,
     inner: tokio::sync::Mutex<Inner>,
     stats: Mutex<Stats>,
 }
@@ -97,6 +102,8 @@ struct Inner {
     progress: Progress,
     /// The newest plan and the version of the progress it was made for.
     plan: Option<(u64, Arc<Plan>)>,
+    /// The newest selection (see [`Station::preview`]), shown until its plan is ready.
+    preview: Option<(u64, Arc<Plan>)>,
     /// The newest timing: version, seconds of the tour, the next motion.
     timing: Option<(u64, f64, Arc<Trajectory>)>,
     /// Set when a newer action supersedes the replan under way.
@@ -105,8 +112,10 @@ struct Inner {
 
 #[derive(Default)]
 struct Stats {
-    /// Seconds from an action's arrival to its tour, of every replan that finished.
-    latencies: Vec<f64>,
+    /// Seconds from an action's arrival to its tour's selection (what the page shows), and to
+    /// its tour's every motion planned and validated, of every replan that finished.
+    tour_latencies: Vec<f64>,
+    plan_latencies: Vec<f64>,
     superseded: usize,
     actions: usize,
     rejected: usize,
@@ -114,7 +123,8 @@ struct Stats {
 
 /// How a replan ended.
 enum Outcome {
-    Planned(Arc<Plan>),
+    /// The selection, its motions under way.
+    Selected,
     Superseded,
     Failed(String),
 }
@@ -178,7 +188,12 @@ pub fn run(args: ServeArgs) -> Result<(), Failure> {
         None => match saved_library.as_ref().filter(|p| p.exists()) {
             Some(path) => {
                 let l = Library::load(path).map_err(fail)?;
-                if l.settings == cell.library_settings(&request) {
+                // Without --configs-per-hole, the kept library's M is the station's.
+                let mut wanted = request.clone();
+                if args.configs_per_hole.is_none() {
+                    wanted.configs_per_hole = l.settings.optimize.configs_per_hole;
+                }
+                if l.settings == cell.library_settings(&wanted) {
                     println!("library: {} (made by an earlier start)", path.display());
                     Some(l)
                 } else {
@@ -191,7 +206,8 @@ pub fn run(args: ServeArgs) -> Result<(), Failure> {
     };
     let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().map_err(|e| Failure::Failed(anyhow!("async runtime: {e}")))?;
     let (events, _) = broadcast::channel(256);
-    let app = Arc::new(App { ready: OnceCell::new(), optimizing: Mutex::new(None), failed: Mutex::new(None), events, token: token.clone(), state_dir: args.state.clone() });
+    let quick = rayon::ThreadPoolBuilder::new().num_threads(threads).thread_name(|k| format!("rivet-quick-{k}")).build().map_err(|e| Failure::Failed(anyhow!("thread pool: {e}")))?;
+    let app = Arc::new(App { ready: OnceCell::new(), optimizing: Mutex::new(None), failed: Mutex::new(None), events, token: token.clone(), state_dir: args.state.clone(), quick: Arc::new(quick) });
     // A library given or kept: the station is ready before the server listens.
     let mut pending = None;
     match library {
@@ -275,14 +291,22 @@ fn start_station(app: &Arc<App>, cell: Cell, library: Library, omega: f64) -> Re
     println!("tour of {} holes planned in {:.2} s", plan.order.len(), started.elapsed().as_secs_f64());
     let station = Arc::new(station);
     let version = progress.version;
-    let ready = Ready { station: station.clone(), inner: tokio::sync::Mutex::new(Inner { progress, plan: Some((version, Arc::new(plan.clone()))), timing: None, stop: Arc::new(AtomicBool::new(false)) }), stats: Mutex::new(Stats::default()) };
+    let ready = Ready { station: station.clone(), warmed: AtomicBool::new(false), inner: tokio::sync::Mutex::new(Inner { progress, plan: Some((version, Arc::new(plan.clone()))), preview: None, timing: None, stop: Arc::new(AtomicBool::new(false)) }), stats: Mutex::new(Stats::default()) };
     if app.ready.set(ready).is_err() {
         return Err(Error::Failed("the station was started twice".into()));
     }
     let _ = app.events.send(("state".into(), json!({"version": version}).to_string()));
     let _ = app.events.send(("plan".into(), serde_json::to_string(&Station::figures(version, &plan)).expect("serialises")));
     let app = app.clone();
-    std::thread::spawn(move || time_plan(&app, version, &plan));
+    std::thread::spawn(move || {
+        time_plan(&app, version, &plan);
+        let started = Instant::now();
+        station.warm();
+        if let Some(r) = app.ready.get() {
+            r.warmed.store(true, Ordering::SeqCst);
+        }
+        println!("standoff lines of every configuration ready in {:.2} s", started.elapsed().as_secs_f64());
+    });
     Ok(())
 }
 
@@ -315,6 +339,7 @@ fn router(app: Arc<App>) -> Router {
         .route("/api/skip", post(|s, h, b| act(s, h, b, Some("skip"))))
         .route("/api/settings", post(|s, h, b| act(s, h, b, Some("settings"))))
         .fallback(|| async { ApiError(StatusCode::NOT_FOUND, "no such page: see the README's station API".into(), None) })
+        .method_not_allowed_fallback(|| async { ApiError(StatusCode::METHOD_NOT_ALLOWED, "method not allowed here: GET reads, POST acts".into(), None) })
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
         .with_state(app)
 }
@@ -349,12 +374,18 @@ async fn state(State(app): State<Arc<App>>) -> Result<Json<Value>, ApiError> {
         Err(e) => return Err(e),
     };
     let inner = r.inner.lock().await;
+    Ok(Json(view(r, &inner)))
+}
+
+/// What `GET /api/state` answers once the station is ready.
+fn view(r: &Ready, inner: &Inner) -> Value {
     let p = &inner.progress;
-    let plan = inner.plan.as_ref().filter(|(v, _)| *v == p.version).map(|(_, plan)| plan.as_ref());
+    let planned = inner.plan.as_ref().filter(|(v, _)| *v == p.version).map(|(_, plan)| plan.as_ref());
+    let plan = planned.or_else(|| inner.preview.as_ref().filter(|(v, _)| *v == p.version).map(|(_, plan)| plan.as_ref()));
     let holes = r.station.holes(p, plan);
-    let figures = inner.plan.as_ref().map(|(v, plan)| Station::figures(*v, plan));
+    let figures = plan.map(|plan| Station::figures(p.version, plan));
     let tour_s = inner.timing.as_ref().filter(|(v, ..)| *v == p.version).map(|t| t.1);
-    Ok(Json(json!({
+    json!({
         "phase": "ready",
         "version": p.version,
         "current": p.current(),
@@ -366,11 +397,13 @@ async fn state(State(app): State<Arc<App>>) -> Result<Json<Value>, ApiError> {
         "selector": p.selector,
         "lambda": p.lambda,
         "omega": r.station.omega,
-        "planned": plan.is_some(),
+        "selected": plan.is_some(),
+        "planned": planned.is_some(),
+        "warmed": r.warmed.load(Ordering::SeqCst),
         "tour": figures,
         "tour_s": tour_s,
         "holes": holes,
-    })))
+    })
 }
 
 async fn plan(State(app): State<Arc<App>>) -> Result<Response, ApiError> {
@@ -459,10 +492,13 @@ async fn trajectory(State(app): State<Arc<App>>, query: Result<Query<TrajectoryQ
 async fn stats(State(app): State<Arc<App>>) -> Result<Json<Value>, ApiError> {
     let r = ready(&app)?;
     let s = r.stats.lock().unwrap();
-    let mut l = s.latencies.clone();
-    l.sort_by(f64::total_cmp);
-    let quantile = |q: f64| if l.is_empty() { None } else { Some(l[((l.len() - 1) as f64 * q).round() as usize]) };
-    Ok(Json(json!({"actions": s.actions, "rejected": s.rejected, "replans": l.len(), "superseded": s.superseded, "replan_p50_s": quantile(0.5), "replan_p99_s": quantile(0.99), "replan_max_s": l.last()})))
+    let quantiles = |l: &[f64]| {
+        let mut l = l.to_vec();
+        l.sort_by(f64::total_cmp);
+        let at = |q: f64| if l.is_empty() { None } else { Some(l[((l.len() - 1) as f64 * q).round() as usize]) };
+        json!({"count": l.len(), "p50_s": at(0.5), "p99_s": at(0.99), "max_s": l.last()})
+    };
+    Ok(Json(json!({"actions": s.actions, "rejected": s.rejected, "superseded": s.superseded, "tour": quantiles(&s.tour_latencies), "plan": quantiles(&s.plan_latencies)})))
 }
 
 async fn events(State(app): State<Arc<App>>) -> Sse<impl tokio_stream::Stream<Item = Result<Event, Infallible>>> {
@@ -517,8 +553,9 @@ async fn act(State(app): State<Arc<App>>, headers: HeaderMap, body: Result<Bytes
         match inner.plan.clone().filter(|(v, _)| *v == before.version) {
             Some((_, plan)) => Some(plan),
             None => {
-                let (station, p) = (r.station.clone(), before.clone());
-                Some(Arc::new(tokio::task::spawn_blocking(move || station.plan(&p, None)).await.map_err(internal)??))
+                // The whole tour is not planned yet: the motion to the current hole alone.
+                let (station, p, pool) = (r.station.clone(), before.clone(), app.quick.clone());
+                Some(Arc::new(tokio::task::spawn_blocking(move || pool.install(|| station.next_leg(&p))).await.map_err(internal)??))
             }
         }
     } else {
@@ -542,6 +579,7 @@ async fn act(State(app): State<Arc<App>>, headers: HeaderMap, body: Result<Bytes
     inner.stop = stop.clone();
     inner.progress = next.clone();
     inner.timing = None;
+    inner.preview = None;
     r.stats.lock().unwrap().actions += 1;
     let _ = app.events.send(("state".into(), json!({"version": next.version, "action": action.name()}).to_string()));
     let (told, outcome) = oneshot::channel();
@@ -549,12 +587,16 @@ async fn act(State(app): State<Arc<App>>, headers: HeaderMap, body: Result<Bytes
     tokio::task::spawn_blocking(move || replan(&app2, p, &stop, arrived, told));
     drop(inner);
     let version = next.version;
-    let answer = |plan: Value, superseded: bool| Json(json!({"version": version, "action": action.name(), "state": next, "tour": plan, "superseded": superseded}));
-    match tokio::time::timeout(Duration::from_secs(60), outcome).await {
-        Ok(Ok(Outcome::Planned(plan))) => Ok(answer(serde_json::to_value(Station::figures(version, &plan)).expect("serialises"), false)),
-        Ok(Ok(Outcome::Superseded)) => Ok(answer(Value::Null, true)),
+    let outcome = tokio::time::timeout(Duration::from_secs(60), outcome).await;
+    // The answer: the action's version, and the station as GET /api/state gives it now (with
+    // this action's tour, unless a newer action came meanwhile).
+    let now = view(r, &*r.inner.lock().await);
+    let answer = |superseded: bool| Json(json!({"version": version, "action": action.name(), "superseded": superseded, "state": now}));
+    match outcome {
+        Ok(Ok(Outcome::Selected)) => Ok(answer(false)),
+        Ok(Ok(Outcome::Superseded)) => Ok(answer(true)),
         Ok(Ok(Outcome::Failed(e))) => Err(ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("the action was applied (version {version}) but the replan failed: {e}"), None)),
-        Ok(Err(_)) | Err(_) => Ok(answer(Value::Null, false)),
+        Ok(Err(_)) | Err(_) => Ok(answer(false)),
     }
 }
 
@@ -575,36 +617,58 @@ fn parse_action(body: &[u8], kind: Option<&str>) -> Result<Action, ApiError> {
     })
 }
 
-/// Plans the tour of progress `p` (on a blocking thread); keeps and announces it if no newer
-/// action came meanwhile, then times it.
+/// The selection of progress `p`'s tour, then its motions (on a blocking thread): each kept
+/// and announced if no newer action came meanwhile (the answer to the action goes with the
+/// selection), then the tour timed.
 fn replan(app: &Arc<App>, p: Progress, stop: &AtomicBool, arrived: Instant, told: oneshot::Sender<Outcome>) {
     let Some(r) = app.ready.get() else { return };
-    let outcome = match r.station.plan(&p, Some(stop)) {
-        Err(Error::Interrupted) => Outcome::Superseded,
+    let current = |r: &Ready| r.inner.blocking_lock().progress.version == p.version;
+    let superseded = || {
+        r.stats.lock().unwrap().superseded += 1;
+        Outcome::Superseded
+    };
+    let selected = match app.quick.install(|| r.station.preview(&p)) {
         Err(e) => Outcome::Failed(e.to_string()),
+        Ok(preview) => {
+            let preview = Arc::new(preview);
+            let mut inner = r.inner.blocking_lock();
+            if inner.progress.version == p.version {
+                inner.preview = Some((p.version, preview.clone()));
+                drop(inner);
+                r.stats.lock().unwrap().tour_latencies.push(arrived.elapsed().as_secs_f64());
+                let _ = app.events.send(("tour".into(), serde_json::to_string(&Station::figures(p.version, &preview)).expect("serialises")));
+                Outcome::Selected
+            } else {
+                drop(inner);
+                superseded()
+            }
+        }
+    };
+    let go_on = matches!(selected, Outcome::Selected);
+    let _ = told.send(selected);
+    if !go_on || !current(r) {
+        return;
+    }
+    match r.station.plan(&p, Some(stop)) {
+        Err(Error::Interrupted) => {
+            superseded();
+        }
+        Err(e) => {
+            let _ = app.events.send(("failed".into(), json!({"version": p.version, "error": e.to_string()}).to_string()));
+        }
         Ok(plan) => {
             let plan = Arc::new(plan);
             let mut inner = r.inner.blocking_lock();
             if inner.progress.version == p.version {
                 inner.plan = Some((p.version, plan.clone()));
                 drop(inner);
-                r.stats.lock().unwrap().latencies.push(arrived.elapsed().as_secs_f64());
+                r.stats.lock().unwrap().plan_latencies.push(arrived.elapsed().as_secs_f64());
                 let _ = app.events.send(("plan".into(), serde_json::to_string(&Station::figures(p.version, &plan)).expect("serialises")));
-                Outcome::Planned(plan)
+                time_plan(app, p.version, &plan);
             } else {
-                Outcome::Superseded
+                drop(inner);
+                superseded();
             }
         }
-    };
-    if matches!(outcome, Outcome::Superseded) {
-        r.stats.lock().unwrap().superseded += 1;
-    }
-    let timed = match &outcome {
-        Outcome::Planned(plan) => Some(plan.clone()),
-        _ => None,
-    };
-    let _ = told.send(outcome);
-    if let Some(plan) = timed {
-        time_plan(app, p.version, &plan);
     }
 }

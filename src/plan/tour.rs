@@ -75,7 +75,8 @@ pub struct TourRequest<'a> {
     /// many of the same pairs of configurations). One cache serves one collision world.
     pub cache: Option<&'a SegmentCache>,
     /// When set (e.g. by Ctrl-C), segments not yet begun are not planned: they come back
-    /// failed as `interrupted`.
+    /// failed as `interrupted` (unless the cache holds them). Set from the start, the tour is
+    /// the selection with the motions the cache already holds.
     pub stop: Option<&'a AtomicBool>,
 }
 
@@ -90,6 +91,16 @@ pub struct SegmentCache {
     segments: Mutex<HashMap<Vec<u64>, SegmentOutcome>>,
     lines: Mutex<HashMap<Vec<u64>, Option<Vec<Vec<f64>>>>>,
     validations: Mutex<HashMap<Vec<u64>, Validation>>,
+}
+
+impl SegmentCache {
+    /// The standoff lines of `configurations` (contacts), computed in parallel and kept: a
+    /// later selection among them then looks its lines up.
+    pub fn standoff_lines(&self, robot: &Robot, world: &CollisionWorld, configurations: &[&[f64]], standoff: f64) {
+        configurations.par_iter().for_each(|q| {
+            line_of(robot, world, q, standoff, self);
+        });
+    }
 }
 
 /// A segment's validation: valid, where it is not, and the configurations checked.
@@ -472,15 +483,16 @@ fn plan_leg(robot: &Robot, world: &CollisionWorld, request: &TourRequest, cache:
     let outcome = if blocked {
         let message = format!("the tool cannot back out of hole {} along its axis to the standoff", from.name);
         SegmentOutcome::Failed { failure: SegmentFailure { kind: FailureKind::NoRetreat, message }, planning_s: 0.0 }
-    } else if request.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-        let message = "stopped before this segment began".to_string();
-        SegmentOutcome::Failed { failure: SegmentFailure { kind: FailureKind::Interrupted, message }, planning_s: 0.0 }
     } else {
         let mut key = SegmentCache::key(request.seed, &request.planner, &q0, &q1);
         key.push(world.resolution().to_bits());
         let cached = cache.segments.lock().unwrap().get(&key).cloned();
         match cached {
             Some(cached) => return leg(from, to, q0, q1, retreat, approach, cached, true, fine),
+            None if request.stop.is_some_and(|s| s.load(Ordering::Relaxed)) => {
+                let message = "stopped before this segment began".to_string();
+                SegmentOutcome::Failed { failure: SegmentFailure { kind: FailureKind::Interrupted, message }, planning_s: 0.0 }
+            }
             None => {
                 let mut rng = ChaCha8Rng::seed_from_u64(request.seed);
                 rng.set_stream(segment_stream(&key));

@@ -190,10 +190,51 @@ impl Station {
     /// its selector and λ. Segments planned or validated before are reused. `stop` (a newer
     /// action) ends the replan early: [`Error::Interrupted`].
     pub fn plan(&self, p: &Progress, stop: Option<&AtomicBool>) -> Result<Plan, Error> {
+        let plan = self.tour(p, stop)?;
+        if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+            return Err(Error::Interrupted);
+        }
+        Ok(plan)
+    }
+
+    /// The tour's selection (order, configuration per hole, `d`) without planning any motion:
+    /// the segments kept from earlier replans are in it, the others come back failed as
+    /// `interrupted`. What the page shows while [`Station::plan`] plans the motions.
+    pub fn preview(&self, p: &Progress) -> Result<Plan, Error> {
+        self.tour(p, Some(&AtomicBool::new(true)))
+    }
+
+    /// The motion to the current hole alone, to the configuration the tour's selection chose
+    /// there, planned and validated: what `done` needs when the whole tour is not planned yet.
+    pub fn next_leg(&self, p: &Progress) -> Result<Plan, Error> {
+        let preview = self.preview(p)?;
+        let Some(current) = p.current() else { return Ok(preview) };
+        let Some(chosen) = preview.selected.iter().find(|s| s.hole == current) else { return Ok(preview) };
+        let key = omega_key(self.omega);
+        let hole = self.library.holes.iter().find(|h| h.id == current).ok_or_else(|| Error::invalid("hole", format!("hole `{current}` is not in the library")))?;
+        let mut only = hole.clone();
+        for s in only.solutions.iter_mut().filter(|s| omega_key(s.omega) == key) {
+            s.after = vec![s.after[chosen.index].clone()];
+        }
+        let mut plan = self.tour_of(p, vec![&only], Vec::new(), None, false)?;
+        // The chosen configuration's index in the hole's own list.
+        for s in plan.selected.iter_mut() {
+            s.index = chosen.index;
+        }
+        Ok(plan)
+    }
+
+    fn tour(&self, p: &Progress, stop: Option<&AtomicBool>) -> Result<Plan, Error> {
+        let (visit, skipped) = ordered(&self.library.holes, &p.order, self.omega)?;
+        self.tour_of(p, visit, skipped, stop, true)
+    }
+
+    /// The tour through `visit` from the progress's configuration; `finish`: end where
+    /// `[plan] return` says.
+    fn tour_of(&self, p: &Progress, visit: Vec<&crate::ik::HoleResult>, skipped: Vec<String>, stop: Option<&AtomicBool>, finish: bool) -> Result<Plan, Error> {
         let started = Instant::now();
         let task = &self.cell.task;
-        let (visit, skipped) = ordered(&self.library.holes, &p.order, self.omega)?;
-        let finish = self.cell.finish(Some(&self.home));
+        let finish = if finish { self.cell.finish(Some(&self.home)) } else { None };
         let record = PlanSettingsRecord {
             selector: p.selector,
             edge_cost: task.plan.edge_cost,
@@ -226,12 +267,17 @@ impl Station {
                 },
             )
         };
-        if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
-            return Err(Error::Interrupted);
-        }
         let mut plan = Plan::from_tour(&tour, &record, &skipped);
         plan.replan = Some(ReplanInfo { at: p.at.clone().unwrap_or_else(|| "start".into()), replan_s: started.elapsed().as_secs_f64() });
         Ok(plan)
+    }
+
+    /// Every configuration's standoff line, computed ahead (in the ambient rayon pool), so that
+    /// a selection after an action only looks them up.
+    pub fn warm(&self) {
+        let key = omega_key(self.omega);
+        let configurations: Vec<&[f64]> = self.library.holes.iter().flat_map(|h| h.solutions.iter().filter(|s| omega_key(s.omega) == key)).flat_map(|s| s.after.iter().map(|a| a.q.as_slice())).collect();
+        self.cache.standoff_lines(&self.cell.task.robot, &self.cell.world, &configurations, self.cell.task.cell.standoff);
     }
 
     /// Every hole's state, rank, chosen `d` and spread, under `plan` (of `p`, if known).
