@@ -239,12 +239,37 @@ impl Cell {
         visit_order(&self.task, &library.holes, order, start)
     }
 
-    fn check_start(&self, start: &[f64]) -> Result<(), Error> {
+    /// A start configuration within the limits and free (`Error::Invalid` on `start`).
+    pub(crate) fn check_start(&self, start: &[f64]) -> Result<(), Error> {
         self.task.robot.check_configuration(start).map_err(|e| Error::invalid("start", e.to_string()))?;
         if !self.world.is_valid(&self.task.robot, start) {
             return Err(Error::invalid("start", "the start configuration is in collision or outside the joint limits"));
         }
         Ok(())
+    }
+
+    /// The tour through `holes` (in visiting order, each with configurations at the record's
+    /// ω) with the settings of `record`: selector, edge cost, λ, seed, standoff, start and
+    /// finish. `start_hole`: the hole the start configuration is in contact with; the planner's
+    /// hubs are those of [`Cell::planner`] for `hub`.
+    pub fn tour(&self, record: &PlanSettingsRecord, holes: Vec<&HoleResult>, start_hole: Option<String>, hub: Option<&[f64]>, cache: Option<&SegmentCache>, stop: Option<&AtomicBool>) -> Tour {
+        plan_tour(
+            &self.task.robot,
+            &self.world,
+            &TourRequest {
+                holes,
+                omega_key: crate::ik::omega_key(record.omega),
+                selector: selector(record.selector, record.edge_cost, record.lambda),
+                start: record.start.clone(),
+                start_hole,
+                finish: record.finish.clone(),
+                standoff: record.standoff,
+                planner: self.planner(hub),
+                seed: record.seed,
+                cache,
+                stop,
+            },
+        )
     }
 
     /// Order, configuration per hole and collision-free motion through them, at one ω of a
@@ -284,25 +309,9 @@ impl Cell {
             standoff: self.task.cell.standoff,
             task: self.task.source.clone(),
             start: request.start.clone(),
-            finish: finish.clone(),
+            finish,
         };
-        let tour = plan_tour(
-            &self.task.robot,
-            &self.world,
-            &TourRequest {
-                holes: visit,
-                omega_key: crate::ik::omega_key(request.omega),
-                selector: selector(request.selector, request.edge_cost, request.lambda),
-                start: request.start.clone(),
-                start_hole: None,
-                finish,
-                standoff: self.task.cell.standoff,
-                planner: self.planner(request.start.as_deref()),
-                seed: request.seed,
-                cache,
-                stop,
-            },
-        );
+        let tour = self.tour(&record, visit, None, request.start.as_deref(), cache, stop);
         Ok((Plan::from_tour(&tour, &record, &skipped), tour))
     }
 
@@ -342,23 +351,7 @@ impl Cell {
             start: Some(q.clone()),
             finish: plan.finish.clone(),
         };
-        let tour = plan_tour(
-            &self.task.robot,
-            &self.world,
-            &TourRequest {
-                holes: visit,
-                omega_key: crate::ik::omega_key(plan.omega),
-                selector: selector(plan.selector, plan.edge_cost, plan.lambda),
-                start: Some(q.clone()),
-                start_hole: Some(at.to_string()),
-                finish: plan.finish.clone(),
-                standoff: plan.standoff,
-                planner: self.planner(Some(q)),
-                seed: plan.seed,
-                cache: None,
-                stop,
-            },
-        );
+        let tour = self.tour(&record, visit, Some(at.to_string()), Some(q), None, stop);
         let mut out = Plan::from_tour(&tour, &record, &skipped);
         out.replan = Some(ReplanInfo { at: at.to_string(), replan_s: started.elapsed().as_secs_f64() });
         Ok((out, tour))

@@ -13,7 +13,7 @@ mod timing;
 
 pub use cell::{Cell, CheckResult, OptimizeRequest, PlanRequest};
 pub use error::Error;
-pub use library::{at_omega, Library, LibraryCollision, LibraryOptimize, LibrarySettings, LibraryTiming, LibraryVibration};
+pub use library::{at_omega, has_omega, Library, LibraryCollision, LibraryOptimize, LibrarySettings, LibraryTiming, LibraryVibration};
 pub use plan::{
     ordered, problems, selector, trajectory_csv, unique_ids, visit_order, InvalidAt, Plan, PlanMetrics, PlanSegment, PlanSettingsRecord, ReplanInfo, SegmentFailureDoc,
     SegmentStatus, SelectedConfiguration, SkippedHole, NO_CONFIGURATION,

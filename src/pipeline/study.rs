@@ -10,10 +10,10 @@ use serde::Serialize;
 
 use super::cell::{Cell, OptimizeRequest};
 use super::library::{at_omega, Library, LibrarySettings};
-use super::plan::{ordered, problems, selector, trajectory_csv, Plan, PlanMetrics, PlanSettingsRecord, ReplanInfo};
+use super::plan::{ordered, problems, trajectory_csv, Plan, PlanMetrics, PlanSettingsRecord, ReplanInfo};
 use super::Error;
 use crate::ik::{omega_key, paper_reduction, table_one, HoleResult, Mode, TableCell};
-use crate::plan::{plan_tour, SegmentCache, Selector, SelectorKind, Tour, TourRequest};
+use crate::plan::{SegmentCache, SelectorKind, Tour};
 use crate::report::{self, Animation, Picture, Report, SweepRow};
 
 /// What a study is asked for; `None` takes the task's.
@@ -378,43 +378,11 @@ impl Study {
         // 3. RoboTSP against the baseline (Fig. 6), in the task's order.
         stages.begin(&format!("plan at ω = {}, λ = {}: robotsp and the min-displacement baseline", omega_key(plan_omega), task.plan.lambda));
         let plan_library = at_omega(holes, plan_omega, usize::MAX);
-        let key = omega_key(plan_omega);
         let lambda = task.plan.lambda;
-        let robotsp = selector(SelectorKind::RoboTsp, task.plan.edge_cost, lambda);
         let start = task.plan.start.clone();
         let order = super::plan::visit_order(task, &plan_library, &task.plan.order, start.as_deref());
         let cache = SegmentCache::default();
         let finish = cell.finish(start.as_deref());
-        let planner = cell.planner(start.as_deref());
-        let make = |holes: Vec<&'_ HoleResult>, selector: Selector, cache: Option<&'_ SegmentCache>, start: Option<Vec<f64>>, start_hole: Option<String>| {
-            plan_tour(
-                &task.robot,
-                &cell.world,
-                &TourRequest {
-                    holes,
-                    omega_key: key.clone(),
-                    selector,
-                    start,
-                    start_hole,
-                    finish: finish.clone(),
-                    standoff: task.cell.standoff,
-                    planner: planner.clone(),
-                    seed: plan_seed,
-                    cache,
-                    stop: Some(stop),
-                },
-            )
-        };
-        let (visit, skipped) = ordered(&plan_library, &order, plan_omega)?;
-        observer.progress("plans (tours)", 0, 2);
-        let plan_tsp = make(visit.clone(), robotsp, Some(&cache), start.clone(), None);
-        observer.progress("plans (tours)", 1, 2);
-        let plan_base = make(visit, Selector::MinDisplacement, Some(&cache), start.clone(), None);
-        observer.progress("plans (tours)", 2, 2);
-        observer.note(&summary("robotsp", &plan_tsp));
-        observer.note(&summary("min-displacement", &plan_base));
-        note_problems(observer, "robotsp", &plan_tsp);
-        note_problems(observer, "min-displacement", &plan_base);
         let record = |kind: SelectorKind, start: Option<Vec<f64>>| PlanSettingsRecord {
             selector: kind,
             edge_cost: task.plan.edge_cost,
@@ -426,6 +394,20 @@ impl Study {
             start,
             finish: finish.clone(),
         };
+        // Every tour of the study with the planner's hubs of the task's start.
+        let make = |holes: Vec<&'_ HoleResult>, kind: SelectorKind, cache: Option<&'_ SegmentCache>, start: Option<Vec<f64>>, start_hole: Option<String>| {
+            cell.tour(&record(kind, start), holes, start_hole, task.plan.start.as_deref(), cache, Some(stop))
+        };
+        let (visit, skipped) = ordered(&plan_library, &order, plan_omega)?;
+        observer.progress("plans (tours)", 0, 2);
+        let plan_tsp = make(visit.clone(), SelectorKind::RoboTsp, Some(&cache), start.clone(), None);
+        observer.progress("plans (tours)", 1, 2);
+        let plan_base = make(visit, SelectorKind::MinDisplacement, Some(&cache), start.clone(), None);
+        observer.progress("plans (tours)", 2, 2);
+        observer.note(&summary("robotsp", &plan_tsp));
+        observer.note(&summary("min-displacement", &plan_base));
+        note_problems(observer, "robotsp", &plan_tsp);
+        note_problems(observer, "min-displacement", &plan_base);
         let mut doc_tsp = Plan::from_tour(&plan_tsp, &record(SelectorKind::RoboTsp, start.clone()), &skipped);
         let mut doc_base = Plan::from_tour(&plan_base, &record(SelectorKind::MinDisplacement, start.clone()), &skipped);
         // Both tours timed (when the robot's limits are known and every segment is solved).
@@ -469,11 +451,11 @@ impl Study {
         for (k, &m) in sweep.iter().enumerate() {
             let sub = at_omega(holes, plan_omega, m);
             let visit = ordered(&sub, &order, plan_omega)?.0;
-            for (j, (name, selector)) in [("robotsp", robotsp), ("min-displacement", Selector::MinDisplacement)].into_iter().enumerate() {
+            for (j, (name, kind)) in [("robotsp", SelectorKind::RoboTsp), ("min-displacement", SelectorKind::MinDisplacement)].into_iter().enumerate() {
                 let tour = if m == configs_per_hole {
                     if name == "robotsp" { plan_tsp.clone() } else { plan_base.clone() }
                 } else {
-                    make(visit.clone(), selector, Some(&cache), start.clone(), None)
+                    make(visit.clone(), kind, Some(&cache), start.clone(), None)
                 };
                 note_problems(observer, &format!("sweep M = {m}, {name}"), &tour);
                 partial |= tour.partial() || !tour.valid;
@@ -495,7 +477,7 @@ impl Study {
         let replan = plan_tsp.selected.get(half).map(|at| {
             let remaining: Vec<&HoleResult> = plan_tsp.selected[half + 1..].iter().rev().map(|s| plan_library.iter().find(|h| h.id == s.hole).expect("a planned hole")).collect();
             let started = Instant::now();
-            let tour = make(remaining, robotsp, None, Some(at.q.clone()), Some(at.hole.clone()));
+            let tour = make(remaining, SelectorKind::RoboTsp, None, Some(at.q.clone()), Some(at.hole.clone()));
             (at.hole.clone(), at.q.clone(), tour, started.elapsed().as_secs_f64())
         });
         if let Some((at, q, tour, seconds)) = &replan {

@@ -93,16 +93,6 @@ pub struct SegmentCache {
     validations: Mutex<HashMap<Vec<u64>, Validation>>,
 }
 
-impl SegmentCache {
-    /// The standoff lines of `configurations` (contacts), computed in parallel and kept: a
-    /// later selection among them then looks its lines up.
-    pub fn standoff_lines(&self, robot: &Robot, world: &CollisionWorld, configurations: &[&[f64]], standoff: f64) {
-        configurations.par_iter().for_each(|q| {
-            line_of(robot, world, q, standoff, self);
-        });
-    }
-}
-
 /// A segment's validation: valid, where it is not, and the configurations checked.
 type Validation = (bool, Option<(SegmentPart, usize, f64, [String; 2])>, usize);
 
@@ -112,6 +102,14 @@ impl SegmentCache {
         key.extend(planner.hubs.iter().flatten().map(|x| x.to_bits()));
         key.extend(q0.iter().chain(q1).map(|x| x.to_bits()));
         key
+    }
+
+    /// The standoff lines of `configurations` (contacts), computed in parallel and kept: a
+    /// later selection among them then looks its lines up.
+    pub fn standoff_lines(&self, robot: &Robot, world: &CollisionWorld, configurations: &[&[f64]], standoff: f64) {
+        configurations.par_iter().for_each(|q| {
+            line_of(robot, world, q, standoff, self);
+        });
     }
 }
 

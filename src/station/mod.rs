@@ -18,9 +18,9 @@ use serde::{Deserialize, Serialize};
 
 pub use progress::{Action, Progress};
 
-use crate::ik::omega_key;
-use crate::pipeline::{ordered, selector, Cell, Error, Library, Plan, PlanSettingsRecord, ReplanInfo, SegmentStatus};
-use crate::plan::{plan_tour, SegmentCache, Tour, TourRequest};
+use crate::ik::{median, omega_key, HoleResult};
+use crate::pipeline::{has_omega, ordered, Cell, Error, Library, Plan, PlanSettingsRecord, ReplanInfo, SegmentStatus};
+use crate::plan::{SegmentCache, Tour};
 use crate::report::draw::{Camera, Stage};
 use crate::timing::{StepKind, Trajectory};
 
@@ -127,7 +127,7 @@ impl Station {
             return Err(Error::invalid("omega", format!("expected a positive frequency in rad/s, found {omega}")));
         }
         let key = omega_key(omega);
-        if !library.holes.iter().any(|h| h.solutions.iter().any(|s| omega_key(s.omega) == key)) {
+        if !has_omega(&library.holes, omega) {
             return Err(Error::Format(format!("{}: no configurations at ω = {key} rad/s", library.name())));
         }
         let home = match &cell.task.plan.start {
@@ -136,18 +136,17 @@ impl Station {
                 Error::invalid("start", format!("{}: the station needs the robot's configuration at start: give `[plan] start = [...]` in the task", cell.task.source))
             })?,
         };
-        cell.task.robot.check_configuration(&home).map_err(|e| Error::invalid("start", e.to_string()))?;
-        if !cell.world.is_valid(&cell.task.robot, &home) {
-            return Err(Error::invalid("start", "the start configuration is in collision or outside the joint limits"));
-        }
+        // The start comes from the task (or is the ready pose): its error names the task's field.
+        cell.check_start(&home).map_err(|e| match e {
+            Error::Invalid { message, .. } => Error::Format(format!("{}: plan.start: {message}", cell.task.source)),
+            other => other,
+        })?;
         let mut alternatives = HashMap::new();
         for h in &library.holes {
             if let Some(s) = h.solutions.iter().find(|s| omega_key(s.omega) == key).filter(|s| !s.after.is_empty()) {
                 let mut d: Vec<f64> = s.after.iter().map(|a| a.d).collect();
-                d.sort_by(f64::total_cmp);
-                let n = d.len();
-                let median = if n % 2 == 1 { d[n / 2] } else { (d[n / 2 - 1] + d[n / 2]) / 2.0 };
-                alternatives.insert(h.id.clone(), Alternatives { count: n, min: d[0], median, max: d[n - 1] });
+                let median = median(&mut d).expect("some configuration");
+                alternatives.insert(h.id.clone(), Alternatives { count: d.len(), min: d[0], median, max: d[d.len() - 1] });
             }
         }
         let toward_eye = Vector3::from(crate::report::show::VIEWS[0].1);
@@ -179,11 +178,6 @@ impl Station {
     /// The front view of the structure and its holes.
     pub fn drawing(&self) -> &Drawing {
         &self.drawing
-    }
-
-    /// Every remaining hole's `d` spread, by id.
-    pub fn alternatives(&self, id: &str) -> Option<&Alternatives> {
-        self.alternatives.get(id)
     }
 
     /// The tour of the remaining holes from where the robot is, in the progress's order, with
@@ -231,7 +225,7 @@ impl Station {
 
     /// The tour through `visit` from the progress's configuration; `finish`: end where
     /// `[plan] return` says.
-    fn tour_of(&self, p: &Progress, visit: Vec<&crate::ik::HoleResult>, skipped: Vec<String>, stop: Option<&AtomicBool>, finish: bool) -> Result<Plan, Error> {
+    fn tour_of(&self, p: &Progress, visit: Vec<&HoleResult>, skipped: Vec<String>, stop: Option<&AtomicBool>, finish: bool) -> Result<Plan, Error> {
         let started = Instant::now();
         let task = &self.cell.task;
         let finish = if finish { self.cell.finish(Some(&self.home)) } else { None };
@@ -244,28 +238,12 @@ impl Station {
             standoff: task.cell.standoff,
             task: task.source.clone(),
             start: Some(p.q.clone()),
-            finish: finish.clone(),
+            finish,
         };
-        let tour = if visit.is_empty() && finish.as_deref().is_none_or(|f| f == p.q.as_slice()) {
+        let tour = if visit.is_empty() && record.finish.as_deref().is_none_or(|f| f == p.q.as_slice()) {
             Tour { selected: vec![], segments: vec![], path: vec![p.q.clone()], path_holes: vec![p.at.clone()], skipped: vec![], unapproachable: 0, selection_s: 0.0, planning_s: 0.0, shortcut_s: 0.0, validation_s: 0.0, trajectory_length: 0.0, mean_displacement: 0.0, selection_length: 0.0, valid: true }
         } else {
-            plan_tour(
-                &task.robot,
-                &self.cell.world,
-                &TourRequest {
-                    holes: visit,
-                    omega_key: omega_key(self.omega),
-                    selector: selector(p.selector, task.plan.edge_cost, p.lambda),
-                    start: Some(p.q.clone()),
-                    start_hole: p.at.clone(),
-                    finish,
-                    standoff: task.cell.standoff,
-                    planner: self.cell.planner(Some(&self.home)),
-                    seed: task.plan.seed,
-                    cache: Some(&self.cache),
-                    stop,
-                },
-            )
+            self.cell.tour(&record, visit, p.at.clone(), Some(&self.home), Some(&self.cache), stop)
         };
         let mut plan = Plan::from_tour(&tour, &record, &skipped);
         plan.replan = Some(ReplanInfo { at: p.at.clone().unwrap_or_else(|| "start".into()), replan_s: started.elapsed().as_secs_f64() });
@@ -379,8 +357,7 @@ impl Station {
         if saved.omega != self.omega {
             return Err(Error::Format(format!("{file}: omega: the state was saved at ω = {} rad/s, the station runs at {}", saved.omega, self.omega)));
         }
-        let all = self.initial();
-        let mut expected: Vec<&String> = all.order.iter().chain(&all.skipped).collect();
+        let mut expected: Vec<&String> = self.library.holes.iter().map(|h| &h.id).collect();
         let mut found: Vec<&String> = p.done.iter().chain(&p.skipped).chain(&p.order).collect();
         expected.sort();
         found.sort();
