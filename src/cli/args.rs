@@ -52,12 +52,18 @@ pub fn vector3(text: &str) -> Result<[f64; 3], String> {
     }
 }
 
-/// A pool of `--threads` workers (default: all cores) and its size.
-pub fn thread_pool(threads: Option<usize>) -> Result<(rayon::ThreadPool, usize), super::Failure> {
+/// `--threads` (default: all cores), at least 1.
+pub fn thread_count(threads: Option<usize>) -> Result<usize, super::Failure> {
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     if threads == 0 {
         return Err(super::Failure::Usage(anyhow::anyhow!("--threads: expected at least 1, found 0")));
     }
+    Ok(threads)
+}
+
+/// A pool of `--threads` workers (default: all cores) and its size.
+pub fn thread_pool(threads: Option<usize>) -> Result<(rayon::ThreadPool, usize), super::Failure> {
+    let threads = thread_count(threads)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| super::Failure::Failed(anyhow::anyhow!("thread pool: {e}")))?;
     Ok((pool, threads))
 }

@@ -104,8 +104,9 @@ struct Inner {
     plan: Option<(u64, Arc<Plan>)>,
     /// The newest selection (see [`Station::preview`]), shown until its plan is ready.
     preview: Option<(u64, Arc<Plan>)>,
-    /// The newest timing: version, seconds of the tour, the next motion.
-    timing: Option<(u64, f64, Arc<Trajectory>)>,
+    /// The newest timing: version, and the seconds of the tour with the next motion, or why it
+    /// cannot be timed.
+    timing: Option<(u64, Result<(f64, Arc<Trajectory>), String>)>,
     /// Set when a newer action supersedes the replan under way.
     stop: Arc<AtomicBool>,
 }
@@ -152,10 +153,7 @@ fn bad_request(message: impl Into<String>) -> ApiError {
 }
 
 pub fn run(args: ServeArgs) -> Result<(), Failure> {
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    if threads == 0 {
-        return Err(Failure::Usage(anyhow!("--threads: expected at least 1, found 0")));
-    }
+    let threads = super::args::thread_count(args.threads)?;
     let _ = rayon::ThreadPoolBuilder::new().num_threads(threads).build_global();
     if args.configs_per_hole == Some(0) {
         return Err(Failure::Usage(anyhow!("--configs-per-hole: expected at least 1, found 0")));
@@ -313,11 +311,15 @@ fn start_station(app: &Arc<App>, cell: Cell, library: Library, omega: f64) -> Re
 /// The tour timed; kept and announced if no newer action came meanwhile.
 fn time_plan(app: &Arc<App>, version: u64, plan: &Plan) {
     let Some(ready) = app.ready.get() else { return };
-    let Ok((total, next)) = ready.station.time(plan) else { return };
+    let timed = ready.station.time(plan).map(|(total, next)| (total, Arc::new(next))).map_err(|e| e.to_string());
     let mut inner = ready.inner.blocking_lock();
     if inner.progress.version == version {
-        inner.timing = Some((version, total, Arc::new(next)));
-        let _ = app.events.send(("timing".into(), json!({"version": version, "tour_s": total}).to_string()));
+        let event = match &timed {
+            Ok((total, _)) => json!({"version": version, "tour_s": total}),
+            Err(e) => json!({"version": version, "error": e}),
+        };
+        inner.timing = Some((version, timed));
+        let _ = app.events.send(("timing".into(), event.to_string()));
     }
 }
 
@@ -384,7 +386,9 @@ fn view(r: &Ready, inner: &Inner) -> Value {
     let plan = planned.or_else(|| inner.preview.as_ref().filter(|(v, _)| *v == p.version).map(|(_, plan)| plan.as_ref()));
     let holes = r.station.holes(p, plan);
     let figures = plan.map(|plan| Station::figures(p.version, plan));
-    let tour_s = inner.timing.as_ref().filter(|(v, ..)| *v == p.version).map(|t| t.1);
+    let timed = inner.timing.as_ref().filter(|(v, _)| *v == p.version).map(|(_, t)| t);
+    let tour_s = timed.and_then(|t| t.as_ref().ok()).map(|t| t.0);
+    let timing_error = timed.and_then(|t| t.as_ref().err());
     json!({
         "phase": "ready",
         "version": p.version,
@@ -402,6 +406,7 @@ fn view(r: &Ready, inner: &Inner) -> Value {
         "warmed": r.warmed.load(Ordering::SeqCst),
         "tour": figures,
         "tour_s": tour_s,
+        "timing_error": timing_error,
         "holes": holes,
     })
 }
@@ -412,7 +417,12 @@ async fn plan(State(app): State<Arc<App>>) -> Result<Response, ApiError> {
     let Some((version, plan)) = inner.plan.clone() else { return Err(ApiError(StatusCode::SERVICE_UNAVAILABLE, "no tour planned yet".into(), None)) };
     drop(inner);
     let body = serde_json::to_string(plan.as_ref()).expect("a plan serialises");
-    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("application/json")), (header::HeaderName::from_static("x-rivet-version"), HeaderValue::from(version))], body).into_response())
+    Ok(versioned("application/json", version, body))
+}
+
+/// A document of the progress `version` (header `X-Rivet-Version`).
+fn versioned(content_type: &'static str, version: u64, body: String) -> Response {
+    ([(header::CONTENT_TYPE, HeaderValue::from_static(content_type)), (header::HeaderName::from_static("x-rivet-version"), HeaderValue::from(version))], body).into_response()
 }
 
 async fn drawing(State(app): State<Arc<App>>) -> Result<Json<Value>, ApiError> {
@@ -430,7 +440,7 @@ async fn robot(State(app): State<Arc<App>>, query: Result<Query<RobotQuery>, axu
     let Query(query) = query.map_err(|e| bad_request(e.body_text()))?;
     let r = ready(&app)?;
     let q = match query.q {
-        Some(text) => text.split(',').map(|t| t.trim().parse::<f64>().ok().filter(|v| v.is_finite())).collect::<Option<Vec<f64>>>().ok_or_else(|| bad_request("q: expected comma-separated finite numbers"))?,
+        Some(text) => super::args::float_list(&text).map_err(|e| ApiError(StatusCode::BAD_REQUEST, format!("q: {e}"), Some("q".into())))?.0,
         None => r.inner.lock().await.progress.q.clone(),
     };
     let station = r.station.clone();
@@ -469,13 +479,14 @@ async fn trajectory(State(app): State<Arc<App>>, query: Result<Query<TrajectoryQ
     let Query(query) = query.map_err(|e| bad_request(e.body_text()))?;
     let r = ready(&app)?;
     let inner = r.inner.lock().await;
-    let Some((version, _, next)) = inner.timing.clone().filter(|t| t.0 == inner.progress.version) else {
-        return Err(ApiError(StatusCode::SERVICE_UNAVAILABLE, "the next motion is not timed yet (it follows every replan)".into(), None));
+    let (version, next) = match inner.timing.clone().filter(|t| t.0 == inner.progress.version) {
+        Some((version, Ok((_, next)))) => (version, next),
+        Some((_, Err(e))) => return Err(ApiError(StatusCode::SERVICE_UNAVAILABLE, format!("the next motion cannot be timed: {e}"), None)),
+        None => return Err(ApiError(StatusCode::SERVICE_UNAVAILABLE, "the next motion is not timed yet (it follows every replan)".into(), None)),
     };
     drop(inner);
-    let version = HeaderValue::from(version);
     match query.format.as_deref().unwrap_or("json") {
-        "json" => Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("application/json")), (header::HeaderName::from_static("x-rivet-version"), version)], serde_json::to_string(next.as_ref()).expect("serialises")).into_response()),
+        "json" => Ok(versioned("application/json", version, serde_json::to_string(next.as_ref()).expect("serialises"))),
         "csv" => {
             let rate = query.rate.unwrap_or(1000.0);
             if !(rate.is_finite() && rate > 0.0 && rate <= 100_000.0) {
@@ -483,7 +494,7 @@ async fn trajectory(State(app): State<Arc<App>>, query: Result<Query<TrajectoryQ
             }
             let station = r.station.clone();
             let csv = tokio::task::spawn_blocking(move || rivet::pipeline::timed_csv(&station.cell.task.robot, &next, rate)).await.map_err(internal)?;
-            Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("text/csv")), (header::HeaderName::from_static("x-rivet-version"), version)], csv).into_response())
+            Ok(versioned("text/csv", version, csv))
         }
         other => Err(ApiError(StatusCode::BAD_REQUEST, format!("format: expected `json` or `csv`, found `{other}`"), Some("format".into()))),
     }
