@@ -6,7 +6,7 @@ use std::hint::black_box;
 use rivet::dynamics::{mass_matrix, mass_matrix_derivatives};
 use rivet::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_derivatives};
 use rivet::model::panda;
-use rivet::vibration::{displacement, displacement_gradient, Metric, VibrationSettings};
+use rivet::vibration::{band_gradient, band_value, displacement, displacement_gradient, Metric, VibrationSettings};
 
 const Q: [f64; 7] = [0.1, -0.7, 0.2, -2.3, 0.1, 1.6, 0.8];
 
@@ -37,6 +37,25 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("vibration/peak_and_gradient_from_q", |b| {
         b.iter(|| displacement_gradient(&robot, &model, black_box(&Q), 70.0, Metric::Peak).unwrap())
+    });
+    // The band metric (b = 0.05): at the ready pose, and over 64 seeded configurations (the
+    // figure per configuration is the time / 64).
+    c.bench_function("vibration/band_impact_and_gradient_from_q", |b| {
+        b.iter(|| band_gradient(&robot, &model, black_box(&Q), 70.0, 0.05, Metric::Impact).unwrap())
+    });
+    c.bench_function("vibration/band_impact_value_from_q", |b| {
+        b.iter(|| band_value(&robot, &model, black_box(&Q), 70.0, 0.05, Metric::Impact).unwrap())
+    });
+    let random: Vec<Vec<f64>> = {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        (0..64).map(|_| rivet::ik::random_configuration(&robot, &mut rng)).collect()
+    };
+    c.bench_function("vibration/band_impact_and_gradient_64_configurations", |b| {
+        b.iter(|| random.iter().map(|q| band_gradient(&robot, &model, black_box(q), 70.0, 0.05, Metric::Impact).unwrap().0.value).sum::<f64>())
+    });
+    c.bench_function("vibration/impact_and_gradient_64_configurations", |b| {
+        b.iter(|| random.iter().map(|q| displacement_gradient(&robot, &model, black_box(q), 70.0, Metric::Impact).unwrap().value).sum::<f64>())
     });
     c.bench_function("vibration/response_impact_and_peak", |b| {
         b.iter(|| displacement(&model, &kin, &jac, black_box(&mass), 70.0).unwrap())

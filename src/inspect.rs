@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, Matrix3, Matrix6xX, Vector3};
 use crate::dynamics::mass_matrix;
 use crate::kinematics::{forward_kinematics, tip_jacobian};
 use crate::model::{ConfigurationError, Robot};
-use crate::vibration::{displacement, natural_frequencies, resonance_margin, Response, VibrationError, VibrationModel};
+use crate::vibration::{band_value_at, displacement, natural_frequencies, resonance_margin, BandValue, Metric, Response, VibrationError, VibrationModel};
 
 /// The displacement at one fundamental frequency.
 #[derive(Clone, Debug)]
@@ -13,6 +13,17 @@ pub struct OmegaReport {
     pub omega: f64,
     pub response: Response,
     pub resonance_margin: f64,
+    /// The band metric over `[ω(1 − b), ω(1 + b)]` for the impact and the peak metrics.
+    pub band: BandReport,
+}
+
+/// The worst of a band of fundamental frequencies, per metric.
+#[derive(Clone, Copy, Debug)]
+pub struct BandReport {
+    /// `b`.
+    pub band: f64,
+    pub impact: BandValue,
+    pub peak: BandValue,
 }
 
 /// Kinematics, dynamics and vibration of one configuration.
@@ -38,9 +49,13 @@ pub enum InspectError {
     MassSingular(String),
     #[error("omega: expected positive finite frequencies in rad/s, found {0}")]
     Omega(f64),
+    #[error("omega_band: {0}")]
+    Band(String),
 }
 
-pub fn inspect(robot: &Robot, model: &VibrationModel, q: &[f64], omegas: &[f64]) -> Result<Inspection, InspectError> {
+/// The configuration `q` at each of `omegas`, with the band metric over `[ω(1 − band), ω(1 + band)]`.
+pub fn inspect(robot: &Robot, model: &VibrationModel, q: &[f64], omegas: &[f64], band: f64) -> Result<Inspection, InspectError> {
+    crate::vibration::check_band(band).map_err(InspectError::Band)?;
     robot.check_configuration(q)?;
     if let Some(&bad) = omegas.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
         return Err(InspectError::Omega(bad));
@@ -60,6 +75,11 @@ pub fn inspect(robot: &Robot, model: &VibrationModel, q: &[f64], omegas: &[f64])
                 omega,
                 response: displacement(model, &kin, &jacobian, &mass, omega)?,
                 resonance_margin: resonance_margin(omega, harmonics, &natural),
+                band: BandReport {
+                    band,
+                    impact: band_value_at(model, &kin, &jacobian, &mass, omega, band, Metric::Impact)?,
+                    peak: band_value_at(model, &kin, &jacobian, &mass, omega, band, Metric::Peak)?,
+                },
             })
         })
         .collect::<Result<_, VibrationError>>()?;

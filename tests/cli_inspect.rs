@@ -45,7 +45,7 @@ fn json_report_holds_the_public_fields_at_full_precision() {
     let robot = rivet::model::panda("bar_tip").unwrap();
     let model = rivet::vibration::VibrationSettings::default().resolve(7).unwrap();
     let q: Vec<f64> = READY.split(',').map(|t| t.parse().unwrap()).collect();
-    let direct = rivet::inspect::inspect(&robot, &model, &q, &[70.0, 100.0, 150.0]).unwrap();
+    let direct = rivet::inspect::inspect(&robot, &model, &q, &[70.0, 100.0, 150.0], 0.05).unwrap();
     for (printed, exact) in d.iter().zip(&direct.displacement) {
         assert_eq!(printed["impact"].as_f64().unwrap().to_bits(), exact.response.impact.to_bits());
         assert_eq!(printed["peak"].as_f64().unwrap().to_bits(), exact.response.peak.to_bits());

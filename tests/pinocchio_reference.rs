@@ -55,7 +55,7 @@ fn kinematics_dynamics_and_vibration_match_pinocchio() {
         let q = floats(&conf["q"]);
         for name in ["default", "alternative"] {
             let model = settings(&fx["settings"][name]).resolve(7).unwrap();
-            let got = inspect(&robot, &model, &q, &omegas).unwrap();
+            let got = inspect(&robot, &model, &q, &omegas, 0.0).unwrap();
             let at = |what: &str| format!("configuration {c}, {name}: {what}");
             assert_eq!(got.within_limits, conf["within_limits"].as_bool().unwrap(), "{}", at("within_limits"));
             assert_close(&at("tip_position"), got.tip_position.as_slice(), &floats(&conf["tip_position"]), TOLERANCE);

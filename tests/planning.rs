@@ -361,7 +361,7 @@ fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
             solutions: vec![OmegaSolutions {
                 omega: 70.0,
                 before: Vec::new(),
-                after: vec![After { q, d: 1e-3, before_index: None, origin: None, position_error: 0.0, axis_error: 0.0, clearance: 0.0 }],
+                after: vec![After { q, d: 1e-3, before_index: None, origin: None, position_error: 0.0, axis_error: 0.0, clearance: 0.0, sensitivity: None, worst_omega: None, resonance_margin: None }],
             }],
             dropped: Default::default(),
             evaluations: 0,

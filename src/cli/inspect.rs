@@ -55,6 +55,10 @@ pub struct InspectArgs {
     /// Force direction in world axes [default: the task's, else the tip frame's +z, the tool axis].
     #[arg(long, value_name = "x,y,z", value_parser = vector3, allow_hyphen_values = true)]
     force_direction: Option<[f64; 3]>,
+    /// Relative band b of the hammer's frequency: the worst d over ω' ∈ [ω(1 − b), ω(1 + b)]
+    /// and its ratio to d(ω) (the sensitivity) [default: the task's omega_band, else 0.05].
+    #[arg(long, value_name = "b", value_parser = finite, allow_hyphen_values = true)]
+    omega_band: Option<f64>,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     json: bool,
@@ -125,6 +129,8 @@ pub fn run(args: InspectArgs) -> Result<(), Failure> {
     if let Some(&w) = omegas.iter().find(|w| **w <= 0.0) {
         return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
     }
+    let band = args.omega_band.unwrap_or(if base.omega_band > 0.0 { base.omega_band } else { 0.05 });
+    rivet::vibration::check_band(band).map_err(|m| Failure::Usage(anyhow!("--omega-band: {m}")))?;
     let configs = match (&args.q, &args.configs) {
         (Some(FloatList(q)), _) => {
             robot.check_configuration(q).map_err(|e| Failure::Usage(anyhow!("--q: {e}")))?;
@@ -136,7 +142,7 @@ pub fn run(args: InspectArgs) -> Result<(), Failure> {
     let reports = configs
         .iter()
         .enumerate()
-        .map(|(i, q)| inspect(&robot, &model, q, &omegas).with_context(|| format!("configuration {i}")))
+        .map(|(i, q)| inspect(&robot, &model, q, &omegas, band).with_context(|| format!("configuration {i}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
     if args.json {
         let doc = document(&robot, &model, &reports);
@@ -179,6 +185,15 @@ fn document(robot: &Robot, model: &VibrationModel, reports: &[Inspection]) -> Va
                     "impact_vector": d.response.impact_vector.as_slice(),
                     "resonance_margin": d.resonance_margin,
                     "peak_phase": d.response.peak_phase,
+                    "band": {
+                        "omega_band": d.band.band,
+                        "impact": d.band.impact.value,
+                        "impact_worst_omega": d.band.impact.worst_omega,
+                        "sensitivity": d.band.impact.sensitivity(),
+                        "peak": d.band.peak.value,
+                        "peak_worst_omega": d.band.peak.worst_omega,
+                        "peak_sensitivity": d.band.peak.sensitivity(),
+                    },
                 })).collect::<Vec<_>>(),
             })
         })
@@ -222,15 +237,20 @@ fn table(robot: &Robot, model: &VibrationModel, reports: &[Inspection]) -> Strin
         let hz: Vec<String> = r.natural_frequencies.iter().map(|w| format!("{:.2}", w / std::f64::consts::TAU)).collect();
         let _ = writeln!(out, "  modes [rad/s]      {}", f.join(" "));
         let _ = writeln!(out, "  modes [Hz]         {}", hz.join(" "));
-        let _ = writeln!(out, "  {:>10} {:>12} {:>12} {:>17}", "ω [rad/s]", "impact [mm]", "peak [mm]", "resonance margin");
+        let b = r.displacement.first().map_or(0.0, |d| d.band.band);
+        let band_head = format!("band ±{}%: worst impact [mm] at ω'", b * 100.0);
+        let _ = writeln!(out, "  {:>10} {:>12} {:>12} {:>17}  {band_head}, sensitivity", "ω [rad/s]", "impact [mm]", "peak [mm]", "resonance margin");
         for d in &r.displacement {
             let _ = writeln!(
                 out,
-                "  {:>10} {:>12.4} {:>12.4} {:>16.2}%",
+                "  {:>10} {:>12.4} {:>12.4} {:>16.2}%  {:.4} at {:.3}, ×{:.2}",
                 d.omega,
                 d.response.impact * 1e3,
                 d.response.peak * 1e3,
-                d.resonance_margin * 100.0
+                d.resonance_margin * 100.0,
+                d.band.impact.value * 1e3,
+                d.band.impact.worst_omega,
+                d.band.impact.sensitivity()
             );
         }
     }

@@ -51,6 +51,16 @@ pub struct After {
     pub axis_error: f64,
     /// m (negative: penetration; never for a reported configuration).
     pub clearance: f64,
+    /// `d` at the worst ω' of the band `[ω(1 − b), ω(1 + b)]` over `d` at ω, with `b` the
+    /// library's `sensitivity_band`; `None` in libraries of earlier versions.
+    #[serde(default)]
+    pub sensitivity: Option<f64>,
+    /// That worst ω', rad/s.
+    #[serde(default)]
+    pub worst_omega: Option<f64>,
+    /// `min_{k,i} |kω − ω_i| / ω_i` (SPEC §2).
+    #[serde(default)]
+    pub resonance_margin: Option<f64>,
 }
 
 /// Before and After at one ω.
@@ -131,6 +141,7 @@ impl HoleResult {
                         "q": a.q, "d": a.d, "before_index": a.before_index,
                         "origin": a.origin.map(|o| json!({"kind": o.kind, "index": o.index, "d": o.d, "chain": o.chain})),
                         "position_error": a.position_error, "axis_error": a.axis_error, "clearance": a.clearance,
+                        "sensitivity": a.sensitivity, "worst_omega": a.worst_omega, "resonance_margin": a.resonance_margin,
                     })).collect::<Vec<_>>(),
                 }),
             );
@@ -352,7 +363,7 @@ mod tests {
         let q = |k: usize| (0..dof).map(|j| 0.1 * (k * dof + j) as f64 + 1.0 / 3.0).collect::<Vec<f64>>();
         let before: Vec<Solution> = (0..entries).map(|k| Solution { q: q(k), d: 1e-3 * (k + 1) as f64 }).collect();
         let after = (0..entries)
-            .map(|k| After { q: q(k + 100), d: 1e-4 * (k + 1) as f64, before_index: Some(k), origin: Some(Origin { kind: OriginKind::Before, index: k, d: 1e-3 * (k + 1) as f64, chain: k }), position_error: 1e-6, axis_error: 1e-5, clearance: 0.01 })
+            .map(|k| After { q: q(k + 100), d: 1e-4 * (k + 1) as f64, before_index: Some(k), origin: Some(Origin { kind: OriginKind::Before, index: k, d: 1e-3 * (k + 1) as f64, chain: k }), position_error: 1e-6, axis_error: 1e-5, clearance: 0.01, sensitivity: Some(1.5 + k as f64), worst_omega: Some(71.0), resonance_margin: Some(0.25) })
             .collect();
         let solutions = vec![OmegaSolutions { omega: 70.0, before: before.clone(), after }, OmegaSolutions { omega: 72.5, before, after: Vec::new() }];
         HoleResult { id: id.into(), group: "top".into(), cluster: "left".into(), status: HoleStatus::Ok, reason: String::new(), solutions, dropped: Dropped::default(), evaluations: 7, seconds: 0.5 }

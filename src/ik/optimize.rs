@@ -148,7 +148,19 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
                 let (position_error, axis_error) = hp.errors(&q);
                 let clearance = problem.world.clearance(problem.robot, &q).distance;
                 let before_index = (origin.kind == OriginKind::Before).then_some(origin.index);
-                After { q, d, before_index, origin: Some(origin), position_error, axis_error, clearance }
+                let robust = problem.robustness(&q, omega);
+                After {
+                    q,
+                    d,
+                    before_index,
+                    origin: Some(origin),
+                    position_error,
+                    axis_error,
+                    clearance,
+                    sensitivity: robust.map(|r| r.sensitivity),
+                    worst_omega: robust.map(|r| r.worst_omega),
+                    resonance_margin: robust.map(|r| r.resonance_margin),
+                }
             })
             .collect();
         let before = before.into_iter().map(|(q, d)| Solution { q, d }).collect();

@@ -12,7 +12,7 @@ use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobia
 use crate::math::{skew, Pose};
 use crate::model::Robot;
 use crate::task::Hole;
-use crate::vibration::{displacement, displacement_gradient, impact, Metric, VibrationModel};
+use crate::vibration::{band_gradient, band_value, band_value_at, displacement, displacement_gradient, impact, natural_frequencies, resonance_margin, Metric, VibrationModel};
 
 /// Everything shared by the holes of a run.
 pub struct Problem<'a> {
@@ -22,6 +22,10 @@ pub struct Problem<'a> {
     /// With a world force direction turned into the robot's base frame.
     pub model: VibrationModel,
     pub metric: Metric,
+    /// `b` of the band metric (0: `d` at ω).
+    pub band: f64,
+    /// `b` of each After entry's sensitivity: the band, or 0.05 when it is 0.
+    pub sensitivity_band: f64,
     pub project: ProjectSettings,
     /// m: the tip's target at a hole is its contact point, this far out along the normal.
     pub rivet_tail: f64,
@@ -44,10 +48,36 @@ pub struct HoleProblem<'a, 'p> {
 }
 
 impl<'a> Problem<'a> {
-    pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric, rivet_tail: f64) -> Problem<'a> {
+    pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric, band: f64, rivet_tail: f64) -> Problem<'a> {
         let mut model = model.clone();
         model.force_direction = model.force_direction.map(|u| world_from_base.rotation.transpose() * u);
-        Problem { robot, world, world_from_base, model, metric, project: ProjectSettings::default(), rivet_tail }
+        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), project: ProjectSettings::default(), rivet_tail }
+    }
+}
+
+/// The band of the sensitivity a library reports: its own band, or 0.05 when it has none.
+pub fn sensitivity_band(band: f64) -> f64 {
+    if band > 0.0 { band } else { 0.05 }
+}
+
+/// What a library records of an After configuration's robustness.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Robustness {
+    pub sensitivity: f64,
+    pub worst_omega: f64,
+    pub resonance_margin: f64,
+}
+
+impl Problem<'_> {
+    /// The sensitivity (at [`Problem::sensitivity_band`]), its worst ω' and the resonance margin
+    /// of `q` at ω.
+    pub fn robustness(&self, q: &[f64], omega: f64) -> Option<Robustness> {
+        let kin = forward_kinematics(self.robot, q);
+        let jac = tip_jacobian(&kin);
+        let mass = mass_matrix(self.robot, &kin);
+        let band = band_value_at(&self.model, &kin, &jac, &mass, omega, self.sensitivity_band, self.metric).ok()?;
+        let natural = natural_frequencies(&mass, &self.model.stiffness).ok()?;
+        Some(Robustness { sensitivity: band.sensitivity(), worst_omega: band.worst_omega, resonance_margin: resonance_margin(omega, self.model.coefficients.len(), &natural) })
     }
 }
 
@@ -56,6 +86,9 @@ impl HoleProblem<'_, '_> {
     pub fn d(&self, q: &[f64], omega: f64) -> f64 {
         self.evaluations.set(self.evaluations.get() + 1);
         let p = self.problem;
+        if p.band > 0.0 {
+            return band_value(p.robot, &p.model, q, omega, p.band, p.metric).map_or(f64::INFINITY, |b| b.value);
+        }
         let kin = forward_kinematics(p.robot, q);
         let jac = tip_jacobian(&kin);
         let mass = mass_matrix(p.robot, &kin);
@@ -70,6 +103,9 @@ impl HoleProblem<'_, '_> {
     pub fn d_gradient(&self, q: &[f64], omega: f64) -> Option<(f64, DVector<f64>)> {
         self.evaluations.set(self.evaluations.get() + 1);
         let p = self.problem;
+        if p.band > 0.0 {
+            return band_gradient(p.robot, &p.model, q, omega, p.band, p.metric).ok().map(|(g, _)| (g.value, g.gradient));
+        }
         displacement_gradient(p.robot, &p.model, q, omega, p.metric).ok().map(|g| (g.value, g.gradient))
     }
 

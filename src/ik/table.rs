@@ -109,6 +109,9 @@ mod tests {
                     position_error: 0.0,
                     axis_error: 0.0,
                     clearance: 0.0,
+                    sensitivity: None,
+                    worst_omega: None,
+                    resonance_margin: None,
                 })
                 .collect(),
         }];

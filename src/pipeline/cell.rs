@@ -42,6 +42,8 @@ pub struct OptimizeRequest {
     pub configs_per_hole: usize,
     pub mode: Mode,
     pub metric: Metric,
+    /// `b` of the band metric, `0 ≤ b < 1` (0: `d` at ω).
+    pub omega_band: f64,
     pub seed: u64,
     /// rad/s, each > 0.
     pub omegas: Vec<f64>,
@@ -54,6 +56,7 @@ impl OptimizeRequest {
             configs_per_hole: task.optimize.configs_per_hole,
             mode: task.optimize.mode,
             metric: task.vibration.metric,
+            omega_band: task.vibration.omega_band,
             seed: task.optimize.seed,
             omegas: task.omegas.clone().unwrap_or(vec![70.0]),
         }
@@ -63,6 +66,7 @@ impl OptimizeRequest {
         if self.configs_per_hole == 0 {
             return Err(Error::invalid("configs_per_hole", "expected at least 1, found 0"));
         }
+        crate::vibration::check_band(self.omega_band).map_err(|m| Error::invalid("omega_band", m))?;
         if self.omegas.is_empty() {
             return Err(Error::invalid("omega", "expected at least one frequency"));
         }
@@ -148,7 +152,7 @@ impl Cell {
 
     /// The library's settings for an optimisation of this cell.
     pub fn library_settings(&self, request: &OptimizeRequest) -> LibrarySettings {
-        LibrarySettings::new(&self.task, &self.model, &run_settings(&self.task, request), request.metric)
+        LibrarySettings::new(&self.task, &self.model, &run_settings(&self.task, request), request.metric, request.omega_band)
     }
 
     /// Vibration-optimal configurations for every hole, in parallel (in the ambient rayon pool;
@@ -164,7 +168,7 @@ impl Cell {
             Some(library) => self.resumable(library, &settings)?,
         };
         let run = run_settings(&self.task, request);
-        let problem = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, request.metric, self.task.collision.rivet_tail);
+        let problem = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, request.metric, request.omega_band, self.task.collision.rivet_tail);
         let total = self.task.scene.holes.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let started = Instant::now();

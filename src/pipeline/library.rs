@@ -41,6 +41,10 @@ pub struct LibraryVibration {
     pub rows: usize,
     pub metric: Metric,
     pub force_direction: Option<[f64; 3]>,
+    /// `b` of the band metric `d` is (0: `d` at ω).
+    pub omega_band: f64,
+    /// `b` of the After entries' `sensitivity` (0 in libraries of earlier versions).
+    pub sensitivity_band: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -70,7 +74,7 @@ pub struct LibraryCollision {
 
 impl LibrarySettings {
     /// The settings of an optimisation of `task` with `model`, `run` and `metric`.
-    pub fn new(task: &Task, model: &VibrationModel, run: &RunSettings, metric: Metric) -> LibrarySettings {
+    pub fn new(task: &Task, model: &VibrationModel, run: &RunSettings, metric: Metric, omega_band: f64) -> LibrarySettings {
         let v = &task.vibration;
         let print = fingerprint(task);
         LibrarySettings {
@@ -89,6 +93,8 @@ impl LibrarySettings {
                 rows: v.rows,
                 metric,
                 force_direction: v.force_direction,
+                omega_band,
+                sensitivity_band: crate::ik::sensitivity_band(omega_band),
             },
             optimize: LibraryOptimize { configs_per_hole: run.configs_per_hole, mode: run.mode, seed: run.seed, distinct: run.distinct, omegas: run.omegas.clone() },
             collision: LibraryCollision {

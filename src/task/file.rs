@@ -242,6 +242,7 @@ struct RawVibration {
     metric: Option<String>,
     omegas: Option<Vec<f64>>,
     force_direction: Option<[f64; 3]>,
+    omega_band: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -374,6 +375,7 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
         rows: v.rows.unwrap_or(defaults.rows),
         metric,
         force_direction: v.force_direction,
+        omega_band: v.omega_band.unwrap_or(defaults.omega_band),
     };
     vibration.resolve(robot.dof()).map_err(|e| invalid(&format!("vibration.{}", e.field), e.message))?;
     if let Some(omegas) = &v.omegas

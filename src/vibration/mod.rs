@@ -6,16 +6,18 @@
 //! The force is the cosine series of a rectangular pulse train about the pulse centre,
 //! `a_k = 2 Fm sin(πkD)/(πk)`, `k = 1 … h`, acting along `u` at the tip with no torque.
 
+mod band;
 mod gradient;
 mod linalg;
 mod modes;
 mod response;
 mod settings;
 
+pub use band::{band_gradient, band_limits, band_value, band_value_at, response_curve, response_frequencies, BandValue};
 pub use gradient::{displacement_gradient, Gradient};
 pub use modes::{natural_frequencies, resonance_margin};
 pub use response::{displacement, impact, Response};
-pub use settings::{Gains, Metric, SettingsError, VibrationModel, VibrationSettings};
+pub use settings::{check_band, Gains, Metric, SettingsError, VibrationModel, VibrationSettings};
 
 /// A numerical failure of the model at one configuration.
 #[derive(Debug, thiserror::Error, PartialEq)]

@@ -64,6 +64,9 @@ pub struct VibrationSettings {
     pub metric: Metric,
     /// Force direction `u` in world axes (normalised); `None` = the tip frame's +z. Default None.
     pub force_direction: Option<[f64; 3]>,
+    /// `b`: `d` is the largest displacement over ω' ∈ [ω(1 − b), ω(1 + b)], `0 ≤ b < 1`.
+    /// Default 0 (`d` at ω).
+    pub omega_band: f64,
 }
 
 impl Default for VibrationSettings {
@@ -77,6 +80,7 @@ impl Default for VibrationSettings {
             rows: 3,
             metric: Metric::Impact,
             force_direction: None,
+            omega_band: 0.0,
         }
     }
 }
@@ -135,9 +139,15 @@ impl VibrationSettings {
                 Some(v / norm)
             }
         };
+        check_band(self.omega_band).map_err(|m| SettingsError::new("omega_band", m))?;
         let coefficients = (1..=self.harmonics).map(|k| pulse_coefficient(self.amplitude, self.duty, k)).collect();
         Ok(VibrationModel { stiffness, damping, coefficients, rows: self.rows, metric: self.metric, force_direction, settings: self.clone() })
     }
+}
+
+/// A band `b` of the band metric: `0 ≤ b < 1`, else what was expected.
+pub fn check_band(b: f64) -> Result<(), String> {
+    if b.is_finite() && (0.0..1.0).contains(&b) { Ok(()) } else { Err(format!("expected a relative band b with 0 ≤ b < 1 (ω' from ω(1 − b) to ω(1 + b)), found {b}")) }
 }
 
 /// Cosine coefficient `a_k = 2 Fm sin(πkD)/(πk)` of a pulse train about the pulse centre.
