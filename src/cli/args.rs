@@ -10,6 +10,11 @@ pub fn float_list(text: &str) -> Result<FloatList, String> {
     parse_floats(text).map(FloatList)
 }
 
+/// A λ list: numbers ≥ 0 and `inf`.
+pub fn lambda_list(text: &str) -> Result<FloatList, String> {
+    rivet::pipeline::parse_lambdas(text).map(FloatList)
+}
+
 fn parse_floats(text: &str) -> Result<Vec<f64>, String> {
     let values: Result<Vec<f64>, String> = text
         .split(',')

@@ -35,6 +35,10 @@ pub struct OptimizeArgs {
     /// Displacement minimised: `impact` (x at the instant of impact) or `peak` (max over a period).
     #[arg(long, value_parser = ["impact", "peak"])]
     metric: Option<String>,
+    /// Relative band b: d is the worst displacement over ω' ∈ [ω(1 − b), ω(1 + b)], 0 ≤ b < 1
+    /// [default: the task's omega_band, 0].
+    #[arg(long, value_name = "b", value_parser = super::args::finite, allow_hyphen_values = true)]
+    omega_band: Option<f64>,
     /// Random seed [default: the task's, 0].
     #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
@@ -69,6 +73,10 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     }
     if let Some(seed) = args.seed {
         request.seed = seed;
+    }
+    if let Some(b) = args.omega_band {
+        rivet::vibration::check_band(b).map_err(|m| Failure::Usage(anyhow!("--omega-band: {m}")))?;
+        request.omega_band = b;
     }
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
     let resume = args.resume.as_deref().map(Library::load).transpose().map_err(fail)?;

@@ -58,6 +58,11 @@ pub struct PlanArgs {
     /// Samples per second of the timed trajectory's CSV (1000 for a controller).
     #[arg(long, value_name = "HZ", default_value_t = 100.0, value_parser = super::args::finite, allow_hyphen_values = true)]
     rate: f64,
+    /// The λ trade-off instead of one plan: robotsp at each λ (`inf`: the min-displacement
+    /// baseline; 0: the shortest selection), each planned in full; `--out` gets the sweep (the
+    /// Pareto front of trajectory length against mean d) as JSON.
+    #[arg(long, value_name = "l,…,inf", value_parser = super::args::lambda_list, allow_hyphen_values = true)]
+    lambda_sweep: Option<FloatList>,
     /// Output plan (JSON).
     #[arg(long, value_name = "PLAN.json")]
     out: PathBuf,
@@ -144,6 +149,9 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
     if args.timed && !(args.rate > 0.0) {
         return Err(Failure::Usage(anyhow!("--rate: expected a positive number of samples per second, found {}", args.rate)));
     }
+    if let Some(lambdas) = &args.lambda_sweep {
+        return lambda_sweep(&pool, &cell, &library, &request, &lambdas.0, &args.out);
+    }
     let (mut plan, tour) = pool.install(|| cell.plan_with_tour(&library, &request, None, None)).map_err(fail)?;
     if args.timed && !plan.partial() {
         if let Err(e) = time_and_write(&pool, &cell, &mut plan, &args.out, args.rate) {
@@ -170,6 +178,21 @@ pub fn run(args: PlanArgs) -> Result<(), Failure> {
         return Err(Failure::Partial);
     }
     left_out(&plan)
+}
+
+/// `rivet plan --lambda-sweep`: the sweep written to `out`, a table printed.
+fn lambda_sweep(pool: &rayon::ThreadPool, cell: &Cell, library: &Library, request: &rivet::pipeline::PlanRequest, lambdas: &[f64], out: &std::path::Path) -> Result<(), Failure> {
+    let cache = rivet::plan::SegmentCache::default();
+    let sweep = pool
+        .install(|| cell.lambda_sweep(library, request, lambdas, Some(&cache), None, &|k, tour| report_problems(&format!("λ = {}", rivet::pipeline::lambda_label(lambdas[k])), tour)))
+        .map_err(fail)?;
+    let doc = serde_json::json!({"software": {"name": "rivet", "version": env!("CARGO_PKG_VERSION")}, "task": cell.task.source, "lambda_sweep": sweep});
+    rivet::output::write_atomically(out, rivet::output::to_json_lines(&doc).as_bytes()).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", out.display())))?;
+    print!("{}", rivet::pipeline::render_lambda_sweep(&sweep));
+    if sweep.points.iter().any(|p| p.failed_segments > 0 || !p.metrics.valid) {
+        return Err(Failure::Partial);
+    }
+    Ok(())
 }
 
 /// Times the plan (its `timing` set) and writes `<PLAN>_trajectory.csv` at `rate` and

@@ -9,6 +9,7 @@ mod error;
 mod library;
 mod plan;
 mod study;
+mod sweep;
 mod timing;
 
 pub use cell::{Cell, CheckResult, OptimizeRequest, PlanRequest};
@@ -19,4 +20,5 @@ pub use plan::{
     SegmentStatus, SelectedConfiguration, SkippedHole, NO_CONFIGURATION,
 };
 pub use study::{library_file, render_table, summary, Comparison, Observer, Outputs, Quiet, ReplanSummary, Software, StageTime, Study, StudyResults, StudySettings, TableRow, TourMetrics};
+pub use sweep::{lambda_label, objective_parts, parse_lambdas, render_lambda_sweep, LambdaPoint, LambdaSweep};
 pub use timing::{timed_csv, HoleTiming, PlanTiming};

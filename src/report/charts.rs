@@ -340,6 +340,58 @@ pub fn lines(title: &str, figure: &str, y_label: &str, series: &[Series], points
     f.finish()
 }
 
+/// Curves or points over x: `(x, y)` per series, y on a log scale when `log_y` (values ≤ 0
+/// left out), a shaded x range `shade` (e.g. a band of frequencies), points marked with dots
+/// when `dots`.
+pub fn xy(title: &str, figure: &str, x_label: &str, y_label: &str, series: &[Series], points: &[Vec<(f64, f64)>], log_y: bool, shade: Option<(f64, f64)>, dots: bool) -> String {
+    let all: Vec<(f64, f64)> = points.iter().flatten().copied().filter(|p| p.0.is_finite() && p.1.is_finite() && (!log_y || p.1 > 0.0)).collect();
+    let mut f = Frame::new(title, figure);
+    if all.is_empty() {
+        return f.finish();
+    }
+    let (x0, x1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (x0, x1) = if x1 > x0 { (x0, x1) } else { (x0 - 1.0, x0 + 1.0) };
+    let x = |v: f64| LEFT + (v - x0) / (x1 - x0) * (W - LEFT - RIGHT);
+    let plot = H - BOTTOM - TOP - 4.0;
+    let (y, ticks): (Box<dyn Fn(f64) -> f64>, Vec<(f64, String)>) = if log_y {
+        let lo = all.iter().map(|p| p.1).fold(f64::INFINITY, f64::min).log10().floor();
+        let hi = all.iter().map(|p| p.1).fold(0.0, f64::max).log10().ceil().max(lo + 1.0);
+        let y = move |v: f64| H - BOTTOM - (v.log10() - lo) / (hi - lo) * plot;
+        let ticks = (lo as i32..=hi as i32).map(|e| (y(10f64.powi(e)), tick_label(10f64.powi(e)))).collect();
+        (Box::new(y), ticks)
+    } else {
+        let (top, t) = linear_ticks(all.iter().map(|p| p.1).fold(0.0, f64::max) * 1.05);
+        let y = scale_linear(top);
+        let ticks = t.iter().map(|v| (y(*v), tick_label(*v))).collect();
+        (Box::new(y), ticks)
+    };
+    f.y_axis(&ticks, y_label);
+    let (_, xt) = linear_ticks(x1);
+    let step = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
+    let x_ticks: Vec<f64> = {
+        let (_, fine) = linear_ticks(x1 - x0);
+        let step = if fine.len() > 1 { fine[1] - fine[0] } else { step };
+        let first = (x0 / step).ceil() * step;
+        (0..).map(|i| first + step * i as f64).take_while(|v| *v <= x1 + 1e-9 * step).collect()
+    };
+    time_axis(&mut f, x1, &x_ticks, &x, x_label);
+    if let Some((a, b)) = shade {
+        let _ = write!(f.svg, "<rect x=\"{:.1}\" y=\"{TOP}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"#f6d7a7\" fill-opacity=\"0.6\"/>", x(a.max(x0)), (x(b.min(x1)) - x(a.max(x0))).max(0.5), H - BOTTOM - TOP);
+    }
+    for (s, pts) in series.iter().zip(points) {
+        let kept: Vec<&(f64, f64)> = pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite() && (!log_y || p.1 > 0.0)).collect();
+        let path: Vec<String> = kept.iter().map(|(a, b)| format!("{:.1},{:.1}", x(*a), y(*b))).collect();
+        let _ = write!(f.svg, "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.2\"/>", path.join(" "), s.color);
+        if dots {
+            for (a, b) in &kept {
+                let _ = write!(f.svg, "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{}\"/>", x(*a), y(*b), s.color);
+            }
+        }
+    }
+    f.legend(series);
+    f.finish()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
