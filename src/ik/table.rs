@@ -18,6 +18,8 @@ pub struct TableCell {
     pub worse_than_origin: usize,
     /// After entries with a recorded origin.
     pub with_origin: usize,
+    /// Median of the After entries' `sensitivity` (absent in libraries of earlier versions).
+    pub median_sensitivity: Option<f64>,
 }
 
 /// The paper's Table I (%), for the default panel's groups at 70, 100, 150 rad/s.
@@ -63,7 +65,9 @@ pub fn table_one(holes: &[HoleResult]) -> Vec<TableCell> {
             let solutions = holes.iter().filter(|h| &h.group == g).flat_map(|h| h.solutions.iter().filter(|s| s.omega == omega));
             let (mut before, mut after): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
             let (mut worse, mut with_origin) = (0, 0);
+            let mut sensitivity: Vec<f64> = Vec::new();
             for s in solutions {
+                sensitivity.extend(s.after.iter().filter_map(|a| a.sensitivity));
                 before.extend(s.before.iter().map(|b| b.d));
                 after.extend(s.after.iter().map(|a| a.d));
                 for o in s.after.iter().filter_map(|a| a.origin.map(|o| (a.d, o.d))) {
@@ -84,6 +88,7 @@ pub fn table_one(holes: &[HoleResult]) -> Vec<TableCell> {
                 after_count: ac,
                 worse_than_origin: worse,
                 with_origin,
+                median_sensitivity: median(&mut sensitivity),
             });
         }
     }

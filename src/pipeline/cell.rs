@@ -150,6 +150,14 @@ impl Cell {
         Ok(CheckResult { check: self.world.check(&self.task.robot, q), clearance: self.world.clearance(&self.task.robot, q) })
     }
 
+    /// The vibration model with its force direction in the robot's base frame (as the
+    /// optimisation evaluates `d`).
+    pub fn model_in_base(&self) -> VibrationModel {
+        let mut model = self.model.clone();
+        model.force_direction = model.force_direction.map(|u| self.task.scene.world_from_base.rotation.transpose() * u);
+        model
+    }
+
     /// The library's settings for an optimisation of this cell.
     pub fn library_settings(&self, request: &OptimizeRequest) -> LibrarySettings {
         LibrarySettings::new(&self.task, &self.model, &run_settings(&self.task, request), request.metric, request.omega_band)

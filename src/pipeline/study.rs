@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::cell::{Cell, OptimizeRequest};
 use super::library::{at_omega, Library, LibrarySettings};
 use super::plan::{ordered, problems, trajectory_csv, Plan, PlanMetrics, PlanSettingsRecord, ReplanInfo};
+use super::sweep::LambdaSweep;
 use super::Error;
 use crate::ik::{omega_key, paper_reduction, table_one, HoleResult, Mode, TableCell};
 use crate::plan::{SegmentCache, SelectorKind, Tour};
@@ -63,6 +64,21 @@ pub struct TableRow {
     pub after_count: usize,
     pub worse_than_origin: usize,
     pub with_origin: usize,
+    /// Median sensitivity of the After entries (d at the band's worst ω' over d at ω, at the
+    /// library's `sensitivity_band`).
+    pub median_sensitivity: Option<f64>,
+}
+
+/// Table I of a second library made with another band (`b = 0.05` beside `b = 0`), in
+/// `results.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BandTable {
+    /// `b` of the main library's `d`.
+    pub omega_band: f64,
+    /// `b` of this library's `d`.
+    pub other_omega_band: f64,
+    pub table_one: Vec<TableRow>,
+    pub libraries: Vec<String>,
 }
 
 /// A tour's figures in `results.json`: the plan's, with its failed segments.
@@ -201,7 +217,12 @@ pub struct StudyResults {
     pub configs_per_hole: usize,
     pub threads: usize,
     pub table_one: Vec<TableRow>,
+    /// Table I of the library with the other band.
+    pub table_one_band: Option<BandTable>,
     pub fig6: Comparison,
+    /// robotsp at each λ (the baseline as λ = ∞), the Pareto front of trajectory length
+    /// against mean d.
+    pub lambda_sweep: Option<LambdaSweep>,
     pub fig7: Vec<SweepRow>,
     /// The tours' cycle times (absent where a tour cannot be timed).
     pub timing: TimingResults,
@@ -224,7 +245,11 @@ pub struct Study {
 /// The sweep of the paper's Fig. 7.
 const SWEEP: [usize; 6] = [1, 10, 50, 100, 200, 500];
 const QUICK_SWEEP: [usize; 3] = [1, 10, 50];
-const STAGES: usize = 6;
+const STAGES: usize = 8;
+/// λ of the study's sweep (∞: the baseline).
+const LAMBDAS: [f64; 9] = [0.0, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, f64::INFINITY];
+/// The band of the study's second library when the task's is 0.
+const OTHER_BAND: f64 = 0.05;
 
 struct Stages<'a> {
     observer: &'a dyn Observer,
@@ -301,6 +326,7 @@ fn table_rows(cells: &[TableCell], paper: bool) -> Vec<TableRow> {
             after_count: c.after_count,
             worse_than_origin: c.worse_than_origin,
             with_origin: c.with_origin,
+            median_sensitivity: c.median_sensitivity,
         })
         .collect()
 }
@@ -324,6 +350,32 @@ fn sweep_row(m: usize, selector: &str, tour: &Tour) -> SweepRow {
 /// The library file of one ω in a study's folder.
 pub fn library_file(omega: f64) -> String {
     format!("library_{}.json", omega_key(omega))
+}
+
+/// The file of the library made with band `b` at one ω.
+pub fn band_library_file(omega: f64, band: f64) -> String {
+    format!("library_{}_band_{}.json", omega_key(omega), omega_key(band))
+}
+
+/// Table I of two libraries side by side: reductions and median sensitivities.
+pub fn render_band_table(main: &[TableCell], band: f64, other: &[TableCell], other_band: f64) -> String {
+    let mut out = format!("Table I with d over a band of ω: b = {} beside b = {} (sensitivity: d at the worst ω' of ±{} % over d at ω)\n", omega_key(band), omega_key(other_band), omega_key(100.0 * band.max(other_band)));
+    out += &format!("{:>8}  {:<10} {:>14} {:>14} {:>16} {:>16}\n", "ω rad/s", "group", format!("red. b={}", omega_key(band)), format!("red. b={}", omega_key(other_band)), format!("sens. b={}", omega_key(band)), format!("sens. b={}", omega_key(other_band)));
+    let pct = |v: Option<f64>| v.map(|r| format!("{r:.1} %")).unwrap_or_else(|| "—".into());
+    let num = |v: Option<f64>| v.map(|r| format!("{r:.2}")).unwrap_or_else(|| "—".into());
+    for c in main {
+        let o = other.iter().find(|x| x.group == c.group && x.omega == c.omega);
+        out += &format!(
+            "{:>8}  {:<10} {:>14} {:>14} {:>16} {:>16}\n",
+            omega_key(c.omega),
+            if c.group.is_empty() { "(none)" } else { &c.group },
+            pct(c.reduction_percent),
+            pct(o.and_then(|o| o.reduction_percent)),
+            num(c.median_sensitivity),
+            num(o.and_then(|o| o.median_sensitivity))
+        );
+    }
+    out
 }
 
 impl Study {
@@ -373,6 +425,27 @@ impl Study {
         let default_panel = crate::task::is_default_panel(&crate::task::fingerprint(task));
         observer.table(&render_table(holes, default_panel));
         let cells = table_one(holes);
+        stages.end();
+        interrupted(stop, observer, out, "the libraries")?;
+
+        // 2b. Table I again with d over a band of ω (b = 0.05 beside the task's b = 0).
+        let other_band = if request.omega_band > 0.0 { 0.0 } else { OTHER_BAND };
+        stages.begin(&format!("optimize with d over ω(1 ± {}) and Table I side by side", omega_key(other_band.max(request.omega_band))));
+        let band_request = OptimizeRequest { omega_band: other_band, ..request.clone() };
+        let band_library = cell.optimize(&band_request, None, &|done, total| observer.progress("optimize (band)", done, total), stop)?;
+        if band_library.holes.len() < task.scene.holes.len() {
+            observer.note(&format!("interrupted: the libraries are saved in {}", out.display()));
+            return Err(Error::Interrupted);
+        }
+        let mut band_files = Vec::new();
+        for &omega in &omegas {
+            let name = band_library_file(omega, other_band);
+            band_library.at_omega(omega, usize::MAX).save(&out.join(&name))?;
+            band_files.push(name);
+        }
+        let band_cells = table_one(&band_library.holes);
+        observer.table(&render_band_table(&cells, request.omega_band, &band_cells, other_band));
+        let band_table = BandTable { omega_band: request.omega_band, other_omega_band: other_band, table_one: table_rows(&band_cells, default_panel), libraries: band_files.clone() };
         stages.end();
 
         // 3. RoboTSP against the baseline (Fig. 6), in the task's order.
@@ -435,6 +508,25 @@ impl Study {
         }
         let timing_results = TimingResults { robotsp: doc_tsp.timing.as_ref().map(TimingSummary::of), baseline: doc_base.timing.as_ref().map(TimingSummary::of) };
         let timing_figure = timed.as_ref().zip(doc_tsp.timing.as_ref()).map(|(t, timing)| timing_figure(t, timing));
+        stages.end();
+        interrupted(stop, observer, out, "the libraries and the plans so far")?;
+
+        // 3b. The λ trade-off (robotsp at each λ, the baseline as λ = ∞), segments shared.
+        stages.begin(&format!("λ sweep: {}", LAMBDAS.iter().map(|l| super::sweep::lambda_label(*l)).collect::<Vec<_>>().join(", ")));
+        let sweep_request = super::cell::PlanRequest {
+            omega: plan_omega,
+            selector: SelectorKind::RoboTsp,
+            edge_cost: task.plan.edge_cost,
+            lambda,
+            order: crate::task::Order::Ids(order.clone()),
+            start: start.clone(),
+            seed: plan_seed,
+        };
+        let lambda_sweep = cell.lambda_sweep(&library, &sweep_request, &LAMBDAS, Some(&cache), Some(stop), &|k, tour| {
+            observer.progress("λ sweep (tours)", k + 1, LAMBDAS.len());
+            note_problems(observer, &format!("λ = {}", super::sweep::lambda_label(LAMBDAS[k])), tour);
+        })?;
+        observer.note(super::sweep::render_lambda_sweep(&lambda_sweep).trim_end());
         stages.end();
         interrupted(stop, observer, out, "the libraries and the plans so far")?;
 
@@ -502,6 +594,7 @@ impl Study {
             displacement_ratio: plan_tsp.mean_displacement / plan_base.mean_displacement,
         };
         let stage_times: Vec<(String, f64)> = stages.done.iter().filter(|s| s.0 != "report").cloned().collect();
+        let responses = frequency_responses(cell, &plan_tsp, plan_omega, crate::ik::sensitivity_band(request.omega_band.max(other_band)));
         let report = Report {
             title: format!("rivet run — {} with {}", task.scene.name, task.robot.name),
             settings: vec![
@@ -524,6 +617,9 @@ impl Study {
             stages: &stage_times,
             paper: default_panel,
             timing: timing_figure.as_ref(),
+            band: Some((request.omega_band, other_band, &band_cells)),
+            responses: &responses,
+            lambda_sweep: Some(&lambda_sweep),
         };
         let stage = report::draw::Stage::new(&task.robot, &task.scene).map_err(|e| Error::Failed(format!("{}: geometry for the pictures: {e}", task.source)))?;
         let pictures = pictures(&stage, cell, &plan_tsp);
@@ -542,12 +638,14 @@ impl Study {
             configs_per_hole,
             threads,
             table_one: table_rows(&cells, default_panel),
+            table_one_band: Some(band_table.clone()),
             fig6,
+            lambda_sweep: Some(lambda_sweep.clone()),
             fig7: rows,
             timing: timing_results,
             replan: replan.as_ref().map(|(at, _, tour, seconds)| ReplanSummary { at: at.clone(), remaining: tour.selected.len(), replan_s: *seconds, metrics: TourMetrics::of(tour) }),
             outputs: Outputs {
-                libraries: library_files,
+                libraries: library_files.into_iter().chain(band_files).collect(),
                 plans: vec!["plan_robotsp.json".into(), "plan_baseline.json".into(), "plan_replan.json".into()],
                 trajectory: "trajectory.csv".into(),
                 trajectory_json: timed.as_ref().map(|_| "trajectory.json".into()),
@@ -613,6 +711,35 @@ fn saved_library(cell: &Cell, dir: &Path, request: &OptimizeRequest) -> Result<L
     let mut library = Library::new(cell.library_settings(request), holes, 0.0, 1);
     library.file = Some(dir.to_path_buf());
     Ok(library)
+}
+
+/// The frequency response of the chosen configuration at the first hole of each group on the
+/// tour: `d(ω')` from 0.5ω to 1.5ω, with the band `±b` marked.
+fn frequency_responses(cell: &Cell, tour: &Tour, omega: f64, band: f64) -> Vec<report::ResponseFigure> {
+    let model = cell.model_in_base();
+    let robot = &cell.task.robot;
+    let mut seen: Vec<&str> = Vec::new();
+    let mut out = Vec::new();
+    for s in &tour.selected {
+        let Some(hole) = cell.task.scene.holes.iter().find(|h| h.id == s.hole) else { continue };
+        if seen.contains(&hole.group.as_str()) {
+            continue;
+        }
+        seen.push(hole.group.as_str());
+        let omegas = crate::vibration::response_frequencies(robot, &model, &s.q, 0.5 * omega, 1.5 * omega, 1500);
+        let d = crate::vibration::response_curve(robot, &model, &s.q, &omegas, model.metric);
+        let worst = crate::vibration::band_value(robot, &model, &s.q, omega, band, model.metric).ok();
+        out.push(report::ResponseFigure {
+            hole: s.hole.clone(),
+            group: hole.group.clone(),
+            omega,
+            band,
+            points: omegas.into_iter().zip(d).collect(),
+            d: s.d,
+            worst: worst.map(|w| (w.worst_omega, w.value)),
+        });
+    }
+    out
 }
 
 /// Views of the robot at the first hole of each group on the planned tour.

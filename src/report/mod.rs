@@ -11,8 +11,23 @@ use std::fmt::Write;
 
 use crate::ik::{omega_key, paper_reduction, HoleResult, TableCell};
 use crate::plan::Tour;
-use charts::{escape, grouped_bars, spreads, stacked_bars, Series, Spread};
+use charts::{escape, grouped_bars, spreads, stacked_bars, xy, Series, Spread};
 
+
+/// `d(ω')` of a chosen configuration over 0.5ω … 1.5ω, with its band.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResponseFigure {
+    pub hole: String,
+    pub group: String,
+    pub omega: f64,
+    pub band: f64,
+    /// `(ω', d)`, m.
+    pub points: Vec<(f64, f64)>,
+    /// The library's `d` of the configuration, m.
+    pub d: f64,
+    /// `(worst ω', d there)` over the band.
+    pub worst: Option<(f64, f64)>,
+}
 
 /// One point of the sweep over M (Fig. 7).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -49,6 +64,11 @@ pub struct Report<'a> {
     pub paper: bool,
     /// The RoboTSP tour timed, when its limits are known.
     pub timing: Option<&'a TimingFigure>,
+    /// `(b of the main library, b of the other, the other's Table I)`.
+    pub band: Option<(f64, f64, &'a [TableCell])>,
+    /// The frequency responses of chosen configurations.
+    pub responses: &'a [ResponseFigure],
+    pub lambda_sweep: Option<&'a crate::pipeline::LambdaSweep>,
 }
 
 /// A timed tour for the report: its steps on a timeline (lane 0 move, 1 approach, 2 dwell,
@@ -127,8 +147,11 @@ pub fn html(report: &Report, pictures: &[Picture], animation: Option<&Animation>
     }
     out += "</table>";
     table_one(&mut out, report);
+    band_table(&mut out, report);
     spread_figure(&mut out, report);
+    responses(&mut out, report);
     fig6(&mut out, report);
+    lambda_front(&mut out, report);
     fig7(&mut out, report);
     robot_section(&mut out, pictures, animation);
     if let Some(t) = report.timing {
@@ -273,6 +296,68 @@ fn fig6(out: &mut String, report: &Report) {
         Some(b.mean_displacement * 1e3),
     ]]));
     out.push_str("</div>");
+}
+
+fn band_table(out: &mut String, report: &Report) {
+    let Some((band, other_band, other)) = report.band else { return };
+    let _ = write!(
+        out,
+        "<h2>Table I with d over a band of the hammer's frequency: b = {} beside b = {}</h2><p>With b &gt; 0 the optimised d is the largest displacement over ω' ∈ [ω(1 − b), ω(1 + b)]. The sensitivity of a configuration is d at the band's worst ω' over d at ω (band ±{} %); its median is over the group's After configurations.</p>",
+        omega_key(band),
+        omega_key(other_band),
+        omega_key(100.0 * band.max(other_band))
+    );
+    let _ = write!(out, "<table><tr><th>ω (rad/s)</th><th class=\"l\">group</th><th>After median, b = {0} (mm)</th><th>reduction, b = {0}</th><th>sensitivity, b = {0}</th><th>After median, b = {1} (mm)</th><th>reduction, b = {1}</th><th>sensitivity, b = {1}</th></tr>", omega_key(band), omega_key(other_band));
+    let mm = |m: Option<f64>| m.map(|v| format!("{:.3}", v * 1e3)).unwrap_or_else(|| "—".into());
+    let pct = |m: Option<f64>| m.map(|v| format!("{v:.1} %")).unwrap_or_else(|| "—".into());
+    let num = |m: Option<f64>| m.map(|v| format!("{v:.2}")).unwrap_or_else(|| "—".into());
+    for c in report.cells {
+        let o = other.iter().find(|x| x.group == c.group && x.omega == c.omega);
+        let _ = write!(
+            out,
+            "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            omega_key(c.omega),
+            escape(group_name(&c.group)),
+            mm(c.after_median),
+            pct(c.reduction_percent),
+            num(c.median_sensitivity),
+            mm(o.and_then(|o| o.after_median)),
+            pct(o.and_then(|o| o.reduction_percent)),
+            num(o.and_then(|o| o.median_sensitivity))
+        );
+    }
+    out.push_str("</table>");
+}
+
+fn responses(out: &mut String, report: &Report) {
+    if report.responses.is_empty() {
+        return;
+    }
+    out.push_str("<h2>Frequency response of chosen configurations</h2><p>d over the hammer's fundamental frequency ω' from 0.5ω to 1.5ω (log scale) for robotsp's configuration at the first hole of each group; the shaded range is the band.</p><div class=\"figs\">");
+    for (k, r) in report.responses.iter().enumerate() {
+        let points: Vec<(f64, f64)> = r.points.iter().map(|(w, d)| (*w, d * 1e3)).collect();
+        let worst = r.worst.map(|(w, d)| format!(", worst in the band {:.3} mm at {:.2} rad/s", d * 1e3, w)).unwrap_or_default();
+        let title = format!("hole {} ({}): d = {:.3} mm at ω = {}{worst}", r.hole, group_name(&r.group), r.d * 1e3, omega_key(r.omega));
+        let series = [Series { name: "d(ω')", color: "#1f77b4" }];
+        out.push_str(&xy(&title, &format!("response-{k}"), "ω' (rad/s)", "d (mm)", &series, &[points], true, Some((r.omega * (1.0 - r.band), r.omega * (1.0 + r.band))), false));
+    }
+    out.push_str("</div>");
+}
+
+fn lambda_front(out: &mut String, report: &Report) {
+    let Some(sweep) = report.lambda_sweep else { return };
+    let _ = write!(out, "<h2>The λ trade-off at ω = {}</h2><p>robotsp at each λ (λ = ∞: the min-displacement baseline), each planned in full. Selection objective monotone in λ: {}; trajectory length and mean d monotone in λ: {}.</p>", omega_key(sweep.omega), if sweep.selection_monotone { "yes" } else { "no" }, if sweep.front_monotone { "yes" } else { "no" });
+    out.push_str("<table><tr><th>λ</th><th class=\"l\">selector</th><th>trajectory (rad)</th><th>selection Σ‖Δq‖ (rad)</th><th>mean d (mm)</th><th>on the Pareto front</th></tr>");
+    for p in &sweep.points {
+        let _ = write!(out, "<tr><td>{}</td><td class=\"l\">{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.4}</td><td>{}</td></tr>", escape(&p.label), p.selector.name(), p.metrics.trajectory_length, p.metrics.selection_length, p.metrics.mean_displacement * 1e3, if p.pareto { "yes" } else { "no" });
+    }
+    out.push_str("</table>");
+    let mut points: Vec<(f64, f64)> = sweep.points.iter().map(|p| (p.metrics.trajectory_length, p.metrics.mean_displacement * 1e3)).collect();
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut front: Vec<(f64, f64)> = sweep.points.iter().filter(|p| p.pareto).map(|p| (p.metrics.trajectory_length, p.metrics.mean_displacement * 1e3)).collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let series = [Series { name: "every λ", color: "#bbbbbb" }, Series { name: "Pareto front", color: "#1f77b4" }];
+    out.push_str(&xy("Trajectory length against mean d over λ", "lambda-front", "trajectory Σ‖Δq‖ (rad)", "mean d (mm)", &series, &[points, front], false, None, true));
 }
 
 fn tour_row(name: &str, t: &Tour) -> String {
