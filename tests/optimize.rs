@@ -15,7 +15,7 @@ use rivet::vibration::{impact, Metric};
 use serde_json::Value;
 
 fn run(mode: Mode, m: usize, omegas: &[f64]) -> RunSettings {
-    RunSettings { configs_per_hole: m, mode, seed: 5, distinct: 0.1, omegas: omegas.to_vec(), starts_per_config: 30 }
+    RunSettings { configs_per_hole: m, mode, seed: 5, distinct: 0.1, omegas: omegas.to_vec(), starts_per_config: 30, soft_poses: false }
 }
 
 fn solve(task: &Task, holes: &[Hole], settings: &RunSettings, threads: usize) -> Vec<HoleResult> {

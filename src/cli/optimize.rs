@@ -39,6 +39,11 @@ pub struct OptimizeArgs {
     /// [default: the task's omega_band, 0].
     #[arg(long, value_name = "b", value_parser = super::args::finite, allow_hyphen_values = true)]
     omega_band: Option<f64>,
+    /// With `--mode faithful`: keep Adam's After as it ends, without the final exact projection,
+    /// and report each configuration's pose error (the paper's method with the pose error it
+    /// tolerates; such a library is for Table I, not for planning).
+    #[arg(long)]
+    soft_poses: bool,
     /// Random seed [default: the task's, 0].
     #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
@@ -74,6 +79,12 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     if let Some(seed) = args.seed {
         request.seed = seed;
     }
+    if args.soft_poses {
+        if request.mode != Mode::Faithful {
+            return Err(Failure::Usage(anyhow!("--soft-poses: soft poses are faithful mode's (the authors' Adam without the final projection); add --mode faithful")));
+        }
+        request.soft_poses = true;
+    }
     if let Some(b) = args.omega_band {
         rivet::vibration::check_band(b).map_err(|m| Failure::Usage(anyhow!("--omega-band: {m}")))?;
         request.omega_band = b;
@@ -87,6 +98,9 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     bar.finish_and_clear();
     library.save(&args.out).map_err(fail)?;
     print!("{}", render_table(&library.holes, rivet::task::is_default_panel(&rivet::task::fingerprint(task))));
+    if request.soft_poses {
+        print!("{}", rivet::pipeline::render_pose_errors(&library.holes));
+    }
     // Holes without configurations, explained by the reachability pre-check.
     let unreachable = cell.explain_unreachable(&library, 200);
     if !unreachable.is_empty() {

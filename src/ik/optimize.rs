@@ -55,6 +55,10 @@ pub struct RunSettings {
     pub omegas: Vec<f64>,
     /// Random starts tried per kept configuration before giving up. Default 10.
     pub starts_per_config: usize,
+    /// Faithful mode only: Adam's After as it ends, without the final exact projection and
+    /// without the checks of a reported configuration (the authors' poses, which miss their
+    /// holes by their pose error). Default false.
+    pub soft_poses: bool,
 }
 
 /// A configuration uniform in the joint limits (continuous joints in ±π).
@@ -140,6 +144,7 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
         result.dropped.no_displacement += before_q.len() - before.len();
         let after: Vec<(Vec<f64>, f64, Origin)> = match run.mode {
             Mode::Fast => after_set(&hp, &before, &cover, omega, m, run.distinct, &mut result.dropped),
+            Mode::Faithful if run.soft_poses => soft_after(&hp, &before, omega),
             Mode::Faithful => faithful_after(&hp, &before, omega, run.distinct, &mut result.dropped),
         };
         let after = after
@@ -193,6 +198,21 @@ fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, dist
         out.push((q, d, Origin { kind: OriginKind::Before, index: i, d: *db, chain }));
     }
     out
+}
+
+/// Adam from each Before, kept as it ends (no projection, no check): the authors' After with
+/// its pose error. A result whose `d` cannot be computed keeps the Before.
+fn soft_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64) -> Vec<(Vec<f64>, f64, Origin)> {
+    before
+        .iter()
+        .enumerate()
+        .map(|(i, (qb, db))| {
+            let q = adam_after(hp, qb, omega);
+            let d = hp.d(&q, omega);
+            let origin = |chain| Origin { kind: OriginKind::Before, index: i, d: *db, chain };
+            if d.is_finite() { (q, d, origin(super::faithful::ITERATIONS)) } else { (qb.clone(), *db, origin(0)) }
+        })
+        .collect()
 }
 
 /// Optimises every hole in parallel; the result does not depend on the number of threads.

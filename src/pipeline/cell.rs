@@ -44,6 +44,9 @@ pub struct OptimizeRequest {
     pub metric: Metric,
     /// `b` of the band metric, `0 ≤ b < 1` (0: `d` at ω).
     pub omega_band: f64,
+    /// Faithful mode's After without the final projection (the authors' poses, with their
+    /// pose error). Such a library is for Table I, not for planning.
+    pub soft_poses: bool,
     pub seed: u64,
     /// rad/s, each > 0.
     pub omegas: Vec<f64>,
@@ -57,6 +60,7 @@ impl OptimizeRequest {
             mode: task.optimize.mode,
             metric: task.vibration.metric,
             omega_band: task.vibration.omega_band,
+            soft_poses: false,
             seed: task.optimize.seed,
             omegas: task.omegas.clone().unwrap_or(vec![70.0]),
         }
@@ -65,6 +69,9 @@ impl OptimizeRequest {
     fn check(&self) -> Result<(), Error> {
         if self.configs_per_hole == 0 {
             return Err(Error::invalid("configs_per_hole", "expected at least 1, found 0"));
+        }
+        if self.soft_poses && self.mode != Mode::Faithful {
+            return Err(Error::invalid("soft_poses", "soft poses are faithful mode's (the authors' Adam without the final projection): use mode faithful"));
         }
         crate::vibration::check_band(self.omega_band).map_err(|m| Error::invalid("omega_band", m))?;
         if self.omegas.is_empty() {
@@ -379,5 +386,6 @@ fn run_settings(task: &Task, request: &OptimizeRequest) -> RunSettings {
         distinct: task.optimize.distinct,
         omegas: request.omegas.clone(),
         starts_per_config: 30,
+        soft_poses: request.soft_poses,
     }
 }

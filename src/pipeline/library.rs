@@ -55,11 +55,13 @@ pub struct LibraryOptimize {
     pub seed: u64,
     pub distinct: f64,
     pub omegas: Vec<f64>,
+    /// Faithful mode's After kept without the final projection: poses miss their holes.
+    pub soft_poses: bool,
 }
 
 impl Default for LibraryOptimize {
     fn default() -> Self {
-        LibraryOptimize { configs_per_hole: 0, mode: Mode::Fast, seed: 0, distinct: 0.0, omegas: Vec::new() }
+        LibraryOptimize { configs_per_hole: 0, mode: Mode::Fast, seed: 0, distinct: 0.0, omegas: Vec::new(), soft_poses: false }
     }
 }
 
@@ -96,7 +98,7 @@ impl LibrarySettings {
                 omega_band,
                 sensitivity_band: crate::ik::sensitivity_band(omega_band),
             },
-            optimize: LibraryOptimize { configs_per_hole: run.configs_per_hole, mode: run.mode, seed: run.seed, distinct: run.distinct, omegas: run.omegas.clone() },
+            optimize: LibraryOptimize { configs_per_hole: run.configs_per_hole, mode: run.mode, seed: run.seed, distinct: run.distinct, omegas: run.omegas.clone(), soft_poses: run.soft_poses },
             collision: LibraryCollision {
                 rivet_tail: task.collision.rivet_tail,
                 margin: task.collision.margin,
@@ -266,6 +268,11 @@ impl Library {
     /// same robot, structure and vibration and collision settings.
     pub fn check_against(&self, task: &Task) -> Result<(), Error> {
         let file = self.name();
+        if self.settings.optimize.soft_poses {
+            return Err(Error::Format(format!(
+                "{file}: task.optimize.soft_poses: the library holds faithful mode's soft poses, which miss their holes by their pose error; plan with a library of exact poses (without --soft-poses)"
+            )));
+        }
         let ours: Vec<&str> = task.scene.holes.iter().map(|h| h.id.as_str()).collect();
         let theirs: Vec<&str> = self.settings.hole_ids.iter().map(String::as_str).collect();
         if !theirs.is_empty() && theirs != ours {

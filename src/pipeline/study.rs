@@ -312,6 +312,32 @@ pub fn render_table(holes: &[HoleResult], paper: bool) -> String {
     out
 }
 
+/// The After entries' pose errors per group and ω (median and largest): what soft poses miss
+/// their holes by.
+pub fn render_pose_errors(holes: &[HoleResult]) -> String {
+    let mut out = String::from("pose error of the After configurations (soft poses: no final projection)\n");
+    out += &format!("{:>8}  {:<10} {:>18} {:>18} {:>16} {:>16} {:>14}\n", "ω rad/s", "group", "median position mm", "largest position mm", "median axis deg", "largest axis deg", "within 0.1 mm, 0.1°");
+    for c in table_one(holes) {
+        let entries: Vec<&crate::ik::After> = holes.iter().filter(|h| h.group == c.group).flat_map(|h| h.solutions.iter().filter(|s| s.omega == c.omega).flat_map(|s| s.after.iter())).collect();
+        let mut position: Vec<f64> = entries.iter().map(|a| a.position_error * 1e3).collect();
+        let mut axis: Vec<f64> = entries.iter().map(|a| a.axis_error.to_degrees()).collect();
+        let within = entries.iter().filter(|a| a.position_error <= 1e-4 && a.axis_error <= 0.1f64.to_radians()).count();
+        let largest = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+        let (lp, la) = (largest(&position), largest(&axis));
+        out += &format!(
+            "{:>8}  {:<10} {:>18.3} {:>18.3} {:>16.3} {:>16.3} {:>14}\n",
+            omega_key(c.omega),
+            if c.group.is_empty() { "(none)" } else { &c.group },
+            crate::ik::median(&mut position).unwrap_or(f64::NAN),
+            lp,
+            crate::ik::median(&mut axis).unwrap_or(f64::NAN),
+            la,
+            format!("{within} of {}", entries.len())
+        );
+    }
+    out
+}
+
 fn table_rows(cells: &[TableCell], paper: bool) -> Vec<TableRow> {
     cells
         .iter()
@@ -400,7 +426,7 @@ impl Study {
 
         // 1. The libraries.
         stages.begin(&format!("optimize {} holes, M = {configs_per_hole}, ω = {}", task.scene.holes.len(), omegas.iter().map(|w| omega_key(*w)).collect::<Vec<_>>().join(", ")));
-        let request = OptimizeRequest { configs_per_hole, mode, metric, omega_band: task.vibration.omega_band, seed, omegas: omegas.clone() };
+        let request = OptimizeRequest { configs_per_hole, mode, metric, omega_band: task.vibration.omega_band, soft_poses: false, seed, omegas: omegas.clone() };
         let resume = if settings.resume { Some(saved_library(cell, out, &request)?) } else { None };
         if let Some(saved) = &resume {
             observer.note(&format!("resuming: {} of {} holes from the saved libraries", saved.holes.len(), task.scene.holes.len()));
