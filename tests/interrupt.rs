@@ -72,7 +72,7 @@ fn ctrl_c_while_run_plans_stops_at_the_next_segment_keeps_the_libraries_and_exit
         let mut line = String::new();
         assert!(stderr.read_line(&mut line).unwrap() > 0, "the run ended before planning: {seen}");
         seen += &line;
-        if line.starts_with("[3/6]") {
+        if line.starts_with("[4/8]") {
             break;
         }
     }

@@ -15,13 +15,13 @@ use rivet::vibration::{impact, Metric};
 use serde_json::Value;
 
 fn run(mode: Mode, m: usize, omegas: &[f64]) -> RunSettings {
-    RunSettings { configs_per_hole: m, mode, seed: 5, distinct: 0.1, omegas: omegas.to_vec(), starts_per_config: 30, soft_poses: false }
+    RunSettings { configs_per_hole: m, mode, seed: 5, distinct: 0.1, omegas: omegas.to_vec(), starts_per_config: 30, soft_poses: false, robust_radius: 0.0 }
 }
 
 fn solve(task: &Task, holes: &[Hole], settings: &RunSettings, threads: usize) -> Vec<HoleResult> {
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
-    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, task.collision.rivet_tail);
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| optimize_holes(&problem, holes, settings, &|_| None, &AtomicBool::new(false), &|_| {})).into_iter().map(Option::unwrap).collect()
 }

@@ -164,3 +164,49 @@ fn bad_bands_lambdas_and_soft_poses_are_refused_naming_the_field() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--mode faithful"));
 }
+
+/// With a robust radius, `d` is the worst over the manifold's points within it: at least `d`
+/// at the configuration, and the optimiser does better at that measure than a library made
+/// without it.
+#[test]
+fn the_joint_space_robust_metric_prefers_broad_floors() {
+    let cell = cell("robust-radius");
+    let r = 0.05;
+    let robust_request = OptimizeRequest { configs_per_hole: 6, omegas: vec![70.0], robust_radius: r, ..OptimizeRequest::of_task(&cell.task) };
+    let robust = cell.optimize(&robust_request, None, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    assert_eq!(robust.settings.optimize.robust_radius, r);
+    let plain = library(&cell, 6, 0.0);
+    let mut problem = rivet::ik::Problem::new(&cell.task.robot, &cell.world, cell.task.scene.world_from_base, &cell.model, Metric::Impact, 0.0, cell.task.collision.rivet_tail);
+    problem.robust_radius = r;
+    let model = cell.model_in_base();
+    let robust_d = |lib: &rivet::Library| -> Vec<f64> {
+        let mut out = Vec::new();
+        for h in &lib.holes {
+            let hole = cell.task.scene.holes.iter().find(|x| x.id == h.id).unwrap().contact(cell.task.collision.rivet_tail);
+            let hp = rivet::ik::HoleProblem { problem: &problem, hole, evaluations: std::cell::Cell::new(0) };
+            for a in &h.solutions[0].after {
+                let neighbours = hp.neighbours(&a.q);
+                assert!(neighbours.len() >= 4, "a 7-axis arm's 2-D manifold gives 8 neighbours, found {}", neighbours.len());
+                for x in &neighbours {
+                    let step: f64 = x.iter().zip(&a.q).map(|(p, q)| (p - q).powi(2)).sum::<f64>().sqrt();
+                    assert!(step > 0.5 * r && step < 1.5 * r, "a neighbour {step} rad away");
+                    let (pos, axis) = hp.errors(x);
+                    assert!(pos <= 1e-4 && axis <= 0.1f64.to_radians(), "neighbours are on the manifold");
+                }
+                let worst = hp.d(&a.q, 70.0);
+                assert!(worst >= displacement_gradient(&cell.task.robot, &model, &a.q, 70.0, Metric::Impact).unwrap().value);
+                out.push(worst);
+            }
+        }
+        out
+    };
+    let ours = robust_d(&robust);
+    // The library's d is that measure.
+    let recorded: Vec<f64> = robust.holes.iter().flat_map(|h| h.solutions[0].after.iter().map(|a| a.d)).collect();
+    for (a, b) in ours.iter().zip(&recorded) {
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+    let median = |mut v: Vec<f64>| rivet::ik::median(&mut v).unwrap();
+    let (ours, theirs) = (median(ours), median(robust_d(&plain)));
+    assert!(ours <= theirs, "robust library's median worst-neighbour d {ours} above the plain library's {theirs}");
+}

@@ -370,6 +370,7 @@ impl VibrationModel {
             rows,
             metric: metric_of(py, Some(metric), Metric::Impact)?,
             force_direction,
+            omega_band: 0.0,
         };
         let model = settings.resolve(robot.robot.dof()).map_err(|e| invalid(py, e.to_string()))?;
         Ok(VibrationModel { robot: robot.robot.clone(), model })
@@ -767,8 +768,9 @@ impl Cell {
 
     /// Vibration-optimal configurations for every hole (the task's settings unless given).
     /// Ctrl-C raises KeyboardInterrupt with the finished holes as its `partial` Library;
-    /// `resume` continues from such a library.
-    #[pyo3(signature = (configs_per_hole = None, omega = None, mode = None, metric = None, seed = None, resume = None, threads = None))]
+    /// `resume` continues from such a library. `omega_band` = b makes d the worst over
+    /// ω(1 ± b); `soft_poses` (faithful mode) keeps Adam's After without the final projection.
+    #[pyo3(signature = (configs_per_hole = None, omega = None, mode = None, metric = None, seed = None, resume = None, threads = None, omega_band = None, soft_poses = false))]
     #[allow(clippy::too_many_arguments)]
     fn optimize(
         &self,
@@ -780,8 +782,14 @@ impl Cell {
         seed: Option<u64>,
         resume: Option<&Library>,
         threads: Option<usize>,
+        omega_band: Option<f64>,
+        soft_poses: bool,
     ) -> PyResult<Library> {
         let mut request = OptimizeRequest::of_task(&self.cell.task);
+        if let Some(b) = omega_band {
+            request.omega_band = b;
+        }
+        request.soft_poses = soft_poses;
         if let Some(m) = configs_per_hole {
             request.configs_per_hole = m;
         }

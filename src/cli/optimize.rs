@@ -44,6 +44,10 @@ pub struct OptimizeArgs {
     /// tolerates; such a library is for Table I, not for planning).
     #[arg(long)]
     soft_poses: bool,
+    /// rad: d is the largest over the hole's manifold within this distance, so that broad
+    /// floors are preferred to needles [default: the task's robust_radius, 0].
+    #[arg(long, value_name = "r", value_parser = super::args::finite, allow_hyphen_values = true)]
+    robust_radius: Option<f64>,
     /// Random seed [default: the task's, 0].
     #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
@@ -84,6 +88,10 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
             return Err(Failure::Usage(anyhow!("--soft-poses: soft poses are faithful mode's (the authors' Adam without the final projection); add --mode faithful")));
         }
         request.soft_poses = true;
+    }
+    if let Some(r) = args.robust_radius {
+        rivet::ik::check_radius(r).map_err(|m| Failure::Usage(anyhow!("--robust-radius: {m}")))?;
+        request.robust_radius = r;
     }
     if let Some(b) = args.omega_band {
         rivet::vibration::check_band(b).map_err(|m| Failure::Usage(anyhow!("--omega-band: {m}")))?;

@@ -59,6 +59,8 @@ pub struct RunSettings {
     /// without the checks of a reported configuration (the authors' poses, which miss their
     /// holes by their pose error). Default false.
     pub soft_poses: bool,
+    /// rad: the robust radius of `d` (recorded; the problem carries it).
+    pub robust_radius: f64,
 }
 
 /// A configuration uniform in the joint limits (continuous joints in ±π).

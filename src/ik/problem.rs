@@ -26,6 +26,8 @@ pub struct Problem<'a> {
     pub band: f64,
     /// `b` of each After entry's sensitivity: the band, or 0.05 when it is 0.
     pub sensitivity_band: f64,
+    /// rad: `d` is the largest over the hole's manifold within this distance (0: off).
+    pub robust_radius: f64,
     pub project: ProjectSettings,
     /// m: the tip's target at a hole is its contact point, this far out along the normal.
     pub rivet_tail: f64,
@@ -51,8 +53,13 @@ impl<'a> Problem<'a> {
     pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric, band: f64, rivet_tail: f64) -> Problem<'a> {
         let mut model = model.clone();
         model.force_direction = model.force_direction.map(|u| world_from_base.rotation.transpose() * u);
-        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), project: ProjectSettings::default(), rivet_tail }
+        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), robust_radius: 0.0, project: ProjectSettings::default(), rivet_tail }
     }
+}
+
+/// A radius `r` of the joint-space robust metric: finite and ≥ 0, else what was expected.
+pub fn check_radius(r: f64) -> Result<(), String> {
+    if r.is_finite() && r >= 0.0 { Ok(()) } else { Err(format!("expected a radius in rad ≥ 0 on the hole's manifold, found {r}")) }
 }
 
 /// The band of the sensitivity a library reports: its own band, or 0.05 when it has none.
@@ -82,8 +89,68 @@ impl Problem<'_> {
 }
 
 impl HoleProblem<'_, '_> {
-    /// `d(q, ω)` under the run's metric.
+    /// `d(q, ω)` under the run's metric (with the robust radius: the largest over the
+    /// manifold's points within it, see [`HoleProblem::neighbours`]).
     pub fn d(&self, q: &[f64], omega: f64) -> f64 {
+        let centre = self.point_d(q, omega);
+        if self.problem.robust_radius == 0.0 || !centre.is_finite() {
+            return centre;
+        }
+        self.neighbours(q).iter().map(|x| self.point_d(x, omega)).fold(centre, f64::max)
+    }
+
+    /// `d` and `∂d/∂q`: with the robust radius, those at the worst of the neighbours (the
+    /// gradient there, carried to `q` unchanged: the neighbours move with `q` along the
+    /// manifold, to first order by the same step).
+    pub fn d_gradient(&self, q: &[f64], omega: f64) -> Option<(f64, DVector<f64>)> {
+        let centre = self.point_gradient(q, omega)?;
+        if self.problem.robust_radius == 0.0 {
+            return Some(centre);
+        }
+        let mut best = centre;
+        for x in self.neighbours(q) {
+            if let Some(g) = self.point_gradient(&x, omega)
+                && g.0 > best.0 {
+                    best = g;
+                }
+        }
+        Some(best)
+    }
+
+    /// Points of the hole's manifold at the robust radius from `q`: along ± each direction of
+    /// an orthonormal basis of the task's null space at `q` (and ± the diagonals of pairs, for
+    /// a null space of at most 3 dimensions), projected back onto the hole; those the
+    /// projection does not bring back within the limits are left out.
+    pub fn neighbours(&self, q: &[f64]) -> Vec<Vec<f64>> {
+        let p = self.problem;
+        let r = p.robust_radius;
+        let projector = self.null_space(q);
+        let eigen = nalgebra::SymmetricEigen::new(projector);
+        let basis: Vec<DVector<f64>> = (0..q.len()).filter(|&i| eigen.eigenvalues[i] > 0.5).map(|i| eigen.eigenvectors.column(i).into_owned()).collect();
+        let mut directions: Vec<DVector<f64>> = Vec::new();
+        for (i, e) in basis.iter().enumerate() {
+            directions.push(e.clone());
+            directions.push(-e);
+            if basis.len() <= 3 {
+                for f in &basis[i + 1..] {
+                    directions.push((e + f) / 2f64.sqrt());
+                    directions.push((e - f) / 2f64.sqrt());
+                    directions.push(-(e + f) / 2f64.sqrt());
+                    directions.push((f - e) / 2f64.sqrt());
+                }
+            }
+        }
+        directions
+            .iter()
+            .filter_map(|t| {
+                let start: Vec<f64> = q.iter().zip(t.iter()).map(|(a, b)| a + r * b).collect();
+                project_to_hole(p.robot, &p.world_from_base, &self.hole, &start, &p.project).filter(|x| p.robot.within_limits(x))
+            })
+            .collect()
+    }
+
+    /// `d(q, ω)` at the configuration itself.
+    fn point_d(&self, q: &[f64], omega: f64) -> f64 {
         self.evaluations.set(self.evaluations.get() + 1);
         let p = self.problem;
         if p.band > 0.0 {
@@ -99,8 +166,8 @@ impl HoleProblem<'_, '_> {
         value.unwrap_or(f64::INFINITY)
     }
 
-    /// `d` and `∂d/∂q`.
-    pub fn d_gradient(&self, q: &[f64], omega: f64) -> Option<(f64, DVector<f64>)> {
+    /// `d` and `∂d/∂q` at the configuration itself.
+    fn point_gradient(&self, q: &[f64], omega: f64) -> Option<(f64, DVector<f64>)> {
         self.evaluations.set(self.evaluations.get() + 1);
         let p = self.problem;
         if p.band > 0.0 {

@@ -47,6 +47,8 @@ pub struct OptimizeRequest {
     /// Faithful mode's After without the final projection (the authors' poses, with their
     /// pose error). Such a library is for Table I, not for planning.
     pub soft_poses: bool,
+    /// rad: `d` is the largest over the hole's manifold within this distance (0: off).
+    pub robust_radius: f64,
     pub seed: u64,
     /// rad/s, each > 0.
     pub omegas: Vec<f64>,
@@ -61,6 +63,7 @@ impl OptimizeRequest {
             metric: task.vibration.metric,
             omega_band: task.vibration.omega_band,
             soft_poses: false,
+            robust_radius: task.optimize.robust_radius,
             seed: task.optimize.seed,
             omegas: task.omegas.clone().unwrap_or(vec![70.0]),
         }
@@ -73,6 +76,7 @@ impl OptimizeRequest {
         if self.soft_poses && self.mode != Mode::Faithful {
             return Err(Error::invalid("soft_poses", "soft poses are faithful mode's (the authors' Adam without the final projection): use mode faithful"));
         }
+        crate::ik::check_radius(self.robust_radius).map_err(|m| Error::invalid("robust_radius", m))?;
         crate::vibration::check_band(self.omega_band).map_err(|m| Error::invalid("omega_band", m))?;
         if self.omegas.is_empty() {
             return Err(Error::invalid("omega", "expected at least one frequency"));
@@ -183,7 +187,8 @@ impl Cell {
             Some(library) => self.resumable(library, &settings)?,
         };
         let run = run_settings(&self.task, request);
-        let problem = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, request.metric, request.omega_band, self.task.collision.rivet_tail);
+        let mut problem = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, request.metric, request.omega_band, self.task.collision.rivet_tail);
+        problem.robust_radius = request.robust_radius;
         let total = self.task.scene.holes.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let started = Instant::now();
@@ -387,5 +392,6 @@ fn run_settings(task: &Task, request: &OptimizeRequest) -> RunSettings {
         omegas: request.omegas.clone(),
         starts_per_config: 30,
         soft_poses: request.soft_poses,
+        robust_radius: request.robust_radius,
     }
 }

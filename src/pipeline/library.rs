@@ -57,11 +57,13 @@ pub struct LibraryOptimize {
     pub omegas: Vec<f64>,
     /// Faithful mode's After kept without the final projection: poses miss their holes.
     pub soft_poses: bool,
+    /// rad: `d` was the largest over the hole's manifold within this distance (0: off).
+    pub robust_radius: f64,
 }
 
 impl Default for LibraryOptimize {
     fn default() -> Self {
-        LibraryOptimize { configs_per_hole: 0, mode: Mode::Fast, seed: 0, distinct: 0.0, omegas: Vec::new(), soft_poses: false }
+        LibraryOptimize { configs_per_hole: 0, mode: Mode::Fast, seed: 0, distinct: 0.0, omegas: Vec::new(), soft_poses: false, robust_radius: 0.0 }
     }
 }
 
@@ -98,7 +100,7 @@ impl LibrarySettings {
                 omega_band,
                 sensitivity_band: crate::ik::sensitivity_band(omega_band),
             },
-            optimize: LibraryOptimize { configs_per_hole: run.configs_per_hole, mode: run.mode, seed: run.seed, distinct: run.distinct, omegas: run.omegas.clone(), soft_poses: run.soft_poses },
+            optimize: LibraryOptimize { configs_per_hole: run.configs_per_hole, mode: run.mode, seed: run.seed, distinct: run.distinct, omegas: run.omegas.clone(), soft_poses: run.soft_poses, robust_radius: run.robust_radius },
             collision: LibraryCollision {
                 rivet_tail: task.collision.rivet_tail,
                 margin: task.collision.margin,

@@ -119,11 +119,14 @@ pub struct OptimizeSettings {
     pub seed: u64,
     /// Joint-space distance (rad) below which two configurations are the same. Default 0.1.
     pub distinct: f64,
+    /// rad: `d` is the largest over the hole's manifold within this distance (0: at the
+    /// configuration itself). Default 0.
+    pub robust_radius: f64,
 }
 
 impl Default for OptimizeSettings {
     fn default() -> Self {
-        OptimizeSettings { configs_per_hole: 500, mode: Mode::Fast, seed: 0, distinct: 0.1 }
+        OptimizeSettings { configs_per_hole: 500, mode: Mode::Fast, seed: 0, distinct: 0.1, robust_radius: 0.0 }
     }
 }
 
@@ -252,6 +255,7 @@ struct RawOptimize {
     mode: Option<String>,
     seed: Option<u64>,
     distinct: Option<f64>,
+    robust_radius: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -394,7 +398,9 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
         mode,
         seed: o.seed.unwrap_or(od.seed),
         distinct: o.distinct.unwrap_or(od.distinct),
+        robust_radius: o.robust_radius.unwrap_or(od.robust_radius),
     };
+    crate::ik::check_radius(optimize.robust_radius).map_err(|m| invalid("optimize.robust_radius", m))?;
     if optimize.configs_per_hole == 0 {
         return Err(invalid("optimize.configs_per_hole", "expected at least 1, found 0".into()));
     }

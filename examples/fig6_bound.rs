@@ -1,0 +1,92 @@
+//! How short any tour of a library can be at a given mean `d` (an independent bound for Fig. 6).
+//!
+//! A tour's trajectory is at least its selection's length `Σ ‖q_i − q_{i+1}‖` (the path between
+//! two contact configurations is no shorter than the straight line). The shortest selection
+//! whose mean `d` is at most `ratio` × the baseline's is a resource-constrained shortest path;
+//! for every μ ≥ 0, `min_sel Σ‖Δq‖ + μ (Σ d − n · ratio · d̄_base)` is below it (Lagrangian
+//! relaxation), and each such minimum is an exact layered dynamic programme of its own here
+//! (over every configuration of the library, approachable or not: a superset, so still a
+//! bound). The largest over μ, divided by the baseline's trajectory, bounds the trajectory
+//! ratio any selector can reach at that mean `d`.
+//!
+//! `cargo run --release --example fig6_bound -- RUN_FOLDER [ratio]` (a `rivet run` output:
+//! `library_70.json`, `plan_baseline.json`).
+
+use serde_json::Value;
+
+fn read(path: &std::path::Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).expect("JSON")
+}
+
+/// `min Σ ‖q_i − q_{i+1}‖ + μ Σ d_i` over one configuration per layer, with the minimiser's
+/// (length, Σ d).
+fn dp(layers: &[Vec<(Vec<f64>, f64)>], mu: f64) -> (f64, f64, f64) {
+    // Per node: (cost, length, Σ d).
+    let mut best: Vec<(f64, f64, f64)> = layers[0].iter().map(|(_, d)| (mu * d, 0.0, *d)).collect();
+    for w in layers.windows(2) {
+        let next: Vec<(f64, f64, f64)> = w[1]
+            .iter()
+            .map(|(q, d)| {
+                let mut choice = (f64::INFINITY, 0.0, 0.0);
+                for ((p, _), b) in w[0].iter().zip(&best) {
+                    let step = p.iter().zip(q).map(|(a, c)| (a - c).powi(2)).sum::<f64>().sqrt();
+                    let cost = b.0 + step + mu * d;
+                    if cost < choice.0 {
+                        choice = (cost, b.1 + step, b.2 + d);
+                    }
+                }
+                choice
+            })
+            .collect();
+        best = next;
+    }
+    best.into_iter().fold((f64::INFINITY, 0.0, 0.0), |a, b| if b.0 < a.0 { b } else { a })
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = std::path::PathBuf::from(args.get(1).expect("a rivet run folder"));
+    let ratio: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(1.1);
+    let baseline = read(&dir.join("plan_baseline.json"));
+    let omega = rivet::ik::omega_key(baseline["omega"].as_f64().unwrap());
+    let library = read(&dir.join(format!("library_{omega}.json")));
+    let order: Vec<&str> = baseline["order"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    let holes = library["holes"].as_array().unwrap();
+    // d in mm.
+    let layers: Vec<Vec<(Vec<f64>, f64)>> = order
+        .iter()
+        .map(|id| {
+            let h = holes.iter().find(|h| h["id"] == *id).unwrap();
+            h["solutions"][&omega]["after"].as_array().unwrap().iter().map(|e| (e["q"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect(), e["d"].as_f64().unwrap() * 1e3)).collect()
+        })
+        .collect();
+    let n = layers.len() as f64;
+    let trajectory = baseline["metrics"]["trajectory_length"].as_f64().unwrap();
+    let mean = baseline["metrics"]["mean_displacement"].as_f64().unwrap() * 1e3;
+    let budget = n * ratio * mean;
+    // μ on a log grid, then refined around the best (the dual is concave in μ).
+    let dual = |mu: f64| {
+        let (cost, length, sum) = dp(&layers, mu);
+        (cost - mu * budget, length, sum)
+    };
+    let mut best = (dual(0.0).0, 0.0);
+    let grid: Vec<f64> = (0..=60).map(|k| 10f64.powf(-2.0 + 5.0 * k as f64 / 60.0)).collect();
+    for &mu in &grid {
+        let v = dual(mu).0;
+        if v > best.0 {
+            best = (v, mu);
+        }
+    }
+    let (mut lo, mut hi) = (best.1 / 1.3, best.1 * 1.3);
+    for _ in 0..40 {
+        let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+        if dual(a).0 < dual(b).0 { lo = a } else { hi = b }
+    }
+    let mu = 0.5 * (lo + hi);
+    let (bound, length, sum) = dual(mu);
+    let bound = bound.max(best.0);
+    println!("library {} at ω = {omega}: {} holes, baseline trajectory {trajectory:.2} rad, mean d {mean:.4} mm", dir.display(), layers.len());
+    println!("selections with mean d ≤ {ratio} × the baseline's ({:.4} mm): Σ‖Δq‖ ≥ {bound:.2} rad (Lagrangian bound, μ = {mu:.4} rad/mm)", ratio * mean);
+    println!("  the relaxation's own selection at μ: Σ‖Δq‖ = {length:.2} rad, mean d = {:.4} mm", sum / n);
+    println!("trajectory ratio ≥ {:.4} (1/{:.2}) for any selector at that mean d", bound / trajectory, trajectory / bound);
+}
