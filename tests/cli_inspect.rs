@@ -49,6 +49,17 @@ fn json_report_holds_the_public_fields_at_full_precision() {
     for (printed, exact) in d.iter().zip(&direct.displacement) {
         assert_eq!(printed["impact"].as_f64().unwrap().to_bits(), exact.response.impact.to_bits());
         assert_eq!(printed["peak"].as_f64().unwrap().to_bits(), exact.response.peak.to_bits());
+        // The band (default ±5 %): at least d at ω, attained at the worst ω' it names.
+        let band = &printed["band"];
+        assert_eq!(band["omega_band"], 0.05);
+        let (worst, at) = (band["impact"].as_f64().unwrap(), band["impact_worst_omega"].as_f64().unwrap());
+        assert!(worst >= exact.response.impact && (band["sensitivity"].as_f64().unwrap() - worst / exact.response.impact).abs() <= 1e-12 * worst / exact.response.impact);
+        let omega = printed["omega"].as_f64().unwrap();
+        assert!((at - omega).abs() <= 0.05 * omega + 1e-9);
+        let kin = rivet::kinematics::forward_kinematics(&robot, &q);
+        let (jac, mass) = (rivet::kinematics::tip_jacobian(&kin), rivet::dynamics::mass_matrix(&robot, &kin));
+        assert_eq!(rivet::vibration::impact(&model, &kin, &jac, &mass, at).unwrap().0.to_bits(), worst.to_bits());
+        assert!(band["peak"].as_f64().unwrap() >= exact.response.peak);
     }
     for (i, row) in c["mass_matrix"].as_array().unwrap().iter().enumerate() {
         for (j, v) in row.as_array().unwrap().iter().enumerate() {
