@@ -291,17 +291,22 @@ pub fn summary(name: &str, tour: &Tour) -> String {
     )
 }
 
-/// Table I as printed; `paper`: with the paper's column (the default panel only).
+/// Table I as printed; `paper`: with the paper's column (the default panel only). The After
+/// entries' median sensitivity is shown when the library records it.
 pub fn render_table(holes: &[HoleResult], paper: bool) -> String {
+    let cells = table_one(holes);
+    let sensitivity = cells.iter().any(|c| c.median_sensitivity.is_some());
     let mut out = String::from("Table I: median d (mm) of every configuration per group, Before → After, and the reduction\n");
     let paper_header = if paper { format!(" {:>8}", "paper") } else { String::new() };
-    out += &format!("{:>8}  {:<10} {:>12} {:>12} {:>10}{paper_header}  {}\n", "ω rad/s", "group", "before [mm]", "after [mm]", "reduction", "After worse than its origin");
+    let sensitivity_header = if sensitivity { format!(" {:>12}", "sensitivity") } else { String::new() };
+    out += &format!("{:>8}  {:<10} {:>12} {:>12} {:>10}{paper_header}{sensitivity_header}  {}\n", "ω rad/s", "group", "before [mm]", "after [mm]", "reduction", "After worse than its origin");
     let mm = |m: Option<f64>| m.map(|v| format!("{:.3}", v * 1e3)).unwrap_or_else(|| "—".into());
-    for c in table_one(holes) {
+    for c in cells {
         let paper_cell = if paper { format!(" {:>8}", paper_reduction(&c.group, c.omega).map(|p| format!("{p:.1} %")).unwrap_or_else(|| "—".into())) } else { String::new() };
+        let sensitivity_cell = if sensitivity { format!(" {:>12}", c.median_sensitivity.map(|v| format!("{v:.2}")).unwrap_or_else(|| "—".into())) } else { String::new() };
         let worse = if c.with_origin == 0 { "(not recorded)".to_string() } else { format!("{} of {}", c.worse_than_origin, c.with_origin) };
         out += &format!(
-            "{:>8}  {:<10} {:>12} {:>12} {:>10}{paper_cell}  {worse}\n",
+            "{:>8}  {:<10} {:>12} {:>12} {:>10}{paper_cell}{sensitivity_cell}  {worse}\n",
             omega_key(c.omega),
             if c.group.is_empty() { "(none)" } else { &c.group },
             mm(c.before_median),
