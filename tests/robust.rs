@@ -210,3 +210,23 @@ fn the_joint_space_robust_metric_prefers_broad_floors() {
     let (ours, theirs) = (median(ours), median(robust_d(&plain)));
     assert!(ours <= theirs, "robust library's median worst-neighbour d {ours} above the plain library's {theirs}");
 }
+
+/// Libraries of two bands made together (one Before population and cover per hole) are those
+/// made one at a time.
+#[test]
+fn libraries_of_two_bands_made_together_are_those_made_apart() {
+    let cell = cell("two-bands");
+    let request = OptimizeRequest { configs_per_hole: 5, omegas: vec![70.0, 100.0], ..OptimizeRequest::of_task(&cell.task) };
+    let both = cell.optimize_bands(&request, &[0.05], &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let apart = [library_with(&cell, &request, 0.0), library_with(&cell, &request, 0.05)];
+    assert_eq!(both.len(), 2);
+    for (together, alone) in both.iter().zip(&apart) {
+        assert_eq!(together.settings, alone.settings);
+        assert_eq!(common::timeless(together.to_json()), common::timeless(alone.to_json()));
+    }
+    assert_ne!(common::timeless(both[0].to_json())["holes"], common::timeless(both[1].to_json())["holes"], "the bands give other libraries");
+}
+
+fn library_with(cell: &Cell, request: &OptimizeRequest, band: f64) -> rivet::Library {
+    cell.optimize(&OptimizeRequest { omega_band: band, ..request.clone() }, None, &|_, _| {}, &AtomicBool::new(false)).unwrap()
+}

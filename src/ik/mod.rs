@@ -15,7 +15,7 @@ mod table;
 pub use faithful::{adam_after, cost_gradient};
 pub use fast::{descend, distance};
 pub use library::{omega_key, parse_library, parse_library_for_planning, After, Dropped, HoleResult, HoleStatus, LibraryError, OmegaSolutions, ParsedLibrary, Origin, OriginKind, Solution};
-pub use optimize::{optimize_hole, optimize_holes, random_configuration, Mode, RunSettings};
+pub use optimize::{optimize_hole, optimize_hole_for, optimize_holes, optimize_holes_for, random_configuration, Mode, RunSettings};
 pub use problem::{check_radius, sensitivity_band, HoleProblem, Problem, Rejection, Robustness};
 pub use reach::{reachability, reachability_of_holes, Reachability};
 pub use project::{hole_error, project_to_hole, ProjectSettings};

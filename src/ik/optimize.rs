@@ -96,7 +96,16 @@ fn reason(dropped: &Dropped, starts: usize) -> (HoleStatus, String) {
 
 /// Optimises one hole. Its random stream depends on the seed and the hole's index only.
 pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSettings) -> HoleResult {
+    optimize_hole_for(&[problem], index, hole, run).pop().expect("one result per problem")
+}
+
+/// Optimises one hole for each of `problems` (the same robot, world and task; each its own
+/// displacement measure: metric, band, radius), drawing the Before population and the cover
+/// once: each result is the one [`optimize_hole`] gives for its problem, bit for bit (timings
+/// aside).
+pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: &RunSettings) -> Vec<HoleResult> {
     let started = Instant::now();
+    let problem = problems[0];
     let hp = HoleProblem { problem, hole: hole.contact(problem.rivet_tail), evaluations: Cell::new(0) };
     let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
     rng.set_stream(index as u64);
@@ -127,7 +136,7 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
     if before_q.is_empty() {
         (result.status, result.reason) = reason(&result.dropped, starts);
         result.seconds = started.elapsed().as_secs_f64();
-        return result;
+        return vec![result; problems.len()];
     }
     // Fast mode's manifold cover: as many valid configurations again, duplicates allowed.
     let mut cover = Vec::new();
@@ -140,12 +149,22 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
             }
         }
     }
+    let population_s = started.elapsed().as_secs_f64();
+    problems.iter().map(|problem| after_for(problem, hole, run, &before_q, &cover, starts, result.clone(), population_s)).collect()
+}
+
+/// The After lists at every ω of one problem from a hole's Before population and cover.
+#[allow(clippy::too_many_arguments)]
+fn after_for(problem: &Problem, hole: &Hole, run: &RunSettings, before_q: &[Vec<f64>], cover: &[Vec<f64>], starts: usize, mut result: HoleResult, population_s: f64) -> HoleResult {
+    let started = Instant::now();
+    let hp = HoleProblem { problem, hole: hole.contact(problem.rivet_tail), evaluations: Cell::new(0) };
+    let m = run.configs_per_hole;
     for &omega in &run.omegas {
         // A configuration whose d cannot be computed is dropped (JSON has no infinity).
         let before: Vec<(Vec<f64>, f64)> = before_q.iter().map(|q| (q.clone(), hp.d(q, omega))).filter(|(_, d)| d.is_finite()).collect();
         result.dropped.no_displacement += before_q.len() - before.len();
         let after: Vec<(Vec<f64>, f64, Origin)> = match run.mode {
-            Mode::Fast => after_set(&hp, &before, &cover, omega, m, run.distinct, &mut result.dropped),
+            Mode::Fast => after_set(&hp, &before, cover, omega, m, run.distinct, &mut result.dropped),
             Mode::Faithful if run.soft_poses => soft_after(&hp, &before, omega),
             Mode::Faithful => faithful_after(&hp, &before, omega, run.distinct, &mut result.dropped),
         };
@@ -177,7 +196,7 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
         (result.status, result.reason) = reason(&result.dropped, starts);
     }
     result.evaluations = hp.evaluations.get();
-    result.seconds = started.elapsed().as_secs_f64();
+    result.seconds = population_s + started.elapsed().as_secs_f64();
     result
 }
 
@@ -213,6 +232,23 @@ fn soft_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64) -> Vec<(
             let d = hp.d(&q, omega);
             let origin = |chain| Origin { kind: OriginKind::Before, index: i, d: *db, chain };
             if d.is_finite() { (q, d, origin(super::faithful::ITERATIONS)) } else { (qb.clone(), *db, origin(0)) }
+        })
+        .collect()
+}
+
+/// [`optimize_holes`] for several problems at once (see [`optimize_hole_for`]): per hole, one
+/// result per problem, each the one `optimize_holes` gives for that problem alone.
+pub fn optimize_holes_for(problems: &[&Problem], holes: &[Hole], run: &RunSettings, stop: &AtomicBool, done: &(dyn Fn(usize) + Sync)) -> Vec<Option<Vec<HoleResult>>> {
+    holes
+        .par_iter()
+        .enumerate()
+        .map(|(i, hole)| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
+            let r = optimize_hole_for(problems, i, hole, run);
+            done(i);
+            Some(r)
         })
         .collect()
 }

@@ -9,7 +9,7 @@ use super::library::{has_omega, Library, LibrarySettings};
 use super::plan::{ordered, selector, unique_ids, visit_order, Plan, PlanSettingsRecord, ReplanInfo};
 use super::Error;
 use crate::collision::{links_without_geometry, Clearance, CollisionWorld, ConfigurationCheck};
-use crate::ik::{optimize_holes, reachability, HoleResult, HoleStatus, Mode, Problem, RunSettings};
+use crate::ik::{optimize_holes, optimize_holes_for, reachability, HoleResult, HoleStatus, Mode, Problem, RunSettings};
 use crate::plan::{plan_tour, PlannerSettings, SegmentCache, SelectorKind, Tour, TourRequest};
 use crate::sequence::EdgeCostKind;
 use crate::task::{default_task, load_task_file, Order, Task};
@@ -198,6 +198,40 @@ impl Cell {
         });
         let holes: Vec<HoleResult> = results.into_iter().flatten().collect();
         Ok(Library::new(settings, holes, started.elapsed().as_secs_f64(), rayon::current_num_threads()))
+    }
+
+    /// [`Cell::optimize`] of `request` and of the same request with each band of `bands`, the
+    /// holes' Before population and cover drawn once: the libraries, in that order, are those
+    /// the separate optimisations give (timings aside).
+    pub fn optimize_bands(&self, request: &OptimizeRequest, bands: &[f64], progress: &(dyn Fn(usize, usize) + Sync), stop: &AtomicBool) -> Result<Vec<Library>, Error> {
+        let requests: Vec<OptimizeRequest> = std::iter::once(request.clone()).chain(bands.iter().map(|&b| OptimizeRequest { omega_band: b, ..request.clone() })).collect();
+        for r in &requests {
+            r.check()?;
+        }
+        let run = run_settings(&self.task, request);
+        let problems: Vec<Problem> = requests
+            .iter()
+            .map(|r| {
+                let mut p = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, r.metric, r.omega_band, self.task.collision.rivet_tail);
+                p.robust_radius = r.robust_radius;
+                p
+            })
+            .collect();
+        let refs: Vec<&Problem> = problems.iter().collect();
+        let total = self.task.scene.holes.len();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let started = Instant::now();
+        let results = optimize_holes_for(&refs, &self.task.scene.holes, &run, stop, &|_| {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+            progress(n, total);
+        });
+        let seconds = started.elapsed().as_secs_f64();
+        let finished: Vec<Vec<HoleResult>> = results.into_iter().flatten().collect();
+        Ok(requests
+            .iter()
+            .enumerate()
+            .map(|(k, r)| Library::new(self.library_settings(r), finished.iter().map(|per| per[k].clone()).collect(), seconds, rayon::current_num_threads()))
+            .collect())
     }
 
     /// The holes of an earlier library of the same settings, by the task's hole index.

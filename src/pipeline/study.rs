@@ -436,7 +436,17 @@ impl Study {
         if let Some(saved) = &resume {
             observer.note(&format!("resuming: {} of {} holes from the saved libraries", saved.holes.len(), task.scene.holes.len()));
         }
-        let library = cell.optimize(&request, resume.as_ref(), &|done, total| observer.progress("optimize", done, total), stop)?;
+        // Without a resume, the second library of stage 2b (the other band) is made here too,
+        // from the same Before populations and covers.
+        let other_band = if request.omega_band > 0.0 { 0.0 } else { OTHER_BAND };
+        let (library, shared_band_library) = match &resume {
+            Some(saved) => (cell.optimize(&request, Some(saved), &|done, total| observer.progress("optimize", done, total), stop)?, None),
+            None => {
+                let mut both = cell.optimize_bands(&request, &[other_band], &|done, total| observer.progress("optimize", done, total), stop)?;
+                let band = both.pop();
+                (both.pop().expect("the main library"), band)
+            }
+        };
         let holes = &library.holes;
         let mut library_files = Vec::new();
         for &omega in &omegas {
@@ -460,10 +470,14 @@ impl Study {
         interrupted(stop, observer, out, "the libraries")?;
 
         // 2b. Table I again with d over a band of ω (b = 0.05 beside the task's b = 0).
-        let other_band = if request.omega_band > 0.0 { 0.0 } else { OTHER_BAND };
-        stages.begin(&format!("optimize with d over ω(1 ± {}) and Table I side by side", omega_key(other_band.max(request.omega_band))));
-        let band_request = OptimizeRequest { omega_band: other_band, ..request.clone() };
-        let band_library = cell.optimize(&band_request, None, &|done, total| observer.progress("optimize (band)", done, total), stop)?;
+        stages.begin(&format!("Table I with d over ω(1 ± {}) beside it", omega_key(other_band.max(request.omega_band))));
+        let band_library = match shared_band_library {
+            Some(l) => l,
+            None => {
+                let band_request = OptimizeRequest { omega_band: other_band, ..request.clone() };
+                cell.optimize(&band_request, None, &|done, total| observer.progress("optimize (band)", done, total), stop)?
+            }
+        };
         if band_library.holes.len() < task.scene.holes.len() {
             observer.note(&format!("interrupted: the libraries are saved in {}", out.display()));
             return Err(Error::Interrupted);
