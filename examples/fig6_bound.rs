@@ -7,7 +7,8 @@
 //! relaxation), and each such minimum is an exact layered dynamic programme of its own here
 //! (over every configuration of the library, approachable or not: a superset, so still a
 //! bound). The largest over μ, divided by the baseline's trajectory, bounds the trajectory
-//! ratio any selector can reach at that mean `d`.
+//! ratio any selector can reach at that mean `d`; divided by the baseline's selection length, it
+//! bounds the ratio of the selections (the trajectories' ratio without the planner's detours).
 //!
 //! `cargo run --release --example fig6_bound -- RUN_FOLDER [ratio]` (a `rivet run` output:
 //! `library_70.json`, `plan_baseline.json`).
@@ -89,4 +90,8 @@ fn main() {
     println!("selections with mean d ≤ {ratio} × the baseline's ({:.4} mm): Σ‖Δq‖ ≥ {bound:.2} rad (Lagrangian bound, μ = {mu:.4} rad/mm)", ratio * mean);
     println!("  the relaxation's own selection at μ: Σ‖Δq‖ = {length:.2} rad, mean d = {:.4} mm", sum / n);
     println!("trajectory ratio ≥ {:.4} (1/{:.2}) for any selector at that mean d", bound / trajectory, trajectory / bound);
+    // Against the baseline's selection (the length of its tour were every motion straight and
+    // the standoff lines free): the ratio any selection can reach at that mean d.
+    let selection = baseline["metrics"]["selection_length"].as_f64().unwrap();
+    println!("selection ratio ≥ {:.4} (1/{:.2}) against the baseline's selection of {selection:.2} rad", bound / selection, selection / bound);
 }
