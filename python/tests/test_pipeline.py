@@ -169,3 +169,20 @@ def test_a_plan_timed_from_python_is_the_commands(cell, cli_outputs, tmp_path):
     assert np.all(s["qd"][0] == 0) and np.all(s["qd"][-1] == 0)
     with pytest.raises(ValueError):
         trajectory.sampled(0.0)
+
+
+def test_a_band_library_and_soft_poses_from_python_are_the_commands(cell, tmp_path):
+    task = str(GOLDEN_TASK.relative_to(ROOT))
+    run_cli("optimize", "--task", task, "--omega-band", "0.05", "--out", str(tmp_path / "band.json"))
+    library = cell.optimize(threads=2, omega_band=0.05)
+    assert timeless(json.loads(library.to_json())) == timeless(read_json(tmp_path / "band.json"))
+    doc = json.loads(library.to_json())
+    assert doc["task"]["vibration"]["omega_band"] == 0.05
+    entries = [a for h in doc["holes"] for s in h["solutions"].values() for a in s["after"]]
+    assert entries and all(a["sensitivity"] >= 1.0 for a in entries)
+    with pytest.raises(rivet.InvalidInputError, match="omega_band"):
+        cell.optimize(omega_band=1.5)
+    with pytest.raises(rivet.InvalidInputError, match="soft_poses"):
+        cell.optimize(soft_poses=True)
+    soft = json.loads(cell.optimize(configs_per_hole=2, mode="faithful", soft_poses=True).to_json())
+    assert soft["task"]["optimize"]["soft_poses"] is True
