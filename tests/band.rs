@@ -4,44 +4,13 @@
 
 mod common;
 
-use std::f64::consts::PI;
-
-use common::{libfranka_six_rows, random_configurations};
-use nalgebra::{Complex, DMatrix, DVector};
-use rivet::dynamics::mass_matrix;
-use rivet::kinematics::{forward_kinematics, tip_jacobian};
+use common::{libfranka_six_rows, random_configurations, twin_phasors, twin_x};
 use rivet::model::panda;
 use rivet::vibration::{band_gradient, band_value, Gains, Metric, VibrationSettings};
 
-type C = Complex<f64>;
-
-/// `‖x(0)‖` at fundamental ω, straight from SPEC §2.
+/// `‖x(0)‖` at fundamental ω, by the slow twin.
 fn twin_impact(settings: &VibrationSettings, q: &[f64], omega: f64) -> f64 {
-    let robot = panda("bar_tip").unwrap();
-    let kin = forward_kinematics(&robot, q);
-    let j = tip_jacobian(&kin);
-    let m = mass_matrix(&robot, &kin);
-    let n = 7;
-    let gains = |g: &Gains| match g {
-        Gains::Uniform(v) => vec![*v; n],
-        Gains::PerJoint(v) => v.clone(),
-    };
-    let (k, c) = (gains(&settings.stiffness), gains(&settings.damping));
-    let u = kin.world_from_tip.rotation.column(2).into_owned();
-    let mut force = DVector::<C>::zeros(6);
-    for i in 0..3 {
-        force[i] = C::new(u[i], 0.0);
-    }
-    let jc = j.map(|v| C::new(v, 0.0));
-    let mut x = DVector::<f64>::zeros(settings.rows);
-    for h in 1..=settings.harmonics {
-        let w = h as f64 * omega;
-        let a_k = 2.0 * settings.amplitude * (PI * h as f64 * settings.duty).sin() / (PI * h as f64);
-        let a = DMatrix::from_fn(n, n, |r, s| C::new(if r == s { k[r] } else { 0.0 } - w * w * m[(r, s)], if r == s { w * c[r] } else { 0.0 }));
-        let delta = a.lu().solve(&(jc.transpose() * &force)).unwrap();
-        x += (jc.rows(0, settings.rows) * delta).map(|z| z.re * a_k);
-    }
-    x.norm()
+    twin_x(&twin_phasors(settings, q, omega), 0.0).norm()
 }
 
 /// The brute force: 2 000 uniform samples of the band, then around the best few a dense local

@@ -5,52 +5,12 @@ mod common;
 
 use std::f64::consts::PI;
 
-use common::{libfranka_six_rows, random_configurations};
-use nalgebra::{Complex, DMatrix, DVector};
+use common::{libfranka_six_rows, random_configurations, twin_phasors, twin_x};
+use nalgebra::{DMatrix, DVector};
 use rivet::dynamics::mass_matrix;
 use rivet::kinematics::{forward_kinematics, tip_jacobian};
 use rivet::model::panda;
 use rivet::vibration::{displacement, natural_frequencies, resonance_margin, Gains, VibrationSettings};
-
-type C = Complex<f64>;
-
-/// Tip phasors `c_k = a_k J_r (K − (kω)²M + jkωC)⁻¹ J_vᵀ u`, straight from SPEC §2.
-fn twin_phasors(settings: &VibrationSettings, q: &[f64], omega: f64) -> Vec<DVector<C>> {
-    let robot = panda("bar_tip").unwrap();
-    let kin = forward_kinematics(&robot, q);
-    let j = tip_jacobian(&kin);
-    let m = mass_matrix(&robot, &kin);
-    let n = 7;
-    let gains = |g: &Gains| match g {
-        Gains::Uniform(v) => vec![*v; n],
-        Gains::PerJoint(v) => v.clone(),
-    };
-    let (k, c) = (gains(&settings.stiffness), gains(&settings.damping));
-    let u = match settings.force_direction {
-        Some(v) => nalgebra::Vector3::from(v).normalize(),
-        None => kin.world_from_tip.rotation.column(2).into_owned(),
-    };
-    let mut force = DVector::<C>::zeros(6);
-    for i in 0..3 {
-        force[i] = C::new(u[i], 0.0);
-    }
-    let jc = j.map(|v| C::new(v, 0.0));
-    (1..=settings.harmonics)
-        .map(|h| {
-            let w = h as f64 * omega;
-            let a_k = 2.0 * settings.amplitude * (PI * h as f64 * settings.duty).sin() / (PI * h as f64);
-            let a = DMatrix::from_fn(n, n, |r, s| C::new(if r == s { k[r] } else { 0.0 } - w * w * m[(r, s)], if r == s { w * c[r] } else { 0.0 }));
-            let delta = a.lu().solve(&(jc.transpose() * &force)).unwrap();
-            (jc.rows(0, settings.rows) * delta) * C::new(a_k, 0.0)
-        })
-        .collect()
-}
-
-fn twin_x(phasors: &[DVector<C>], theta: f64) -> DVector<f64> {
-    phasors.iter().enumerate().fold(DVector::zeros(phasors[0].len()), |acc, (i, c)| {
-        acc + c.map(|z| (z * C::from_polar(1.0, (i + 1) as f64 * theta)).re)
-    })
-}
 
 fn check_against_twin(settings: VibrationSettings, seed: u64) {
     let robot = panda("bar_tip").unwrap();

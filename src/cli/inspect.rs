@@ -129,7 +129,7 @@ pub fn run(args: InspectArgs) -> Result<(), Failure> {
     if let Some(&w) = omegas.iter().find(|w| **w <= 0.0) {
         return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
     }
-    let band = args.omega_band.unwrap_or(if base.omega_band > 0.0 { base.omega_band } else { 0.05 });
+    let band = args.omega_band.unwrap_or(rivet::ik::sensitivity_band(base.omega_band));
     rivet::vibration::check_band(band).map_err(|m| Failure::Usage(anyhow!("--omega-band: {m}")))?;
     let configs = match (&args.q, &args.configs) {
         (Some(FloatList(q)), _) => {

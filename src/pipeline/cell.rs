@@ -187,8 +187,7 @@ impl Cell {
             Some(library) => self.resumable(library, &settings)?,
         };
         let run = run_settings(&self.task, request);
-        let mut problem = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, request.metric, request.omega_band, self.task.collision.rivet_tail);
-        problem.robust_radius = request.robust_radius;
+        let problem = self.problem(request);
         let total = self.task.scene.holes.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let started = Instant::now();
@@ -209,14 +208,7 @@ impl Cell {
             r.check()?;
         }
         let run = run_settings(&self.task, request);
-        let problems: Vec<Problem> = requests
-            .iter()
-            .map(|r| {
-                let mut p = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, r.metric, r.omega_band, self.task.collision.rivet_tail);
-                p.robust_radius = r.robust_radius;
-                p
-            })
-            .collect();
+        let problems: Vec<Problem> = requests.iter().map(|r| self.problem(r)).collect();
         let refs: Vec<&Problem> = problems.iter().collect();
         let total = self.task.scene.holes.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
@@ -232,6 +224,14 @@ impl Cell {
             .enumerate()
             .map(|(k, r)| Library::new(self.library_settings(r), finished.iter().map(|per| per[k].clone()).collect(), seconds, rayon::current_num_threads()))
             .collect())
+    }
+
+    /// The optimisation problem of `request`: this cell's robot, world and task with the
+    /// request's measure of `d` (metric, band, robust radius).
+    fn problem(&self, request: &OptimizeRequest) -> Problem<'_> {
+        let mut problem = Problem::new(&self.task.robot, &self.world, self.task.scene.world_from_base, &self.model, request.metric, request.omega_band, self.task.collision.rivet_tail);
+        problem.robust_radius = request.robust_radius;
+        problem
     }
 
     /// The holes of an earlier library of the same settings, by the task's hole index.

@@ -113,3 +113,44 @@ pub fn on_target(task: &rivet::task::Task, target: &rivet::task::Hole, count: us
         .filter_map(|q0| rivet::ik::project_to_hole(&task.robot, &task.scene.world_from_base, target, &q0, &rivet::ik::ProjectSettings::default()))
         .collect()
 }
+
+type C = nalgebra::Complex<f64>;
+
+/// The slow twin of the vibration model (nalgebra's complex LU; nothing shared with the fast
+/// path beyond J and M). Tip phasors `c_k = a_k J_r (K − (kω)²M + jkωC)⁻¹ J_vᵀ u`, straight from SPEC §2.
+pub fn twin_phasors(settings: &VibrationSettings, q: &[f64], omega: f64) -> Vec<nalgebra::DVector<C>> {
+    let robot = rivet::model::panda("bar_tip").unwrap();
+    let kin = rivet::kinematics::forward_kinematics(&robot, q);
+    let j = rivet::kinematics::tip_jacobian(&kin);
+    let m = rivet::dynamics::mass_matrix(&robot, &kin);
+    let n = 7;
+    let gains = |g: &rivet::vibration::Gains| match g {
+        rivet::vibration::Gains::Uniform(v) => vec![*v; n],
+        rivet::vibration::Gains::PerJoint(v) => v.clone(),
+    };
+    let (k, c) = (gains(&settings.stiffness), gains(&settings.damping));
+    let u = match settings.force_direction {
+        Some(v) => nalgebra::Vector3::from(v).normalize(),
+        None => kin.world_from_tip.rotation.column(2).into_owned(),
+    };
+    let mut force = nalgebra::DVector::<C>::zeros(6);
+    for i in 0..3 {
+        force[i] = C::new(u[i], 0.0);
+    }
+    let jc = j.map(|v| C::new(v, 0.0));
+    (1..=settings.harmonics)
+        .map(|h| {
+            let w = h as f64 * omega;
+            let a_k = 2.0 * settings.amplitude * (std::f64::consts::PI * h as f64 * settings.duty).sin() / (std::f64::consts::PI * h as f64);
+            let a = nalgebra::DMatrix::from_fn(n, n, |r, s| C::new(if r == s { k[r] } else { 0.0 } - w * w * m[(r, s)], if r == s { w * c[r] } else { 0.0 }));
+            let delta = a.lu().solve(&(jc.transpose() * &force)).unwrap();
+            (jc.rows(0, settings.rows) * delta) * C::new(a_k, 0.0)
+        })
+        .collect()
+}
+
+pub fn twin_x(phasors: &[nalgebra::DVector<C>], theta: f64) -> nalgebra::DVector<f64> {
+    phasors.iter().enumerate().fold(nalgebra::DVector::zeros(phasors[0].len()), |acc, (i, c)| {
+        acc + c.map(|z| (z * C::from_polar(1.0, (i + 1) as f64 * theta)).re)
+    })
+}
