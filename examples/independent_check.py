@@ -60,6 +60,7 @@ def main():
     parser.add_argument("--scene", required=True)
     parser.add_argument("--package-dir", default=None, help="folder the URDF's mesh paths are relative to [the URDF's]")
     parser.add_argument("--ignore", action="append", default=["panda_link1,floor"], help="link,obstacle pairs not checked (the root link never is)")
+    parser.add_argument("--srdf", default=None, help="a MoveIt SRDF: self-collision is checked too, every pair of links on two joints but its disable_collisions pairs (Pinocchio's removeCollisionPairs)")
     parser.add_argument("--step", type=float, default=0.01, help="largest joint-space step (rad) between samples of an edge")
     parser.add_argument("--trajectory", action="append", default=[], help="a timed trajectory.csv (t, q…, …): every row and the straight steps between rows checked too")
     parser.add_argument("plans", nargs="*")
@@ -88,6 +89,12 @@ def main():
             if (link, name) in ignore:
                 continue
             geom.addCollisionPair(pin.CollisionPair(r, len(robot_geoms) + k))
+    if args.srdf:
+        for a in robot_geoms:
+            for b in robot_geoms[a + 1 :]:
+                if geom.geometryObjects[a].parentJoint != geom.geometryObjects[b].parentJoint:
+                    geom.addCollisionPair(pin.CollisionPair(a, b))
+        pin.removeCollisionPairs(model, geom, args.srdf)
     data, gdata = model.createData(), pin.GeometryData(geom)
 
     failed = False

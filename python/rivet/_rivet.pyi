@@ -21,8 +21,9 @@ class Robot:
     def panda(tip: str = "bar_tip") -> Robot:
         """The embedded Franka Panda with its bucking bar."""
     @staticmethod
-    def from_urdf(path: Path, tip: str) -> Robot:
-        """A robot from a URDF file, its chain from the root link to the link `tip`."""
+    def from_urdf(path: Path, tip: str, srdf: Optional[Path] = None) -> Robot:
+        """A robot from a URDF file, its chain from the root link to the link `tip`; with `srdf`,
+        MoveIt's semantic description applied (self-collision pairs, named states)."""
     @property
     def dof(self) -> int: ...
     @property
@@ -33,6 +34,8 @@ class Robot:
     def lower_limits(self) -> Array: ...
     @property
     def upper_limits(self) -> Array: ...
+    def named_state(self, name: str) -> Array:
+        """The SRDF's group state `name` (e.g. "ready") as a joint vector."""
     def forward_kinematics(self, q: ArrayLike) -> Array:
         """The tip's pose in the base frame: (4, 4) for q of shape (n,), (N, 4, 4) for (N, n)."""
     def jacobian(self, q: ArrayLike) -> Array:

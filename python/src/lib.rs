@@ -223,11 +223,12 @@ impl Robot {
         rivet::model::panda(tip).map(|robot| Robot { robot }).map_err(|e| invalid(py, e.to_string()))
     }
 
-    /// A robot from a URDF file, its chain from the root link to the link `tip`.
+    /// A robot from a URDF file, its chain from the root link to the link `tip`; with `srdf`,
+    /// MoveIt's semantic description applied (self-collision pairs, named states).
     #[staticmethod]
-    #[pyo3(signature = (path, tip))]
-    fn from_urdf(py: Python<'_>, path: PathBuf, tip: &str) -> PyResult<Robot> {
-        rivet::model::load_urdf_file(&path, tip).map(|robot| Robot { robot }).map_err(|e| match &e {
+    #[pyo3(signature = (path, tip, srdf = None))]
+    fn from_urdf(py: Python<'_>, path: PathBuf, tip: &str, srdf: Option<PathBuf>) -> PyResult<Robot> {
+        rivet::task::load_robot(Some(&path), tip, srdf.as_deref()).map(|robot| Robot { robot }).map_err(|e| match &e {
             rivet::model::ModelError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => error(py, "NotFoundError", e.to_string()),
             rivet::model::ModelError::Io { .. } => error(py, "FileError", e.to_string()),
             _ => error(py, "FormatError", e.to_string()),
@@ -258,6 +259,11 @@ impl Robot {
     #[getter]
     fn upper_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.robot.upper_limits())
+    }
+
+    /// The SRDF's group state `name` (e.g. `ready`) as a joint vector.
+    fn named_state<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.robot.named_state(name).map(|q| PyArray1::from_vec(py, q)).map_err(|e| invalid(py, e.to_string()))
     }
 
     /// The tip's pose in the base frame, 4 × 4 (or N × 4 × 4 for a batch).

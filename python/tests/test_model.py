@@ -135,3 +135,13 @@ def test_the_model_matches_the_rivet_inspect_command_to_the_last_digit():
     for entry in out["displacement"]:
         assert vib.displacement(q, entry["omega"], metric="impact") == entry["impact"]
         assert vib.displacement(q, entry["omega"], metric="peak") == entry["peak"]
+
+
+def test_a_panda_from_files_with_its_srdf_has_the_embedded_ready_state():
+    srdf = ROOT / "robots" / "panda_bucking_bar.srdf"
+    from_files = rivet.Robot.from_urdf(PANDA_URDF, "bar_tip", srdf=srdf)
+    ready = rivet.Robot.panda().named_state("ready")
+    assert np.array_equal(from_files.named_state("ready"), ready)
+    assert ready.tolist() == [0.0, -np.pi / 4, 0.0, -3 * (np.pi / 4), 0.0, np.pi / 2, np.pi / 4]
+    with pytest.raises(ValueError, match="no SRDF"):
+        rivet.Robot.from_urdf(PANDA_URDF, "bar_tip").named_state("ready")

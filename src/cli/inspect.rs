@@ -10,7 +10,8 @@ use super::args::{finite, float_list, vector3, FloatList};
 use super::json::{float_or_null, rows};
 use super::Failure;
 use rivet::inspect::{inspect, Inspection};
-use rivet::model::{load_urdf_file, panda, Robot, PANDA_TIP};
+use rivet::model::{Robot, PANDA_TIP};
+use rivet::task::load_robot;
 use rivet::vibration::{Gains, VibrationModel, VibrationSettings};
 
 #[derive(Args)]
@@ -22,6 +23,10 @@ pub struct InspectArgs {
     /// Robot URDF file [default: the task's, else the embedded Panda with bucking bar].
     #[arg(long, value_name = "URDF")]
     robot: Option<PathBuf>,
+    /// The robot's SRDF (MoveIt): its self-collision pairs and named states [default: the
+    /// task's, else the embedded Panda's].
+    #[arg(long, value_name = "FILE")]
+    srdf: Option<PathBuf>,
     /// Tip frame (a link of the URDF) [default: the task's, else bar_tip].
     #[arg(long, value_name = "FRAME")]
     tip: Option<String>,
@@ -80,13 +85,6 @@ fn gains(values: Option<FloatList>, default: Gains) -> Gains {
     }
 }
 
-pub fn load_robot(path: Option<&PathBuf>, tip: &str) -> anyhow::Result<Robot> {
-    Ok(match path {
-        None => panda(tip)?,
-        Some(p) => load_urdf_file(p, tip)?,
-    })
-}
-
 /// Reads a JSON array of joint vectors, each checked against the robot.
 pub fn read_configurations(path: &PathBuf, robot: &Robot) -> anyhow::Result<Vec<Vec<f64>>> {
     let file = path.display();
@@ -109,9 +107,13 @@ pub fn run(args: InspectArgs) -> Result<(), Failure> {
     };
     let tip = args.tip.clone().or(task.as_ref().map(|t| t.robot.tip_frame.clone())).unwrap_or_else(|| PANDA_TIP.to_string());
     let robot = match (&args.robot, &task) {
-        (None, Some(t)) if args.tip.is_none() => t.robot.clone(),
-        (None, Some(t)) if !t.robot.source.starts_with("embedded:") => load_urdf_file(std::path::Path::new(&t.robot.source), &tip)?,
-        _ => load_robot(args.robot.as_ref(), &tip)?,
+        (None, Some(t)) if args.tip.is_none() && args.srdf.is_none() => t.robot.clone(),
+        (None, Some(t)) => {
+            let urdf = (!t.robot.source.starts_with("embedded:")).then(|| PathBuf::from(&t.robot.source));
+            let srdf = args.srdf.clone().or_else(|| t.robot.srdf.as_ref().filter(|s| !s.starts_with("embedded:")).map(PathBuf::from));
+            load_robot(urdf.as_deref(), &tip, srdf.as_deref())?
+        }
+        _ => load_robot(args.robot.as_deref(), &tip, args.srdf.as_deref())?,
     };
     let base = task.as_ref().map(|t| t.vibration.clone()).unwrap_or_default();
     let settings = VibrationSettings {

@@ -147,15 +147,14 @@ impl CollisionWorld {
         for a in 0..shapes.len() {
             for b in a + 1..shapes.len() {
                 let (sa, sb) = (&shapes[a], &shapes[b]);
-                if sa.body.abs_diff(sb.body) <= 1 {
-                    continue; // one rigid body, or two joined by one joint
-                }
                 let (na, nb) = (&link_names[sa.link], &link_names[sb.link]);
-                let listed = match &robot.self_collision_pairs {
-                    None => true,
-                    Some(pairs) => pairs.iter().any(|(x, y)| (x == na && y == nb) || (x == nb && y == na)),
+                let checked = match &robot.disabled_collisions {
+                    // Without an SRDF: not one rigid body, nor two joined by one joint.
+                    None => sa.body.abs_diff(sb.body) > 1,
+                    // With one: every pair on two bodies that the SRDF does not disable.
+                    Some(pairs) => sa.body != sb.body && !pairs.iter().any(|(x, y)| (x == na && y == nb) || (x == nb && y == na)),
                 };
-                if listed && !ignored(na, nb) {
+                if checked && !ignored(na, nb) {
                     self_pairs.push((a, b));
                 }
             }

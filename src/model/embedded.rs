@@ -1,11 +1,15 @@
 //! The default robot compiled into the binary: the Franka Emika Panda holding a steel bucking
 //! bar (`robots/panda_bucking_bar.urdf`, sources of every number in `robots/README.md`), with
-//! its collision meshes, so that no file is needed to run.
+//! its collision meshes and its SRDF, so that no file is needed to run.
 
-use super::{urdf, MeshSource, Robot};
+use super::{srdf, urdf, MeshSource, Robot};
 
 /// The URDF text of the default robot.
 pub const PANDA_URDF: &str = include_str!("../../robots/panda_bucking_bar.urdf");
+
+/// Its semantic description (MoveIt SRDF): the self-collision pairs left unchecked and the
+/// `ready` pose, the planner's hub.
+pub const PANDA_SRDF: &str = include_str!("../../robots/panda_bucking_bar.srdf");
 
 /// The default tip frame: the far end of the bar.
 pub const PANDA_TIP: &str = "bar_tip";
@@ -29,27 +33,10 @@ fn embedded_mesh(filename: &str) -> MeshSource {
         .unwrap_or_else(|| MeshSource::File(filename.into()))
 }
 
-/// The self-collision pairs of the Panda's standard collision configuration, plus the bar
-/// (`robots/README.md`): links 0–2 against links 5–7, and the bar against links 0–5.
-fn panda_self_collision_pairs() -> Vec<(String, String)> {
-    let mut pairs = Vec::new();
-    for a in 0..=2 {
-        for b in 5..=7 {
-            pairs.push((format!("panda_link{a}"), format!("panda_link{b}")));
-        }
-    }
-    for a in 0..=5 {
-        pairs.push(("bucking_bar".to_string(), format!("panda_link{a}")));
-    }
-    pairs
-}
-
 /// The embedded Panda with bar, chain from `panda_link0` to `tip`.
 pub fn panda(tip: &str) -> Result<Robot, super::ModelError> {
     let mut robot = urdf::load(PANDA_URDF, "embedded:panda_bucking_bar.urdf", tip, &embedded_mesh)?;
     robot.source = "embedded:panda_bucking_bar.urdf".into();
-    let present = |name: &str| robot.link(name).is_some();
-    let pairs = panda_self_collision_pairs().into_iter().filter(|(a, b)| present(a) && present(b)).collect();
-    robot.self_collision_pairs = Some(pairs);
+    robot.apply_srdf(srdf::parse_srdf(PANDA_SRDF, "embedded:panda_bucking_bar.srdf")?)?;
     Ok(robot)
 }

@@ -6,6 +6,7 @@
 //! being moved by joint `i`. Links behind a movable joint that is not on the chain are left out.
 
 mod embedded;
+mod srdf;
 mod urdf;
 
 use std::path::PathBuf;
@@ -14,7 +15,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::math::Pose;
 
-pub use embedded::{panda, PANDA_TIP, PANDA_URDF};
+pub use embedded::{panda, PANDA_SRDF, PANDA_TIP, PANDA_URDF};
+pub use srdf::{load_srdf_file, parse_srdf, GroupState, Semantics};
 pub use urdf::{load_urdf_file, load_urdf_str};
 
 /// How a movable joint moves its child.
@@ -147,9 +149,18 @@ pub struct Robot {
     pub links: Vec<Link>,
     /// The tip frame in the last body's frame.
     pub body_from_tip: Pose,
-    /// Link pairs checked for self-collision when the robot's authors give them (the embedded
-    /// Panda); `None`: every pair of links on bodies not joined by one joint.
-    pub self_collision_pairs: Option<Vec<(String, String)>>,
+    /// The SRDF's `disable_collisions` pairs (those between links of the model): with an SRDF,
+    /// every other pair of links on different bodies is checked for self-collision. `None` (no
+    /// SRDF): every pair of links on bodies not joined by one joint.
+    pub disabled_collisions: Option<Vec<(String, String)>>,
+    /// The SRDF the robot's semantics were read from.
+    pub srdf: Option<String>,
+    /// The SRDF's named configurations.
+    pub states: Vec<GroupState>,
+    /// Links and joints of the URDF that the model leaves out (behind movable joints off the
+    /// chain, or fixed joints merged away): an SRDF may name them.
+    pub left_out_links: Vec<String>,
+    pub left_out_joints: Vec<String>,
 }
 
 impl Robot {
@@ -225,7 +236,7 @@ pub enum ConfigurationError {
 /// Errors in reading a URDF. Each names the file, and where it can the line and element.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
-    #[error("cannot read URDF file `{path}`: {source}")]
+    #[error("cannot read `{path}`: {source}")]
     Io { path: String, source: std::io::Error },
     #[error("{file}:{line}:{column}: malformed XML: {message}")]
     Xml { file: String, line: u32, column: u32, message: String },

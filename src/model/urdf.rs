@@ -444,6 +444,8 @@ fn build_chain(d: Description, file: &str, tip: &str) -> Result<Robot, ModelErro
     }
     // Keep links in chain order (root first), fixed attachments after their body.
     links.sort_by_key(|l| l.body);
+    let left_out_links = d.links.iter().map(|l| l.name.clone()).filter(|n| !links.iter().any(|l| &l.name == n)).collect();
+    let left_out_joints = d.joints.iter().map(|j| j.name.clone()).filter(|n| !joints.iter().any(|j| &j.name == n)).collect();
     Ok(Robot {
         name: d.name,
         source: file.to_string(),
@@ -453,6 +455,10 @@ fn build_chain(d: Description, file: &str, tip: &str) -> Result<Robot, ModelErro
         bodies,
         links,
         body_from_tip: body_from_current,
-        self_collision_pairs: None,
+        disabled_collisions: None,
+        srdf: None,
+        states: Vec::new(),
+        left_out_links,
+        left_out_joints,
     })
 }

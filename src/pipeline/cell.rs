@@ -118,12 +118,6 @@ impl PlanRequest {
     }
 }
 
-/// Franka's ready pose (0, −π/4, 0, −3π/4, 0, π/2, π/4): retracted, clear of the panel.
-fn panda_ready_pose() -> Vec<f64> {
-    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
-    vec![0.0, -FRAC_PI_4, 0.0, -3.0 * FRAC_PI_4, 0.0, FRAC_PI_2, FRAC_PI_4]
-}
-
 impl Cell {
     /// The cell of a task; the task's vibration settings resolved for its robot and its
     /// collision world built.
@@ -272,13 +266,11 @@ impl Cell {
             .collect()
     }
 
-    /// Planner settings; hubs: the start configuration, and for the embedded Panda its ready
-    /// pose (retracted, clear of the panel).
+    /// Planner settings; hubs: the start configuration, and the SRDF's group state named by
+    /// `[plan] hub_state` (the embedded Panda's `ready` pose: retracted, clear of the panel).
     pub fn planner(&self, start: Option<&[f64]>) -> PlannerSettings {
         let mut hubs: Vec<Vec<f64>> = start.into_iter().map(<[f64]>::to_vec).collect();
-        if self.task.robot.source.starts_with("embedded:") && self.task.robot.dof() == 7 {
-            hubs.push(panda_ready_pose());
-        }
+        hubs.extend(self.task.plan.hub.clone());
         PlannerSettings {
             time_budget: self.task.plan.segment_time_budget,
             iterations: self.task.plan.iterations.unwrap_or(PlannerSettings::default().iterations),

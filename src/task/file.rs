@@ -148,6 +148,11 @@ pub struct PlanSettings {
     pub iterations: Option<usize>,
     /// `[plan] return`: with a start configuration, the tour ends back at it. Default true.
     pub return_to_start: bool,
+    /// `[plan] hub_state`: the SRDF `group_state` the planner uses as its hub (default `ready`
+    /// when the SRDF has one; `none`: no hub but the start).
+    pub hub_state: Option<String>,
+    /// That state's configuration, resolved against the robot.
+    pub hub: Option<Vec<f64>>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -169,6 +174,8 @@ impl Default for PlanSettings {
             segment_time_budget: 5.0,
             iterations: None,
             return_to_start: true,
+            hub_state: None,
+            hub: None,
         }
     }
 }
@@ -177,6 +184,7 @@ impl Default for PlanSettings {
 #[serde(deny_unknown_fields)]
 struct RawTask {
     robot: Option<String>,
+    srdf: Option<String>,
     tip: Option<String>,
     scene: Option<String>,
     holes: Option<String>,
@@ -283,6 +291,7 @@ struct RawPlan {
     iterations: Option<usize>,
     #[serde(rename = "return")]
     return_to_start: Option<bool>,
+    hub_state: Option<String>,
 }
 
 /// Holes the robot cannot possibly work: farther from its base than its reach (millimetres
@@ -321,6 +330,30 @@ fn check_holes_against_robot(robot: &Robot, scene: &Scene) -> Result<(), (String
 }
 
 /// The embedded default task.
+/// The robot of a task: the URDF at `urdf` (the embedded Panda without one) with the SRDF at
+/// `srdf` applied (the embedded Panda's own without one).
+pub fn load_robot(urdf: Option<&Path>, tip: &str, srdf: Option<&Path>) -> Result<Robot, crate::model::ModelError> {
+    let mut robot = match urdf {
+        None => panda(tip)?,
+        Some(p) => load_urdf_file(p, tip)?,
+    };
+    if let Some(s) = srdf {
+        robot.apply_srdf(crate::model::load_srdf_file(s)?)?;
+    }
+    Ok(robot)
+}
+
+/// The planner's hub: the group state named by `[plan] hub_state`; without that field, the
+/// SRDF's `ready` state when it has one; `none`: no hub.
+fn hub_state(robot: &Robot, name: Option<&str>) -> Result<Option<Vec<f64>>, crate::model::ModelError> {
+    match name {
+        Some("none") => Ok(None),
+        Some(name) => robot.named_state(name).map(Some),
+        None if robot.states.iter().any(|s| s.name == "ready") => robot.named_state("ready").map(Some),
+        None => Ok(None),
+    }
+}
+
 pub fn default_task() -> Task {
     parse_task(DEFAULT_TASK_TOML, "embedded:default", Path::new(".")).expect("the embedded task is valid")
 }
@@ -338,11 +371,7 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
     let path = |p: &str| -> PathBuf { base_dir.join(p) };
 
     let tip = raw.tip.clone().unwrap_or_else(|| PANDA_TIP.to_string());
-    let robot = match &raw.robot {
-        None => panda(&tip),
-        Some(p) => load_urdf_file(&path(p), &tip),
-    }
-    .map_err(|source| TaskError::Model { file: file.into(), source })?;
+    let robot = load_robot(raw.robot.as_deref().map(path).as_deref(), &tip, raw.srdf.as_deref().map(path).as_deref()).map_err(|source| TaskError::Model { file: file.into(), source })?;
     let mut scene = match &raw.scene {
         None => panel64(),
         Some(p) => load_scene_file(&path(p))?,
@@ -466,6 +495,8 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
         segment_time_budget: p.segment_time_budget.unwrap_or(pd.segment_time_budget),
         iterations: p.iterations,
         return_to_start: p.return_to_start.unwrap_or(pd.return_to_start),
+        hub: hub_state(&robot, p.hub_state.as_deref()).map_err(|e| invalid("plan.hub_state", e.to_string()))?,
+        hub_state: p.hub_state,
     };
     if !(plan.lambda.is_finite() && plan.lambda >= 0.0) {
         return Err(invalid("plan.lambda", format!("expected a non-negative number, found {}", plan.lambda)));

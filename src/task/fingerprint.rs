@@ -43,7 +43,7 @@ fn robot_digest(robot: &Robot) -> String {
     h.text(&robot.joints);
     h.text(&robot.bodies);
     h.text(&robot.body_from_tip);
-    h.text(&robot.self_collision_pairs);
+    h.text(&robot.disabled_collisions);
     for link in &robot.links {
         h.text(&(&link.name, link.body, &link.body_from_link));
         for shape in &link.collision {
