@@ -63,6 +63,8 @@ enum Command {
     Optimize(optimize::OptimizeArgs),
     /// Table I (median reduction per group and ω) of a saved library.
     Table(optimize::TableArgs),
+    /// Operations on libraries: `merge` the shards of a run.
+    Library(optimize::LibraryArgs),
     /// Order, configuration per hole (RoboTSP) and collision-free motion through them.
     Plan(plan::PlanArgs),
     /// Re-select and replan the remaining holes from the hole the robot is at.
@@ -83,6 +85,7 @@ pub fn main() -> ExitCode {
         Command::Check(args) => check::run(args),
         Command::Optimize(args) => optimize::run(args),
         Command::Table(args) => optimize::table(args),
+        Command::Library(args) => optimize::library(args),
         Command::Plan(args) => plan::run(args),
         Command::Replan(args) => plan::replan(args),
         Command::Show(args) => show::run(args),

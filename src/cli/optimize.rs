@@ -14,7 +14,7 @@ use super::check::load_cell;
 use super::{fail, Failure};
 use rivet::ik::Mode;
 use rivet::output::check_writable;
-use rivet::pipeline::{render_table, OptimizeRequest};
+use rivet::pipeline::{render_table, HoleSelection, OptimizeRequest};
 use rivet::vibration::Metric;
 use rivet::Library;
 
@@ -60,6 +60,62 @@ pub struct OptimizeArgs {
     /// Continue an interrupted run: its completed holes are kept.
     #[arg(long, value_name = "LIBRARY.json")]
     resume: Option<PathBuf>,
+    /// Only holes A..B of the task (0-based, B excluded): a shard of a run over several
+    /// machines, merged with `rivet library merge` into the one run's library, bit for bit.
+    #[arg(long, value_name = "A..B", value_parser = hole_range, conflicts_with = "shard")]
+    holes: Option<HoleSelection>,
+    /// Only shard i of n (0-based) of the task's holes: holes ⌊i·N/n⌋..⌊(i+1)·N/n⌋.
+    #[arg(long, value_name = "i/n", value_parser = shard)]
+    shard: Option<HoleSelection>,
+}
+
+fn hole_range(text: &str) -> Result<HoleSelection, String> {
+    match text.parse::<HoleSelection>()? {
+        range @ HoleSelection::Range(_) => Ok(range),
+        HoleSelection::Shard { .. } => Err(format!("`{text}`: expected A..B (use --shard for i/n)")),
+    }
+}
+
+fn shard(text: &str) -> Result<HoleSelection, String> {
+    match text.parse::<HoleSelection>()? {
+        shard @ HoleSelection::Shard { .. } => Ok(shard),
+        HoleSelection::Range(_) => Err(format!("`{text}`: expected i/n (use --holes for A..B)")),
+    }
+}
+
+#[derive(Args)]
+pub struct LibraryArgs {
+    #[command(subcommand)]
+    command: LibraryCommand,
+}
+
+#[derive(clap::Subcommand)]
+enum LibraryCommand {
+    /// Merges the libraries of a run's shards (`rivet optimize --holes`/`--shard`) into the
+    /// library of one run: the same task and settings, no hole twice, a contiguous range.
+    Merge {
+        /// The shards' libraries, in any order.
+        #[arg(required = true, value_name = "LIBRARY.json")]
+        libraries: Vec<PathBuf>,
+        /// The merged library.
+        #[arg(long, value_name = "LIBRARY.json")]
+        out: PathBuf,
+    },
+}
+
+pub fn library(args: LibraryArgs) -> Result<(), Failure> {
+    match args.command {
+        LibraryCommand::Merge { libraries, out } => {
+            check_writable(&out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", out.display())))?;
+            let parts = libraries.iter().map(|p| Library::load(p)).collect::<Result<Vec<_>, _>>().map_err(fail)?;
+            let merged = Library::merge(&parts).map_err(fail)?;
+            merged.save(&out).map_err(fail)?;
+            let range = merged.range();
+            let whole = if merged.settings.shard.is_none() { "every hole of the task".to_string() } else { format!("holes {range} of {}", merged.settings.hole_ids.len()) };
+            println!("{} libraries merged: {} holes ({whole}); library: {}", parts.len(), merged.holes.len(), out.display());
+            Ok(())
+        }
+    }
 }
 
 pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
@@ -97,11 +153,13 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         rivet::vibration::check_band(b).map_err(|m| Failure::Usage(anyhow!("--omega-band: {m}")))?;
         request.omega_band = b;
     }
+    request.holes = args.holes.or(args.shard);
+    let range = cell.hole_range(&request).map_err(fail)?;
     check_writable(&args.out).map_err(|e| Failure::Failed(anyhow!("cannot write `{}`: {e}", args.out.display())))?;
     let resume = args.resume.as_deref().map(Library::load).transpose().map_err(fail)?;
     let (pool, threads) = thread_pool(args.threads)?;
     let stop = interrupt_flag();
-    let bar = progress_bar(task.scene.holes.len(), format!("optimize ({}, M = {}, ω = {:?})", request.mode.name(), request.configs_per_hole, request.omegas));
+    let bar = progress_bar(range.len(), format!("optimize ({}, M = {}, ω = {:?})", request.mode.name(), request.configs_per_hole, request.omegas));
     let library = pool.install(|| cell.optimize(&request, resume.as_ref(), &|done, _| bar.set_position(done as u64), &stop)).map_err(fail)?;
     bar.finish_and_clear();
     library.save(&args.out).map_err(fail)?;
@@ -125,7 +183,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let missing = cell.missing_holes(&library);
     if !missing.is_empty() {
         let shown = args.out.display();
-        eprintln!("interrupted: {} of {} holes saved in {shown}; continue with --resume {shown}", library.holes.len(), task.scene.holes.len());
+        eprintln!("interrupted: {} of {} holes saved in {shown}; continue with --resume {shown}", library.holes.len(), range.len());
         return Err(Failure::Interrupted);
     }
     if !library.holes.is_empty() && unreachable.len() == library.holes.len() {

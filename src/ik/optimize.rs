@@ -238,7 +238,7 @@ fn soft_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64) -> Vec<(
 
 /// [`optimize_holes`] for several problems at once (see [`optimize_hole_for`]): per hole, one
 /// result per problem, each the one `optimize_holes` gives for that problem alone.
-pub fn optimize_holes_for(problems: &[&Problem], holes: &[Hole], run: &RunSettings, stop: &AtomicBool, done: &(dyn Fn(usize) + Sync)) -> Vec<Option<Vec<HoleResult>>> {
+pub fn optimize_holes_for(problems: &[&Problem], holes: &[Hole], first: usize, run: &RunSettings, stop: &AtomicBool, done: &(dyn Fn(usize) + Sync)) -> Vec<Option<Vec<HoleResult>>> {
     holes
         .par_iter()
         .enumerate()
@@ -246,7 +246,7 @@ pub fn optimize_holes_for(problems: &[&Problem], holes: &[Hole], run: &RunSettin
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = optimize_hole_for(problems, i, hole, run);
+            let r = optimize_hole_for(problems, first + i, hole, run);
             done(i);
             Some(r)
         })
@@ -256,9 +256,12 @@ pub fn optimize_holes_for(problems: &[&Problem], holes: &[Hole], run: &RunSettin
 /// Optimises every hole in parallel; the result does not depend on the number of threads.
 /// `done(i)` is told when hole `i` ends; `stop` (e.g. Ctrl-C) keeps holes not yet started from
 /// starting (they come back `None`). `known(i)` gives a hole already computed (resume).
+/// `holes` are the task's from index `first` on: each hole's random stream is the seed's and
+/// its index in the task, so that a part of the task (a shard) gives its holes bit for bit.
 pub fn optimize_holes(
     problem: &Problem,
     holes: &[Hole],
+    first: usize,
     run: &RunSettings,
     known: &(dyn Fn(usize) -> Option<HoleResult> + Sync),
     stop: &AtomicBool,
@@ -275,7 +278,7 @@ pub fn optimize_holes(
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = optimize_hole(problem, i, hole, run);
+            let r = optimize_hole(problem, first + i, hole, run);
             done(i);
             Some(r)
         })

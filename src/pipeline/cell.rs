@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use super::library::{has_omega, Library, LibrarySettings};
 use super::plan::{ordered, selector, unique_ids, visit_order, Plan, PlanSettingsRecord, ReplanInfo};
+use super::shard::{HoleRange, HoleSelection};
 use super::Error;
 use crate::collision::{links_without_geometry, Clearance, CollisionWorld, ConfigurationCheck};
 use crate::ik::{optimize_holes, optimize_holes_for, reachability, HoleResult, HoleStatus, Mode, Problem, RunSettings};
@@ -52,6 +53,8 @@ pub struct OptimizeRequest {
     pub seed: u64,
     /// rad/s, each > 0.
     pub omegas: Vec<f64>,
+    /// A part of the task's holes (a shard); `None`: all.
+    pub holes: Option<HoleSelection>,
 }
 
 impl OptimizeRequest {
@@ -66,6 +69,7 @@ impl OptimizeRequest {
             robust_radius: task.optimize.robust_radius,
             seed: task.optimize.seed,
             omegas: task.omegas.clone().unwrap_or(vec![70.0]),
+            holes: None,
         }
     }
 
@@ -165,7 +169,19 @@ impl Cell {
 
     /// The library's settings for an optimisation of this cell.
     pub fn library_settings(&self, request: &OptimizeRequest) -> LibrarySettings {
-        LibrarySettings::new(&self.task, &self.model, &run_settings(&self.task, request), request.metric, request.omega_band)
+        let mut settings = LibrarySettings::new(&self.task, &self.model, &run_settings(&self.task, request), request.metric, request.omega_band);
+        let total = self.task.scene.holes.len();
+        settings.shard = self.hole_range(request).ok().filter(|r| r.len() != total);
+        settings
+    }
+
+    /// The holes `request` covers.
+    pub fn hole_range(&self, request: &OptimizeRequest) -> Result<HoleRange, Error> {
+        let total = self.task.scene.holes.len();
+        match &request.holes {
+            None => Ok(HoleRange { start: 0, end: total }),
+            Some(selection) => selection.resolve(total),
+        }
     }
 
     /// Vibration-optimal configurations for every hole, in parallel (in the ambient rayon pool;
@@ -175,6 +191,7 @@ impl Cell {
     /// than the task (see [`Cell::missing_holes`]).
     pub fn optimize(&self, request: &OptimizeRequest, resume: Option<&Library>, progress: &(dyn Fn(usize, usize) + Sync), stop: &AtomicBool) -> Result<Library, Error> {
         request.check()?;
+        let range = self.hole_range(request)?;
         let settings = self.library_settings(request);
         let known = match resume {
             None => vec![None; self.task.scene.holes.len()],
@@ -182,10 +199,11 @@ impl Cell {
         };
         let run = run_settings(&self.task, request);
         let problem = self.problem(request);
-        let total = self.task.scene.holes.len();
+        let total = range.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let started = Instant::now();
-        let results = optimize_holes(&problem, &self.task.scene.holes, &run, &|i| known[i].clone(), stop, &|_| {
+        let holes = &self.task.scene.holes[range.start..range.end];
+        let results = optimize_holes(&problem, holes, range.start, &run, &|i| known[range.start + i].clone(), stop, &|_| {
             let n = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             progress(n, total);
         });
@@ -201,13 +219,14 @@ impl Cell {
         for r in &requests {
             r.check()?;
         }
+        let range = self.hole_range(request)?;
         let run = run_settings(&self.task, request);
         let problems: Vec<Problem> = requests.iter().map(|r| self.problem(r)).collect();
         let refs: Vec<&Problem> = problems.iter().collect();
-        let total = self.task.scene.holes.len();
+        let total = range.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let started = Instant::now();
-        let results = optimize_holes_for(&refs, &self.task.scene.holes, &run, stop, &|_| {
+        let results = optimize_holes_for(&refs, &self.task.scene.holes[range.start..range.end], range.start, &run, stop, &|_| {
             let n = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             progress(n, total);
         });
@@ -246,9 +265,12 @@ impl Cell {
         Ok(known)
     }
 
-    /// The task's holes that `library` does not hold (an interrupted optimisation).
+    /// The holes of the library's range (all the task's, or its shard's) that it does not
+    /// hold (an interrupted optimisation).
     pub fn missing_holes(&self, library: &Library) -> Vec<String> {
-        self.task.scene.holes.iter().filter(|h| library.hole(&h.id).is_none()).map(|h| h.id.clone()).collect()
+        let range = library.range();
+        let holes = self.task.scene.holes.get(range.start..range.end).unwrap_or(&self.task.scene.holes);
+        holes.iter().filter(|h| library.hole(&h.id).is_none()).map(|h| h.id.clone()).collect()
     }
 
     /// The library's holes without any configuration, each with its reason and the

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
+use super::shard::HoleRange;
 use super::Error;
 use crate::ik::{omega_key, parse_library, parse_library_for_planning, HoleResult, Mode, OmegaSolutions, ParsedLibrary, RunSettings};
 use crate::task::{fingerprint, Fingerprint, Task};
@@ -26,6 +27,10 @@ pub struct LibrarySettings {
     pub vibration: LibraryVibration,
     pub optimize: LibraryOptimize,
     pub collision: LibraryCollision,
+    /// The holes this library covers when it is a shard of the task (`rivet optimize --holes`
+    /// or `--shard`); absent: every hole.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<HoleRange>,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -107,6 +112,7 @@ impl LibrarySettings {
                 ignore_pairs: task.collision.ignore_pairs.clone(),
                 motion_resolution: task.collision.motion_resolution,
             },
+            shard: None,
         }
     }
 

@@ -8,6 +8,7 @@ mod cell;
 mod error;
 mod library;
 mod plan;
+mod shard;
 mod study;
 mod sweep;
 mod timing;
@@ -15,6 +16,7 @@ mod timing;
 pub use cell::{Cell, CheckResult, OptimizeRequest, PlanRequest};
 pub use error::Error;
 pub use library::{at_omega, has_omega, Library, LibraryCollision, LibraryOptimize, LibrarySettings, LibraryTiming, LibraryVibration};
+pub use shard::{HoleRange, HoleSelection};
 pub use plan::{
     ordered, problems, selector, trajectory_csv, unique_ids, visit_order, InvalidAt, Plan, PlanMetrics, PlanSegment, PlanSettingsRecord, ReplanInfo, SegmentFailureDoc,
     SegmentStatus, SelectedConfiguration, SkippedHole, NO_CONFIGURATION,

@@ -431,7 +431,7 @@ impl Study {
 
         // 1. The libraries.
         stages.begin(&format!("optimize {} holes, M = {configs_per_hole}, ω = {}", task.scene.holes.len(), omegas.iter().map(|w| omega_key(*w)).collect::<Vec<_>>().join(", ")));
-        let request = OptimizeRequest { configs_per_hole, mode, metric, omega_band: task.vibration.omega_band, soft_poses: false, robust_radius: task.optimize.robust_radius, seed, omegas: omegas.clone() };
+        let request = OptimizeRequest { configs_per_hole, mode, metric, omega_band: task.vibration.omega_band, soft_poses: false, robust_radius: task.optimize.robust_radius, seed, omegas: omegas.clone(), holes: None };
         let resume = if settings.resume { Some(saved_library(cell, out, &request)?) } else { None };
         if let Some(saved) = &resume {
             observer.note(&format!("resuming: {} of {} holes from the saved libraries", saved.holes.len(), task.scene.holes.len()));
