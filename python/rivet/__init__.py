@@ -9,6 +9,19 @@ interpreter released; long calls end within a second of Ctrl-C with KeyboardInte
 from ._errors import Error, FileError, FormatError, InvalidInputError, ModelError, NotFoundError, PlanningError
 from ._rivet import Cell, Library, Plan, Robot, Trajectory, VibrationModel, __version__
 
+
+def optimize_shard(task, shard, **options):
+    """Shard `shard = (i, n)` (0-based) of the optimisation of the task file `task` (None: the
+    embedded default): what one worker of a cluster engine runs. `options` are those of
+    `Cell.optimize`. `Library.merge` of every shard's library gives the one run's, bit for bit.
+    """
+    cell = Cell.default() if task is None else Cell.load(task)
+    return cell.optimize(shard=tuple(shard), **options)
+
+
+def _library_from_json(text):
+    return Library.from_json(text, name="<pickled library>")
+
 __all__ = [
     "Cell",
     "Error",
@@ -24,4 +37,5 @@ __all__ = [
     "Trajectory",
     "VibrationModel",
     "__version__",
+    "optimize_shard",
 ]

@@ -74,6 +74,17 @@ class Library:
     @staticmethod
     def load(path: Path) -> Library: ...
     def save(self, path: Path) -> None: ...
+    @staticmethod
+    def from_json(text: str, name: str = "<json>") -> Library:
+        """A library from its JSON text (`to_json()`)."""
+    @staticmethod
+    def merge(libraries: Sequence[Library]) -> Library:
+        """The library of one run from its shards' libraries, in any order (bit for bit)."""
+    @property
+    def range(self) -> Tuple[int, int]:
+        """The holes of the task it covers, (start, end), end excluded."""
+    @property
+    def is_shard(self) -> bool: ...
     @property
     def hole_ids(self) -> List[str]: ...
     @property
@@ -158,6 +169,10 @@ class Cell:
         seed: Optional[int] = None,
         resume: Optional[Library] = None,
         threads: Optional[int] = None,
+        omega_band: Optional[float] = None,
+        soft_poses: bool = False,
+        holes: Optional[Tuple[int, int]] = None,
+        shard: Optional[Tuple[int, int]] = None,
     ) -> Library: ...
     def plan(
         self,

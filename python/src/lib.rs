@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use rivet::dynamics::{composite_inertias, mass_matrix_from_composites};
 use rivet::kinematics::{forward_kinematics, tip_jacobian};
-use rivet::pipeline::{OptimizeRequest, PlanRequest};
+use rivet::pipeline::{HoleRange, HoleSelection, OptimizeRequest, PlanRequest};
 use rivet::vibration::{displacement, displacement_gradient, impact, natural_frequencies, Gains, Metric, VibrationSettings};
 
 /// mimalloc, as in the binary: the model's hot paths make many small short-lived allocations.
@@ -480,6 +480,36 @@ impl Library {
         py.detach(|| self.library.save(&path)).map_err(|e| raise(py, e))
     }
 
+    /// A library from its JSON text (`to_json()`); `name` names it in errors.
+    #[staticmethod]
+    #[pyo3(signature = (text, name = "<json>"))]
+    fn from_json(py: Python<'_>, text: &str, name: &str) -> PyResult<Library> {
+        let library = py.detach(|| rivet::Library::parse(text, name)).map_err(|e| raise(py, e))?;
+        Ok(Library { library })
+    }
+
+    /// The library of one run from its shards' libraries (`Cell.optimize(shard=…)`), in any
+    /// order: the same as optimising every hole at once, bit for bit.
+    #[staticmethod]
+    fn merge(py: Python<'_>, libraries: Vec<PyRef<'_, Library>>) -> PyResult<Library> {
+        let parts: Vec<rivet::Library> = libraries.iter().map(|l| l.library.clone()).collect();
+        let library = py.detach(|| rivet::Library::merge(&parts)).map_err(|e| raise(py, e))?;
+        Ok(Library { library })
+    }
+
+    /// The holes of the task this library covers, `(start, end)` (end excluded).
+    #[getter]
+    fn range(&self) -> (usize, usize) {
+        let r = self.library.range();
+        (r.start, r.end)
+    }
+
+    /// Whether it is a shard (part of the task's holes) rather than a whole run.
+    #[getter]
+    fn is_shard(&self) -> bool {
+        self.library.settings.shard.is_some()
+    }
+
     #[getter]
     fn hole_ids(&self) -> Vec<String> {
         self.library.holes.iter().map(|h| h.id.clone()).collect()
@@ -518,6 +548,12 @@ impl Library {
     /// The document as JSON text.
     fn to_json(&self) -> String {
         rivet::output::to_json_lines(&self.library.to_json())
+    }
+
+    /// Pickled as its JSON text (every float round-trips), so that a library travels between
+    /// the processes of a cluster engine (Dask, Ray, multiprocessing).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((py.import("rivet")?.getattr("_library_from_json")?, (self.to_json(),)))
     }
 
     fn __eq__(&self, other: &Library) -> bool {
@@ -776,7 +812,9 @@ impl Cell {
     /// Ctrl-C raises KeyboardInterrupt with the finished holes as its `partial` Library;
     /// `resume` continues from such a library. `omega_band` = b makes d the worst over
     /// ω(1 ± b); `soft_poses` (faithful mode) keeps Adam's After without the final projection.
-    #[pyo3(signature = (configs_per_hole = None, omega = None, mode = None, metric = None, seed = None, resume = None, threads = None, omega_band = None, soft_poses = false))]
+    /// `holes = (a, b)` (holes a..b − 1 of the task) or `shard = (i, n)` (shard i of n, 0-based)
+    /// optimise a part of the task; `Library.merge` joins the parts into the one run's library.
+    #[pyo3(signature = (configs_per_hole = None, omega = None, mode = None, metric = None, seed = None, resume = None, threads = None, omega_band = None, soft_poses = false, holes = None, shard = None))]
     #[allow(clippy::too_many_arguments)]
     fn optimize(
         &self,
@@ -790,8 +828,16 @@ impl Cell {
         threads: Option<usize>,
         omega_band: Option<f64>,
         soft_poses: bool,
+        holes: Option<(usize, usize)>,
+        shard: Option<(usize, usize)>,
     ) -> PyResult<Library> {
         let mut request = OptimizeRequest::of_task(&self.cell.task);
+        request.holes = match (holes, shard) {
+            (Some(_), Some(_)) => return Err(invalid(py, "holes, shard: give one of them, not both")),
+            (Some((start, end)), None) => Some(HoleSelection::Range(HoleRange { start, end })),
+            (None, Some((index, count))) => Some(HoleSelection::Shard { index, count }),
+            (None, None) => None,
+        };
         if let Some(b) = omega_band {
             request.omega_band = b;
         }
