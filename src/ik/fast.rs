@@ -19,6 +19,7 @@ const DESCENT_ITERATIONS: usize = 40;
 /// The best After points descended to their basin's floor at the end.
 const POLISHED: usize = 12;
 
+/// The joint-space Euclidean distance (see [`crate::model::Wrap::distance`] for joints that wrap).
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
 }
@@ -126,6 +127,7 @@ pub fn after_set(
     distinct: f64,
     dropped: &mut Dropped,
 ) -> Vec<(Vec<f64>, f64, Origin)> {
+    let wrap = &hp.problem.wrap;
     let origin = |kind, index, d| Origin { kind, index, d, chain: 0 };
     let mut pool: Vec<Point> = before.iter().enumerate().map(|(i, (q, d))| (q.clone(), *d, origin(OriginKind::Before, i, *d))).collect();
     for (j, q) in cover.iter().enumerate() {
@@ -142,7 +144,7 @@ pub fn after_set(
         if seeds.len() == DESCENT_SEEDS {
             break;
         }
-        if seeds.iter().all(|(s, _, _)| distance(s, &p.0) >= SEED_SPACING) {
+        if seeds.iter().all(|(s, _, _)| wrap.distance(s, &p.0) >= SEED_SPACING) {
             seeds.push(p.clone());
         }
     }
@@ -155,7 +157,7 @@ pub fn after_set(
     let mut chosen: Vec<Point> = Vec::with_capacity(m);
     while chosen.len() < m {
         let Some(Candidate { d, q, origin }) = queue.pop() else { break };
-        if chosen.iter().any(|(c, _, _)| distance(c, &q) <= distinct) {
+        if chosen.iter().any(|(c, _, _)| wrap.distance(c, &q) <= distinct) {
             continue;
         }
         let basis = null_basis(hp, &q);
@@ -172,7 +174,7 @@ pub fn after_set(
         for direction in directions {
             let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
             if let Ok(qn) = hp.accept(&trial)
-                && generated.iter().all(|g| distance(g, &qn) > 0.5 * distinct) {
+                && generated.iter().all(|g| wrap.distance(g, &qn) > 0.5 * distinct) {
                     let dn = hp.d(&qn, omega);
                     generated.push(qn.clone());
                     if dn.is_finite() {
@@ -190,7 +192,7 @@ pub fn after_set(
         let steps = descend(hp, &chosen[k].0, chosen[k].1, omega);
         let chain = steps.len();
         let Some((q, d)) = steps.into_iter().last() else { continue };
-        if chosen.iter().enumerate().all(|(j, (c, _, _))| j == k || distance(c, &q) > distinct) {
+        if chosen.iter().enumerate().all(|(j, (c, _, _))| j == k || wrap.distance(c, &q) > distinct) {
             let origin = Origin { chain: chosen[k].2.chain + chain, ..chosen[k].2 };
             chosen[k] = (q, d, origin);
         }

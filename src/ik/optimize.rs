@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::faithful::adam_after;
-use super::fast::{after_set, distance};
+use super::fast::after_set;
 use super::library::{After, Dropped, HoleResult, HoleStatus, OmegaSolutions, Origin, OriginKind, Solution};
 use super::problem::{HoleProblem, Problem, Rejection};
 use crate::task::Hole;
@@ -118,7 +118,7 @@ pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: 
         starts += 1;
         match hp.accept(&random_configuration(problem.robot, &mut rng)) {
             Err(r) => count(&mut dropped, r),
-            Ok(q) if before_q.iter().any(|b| distance(b, &q) <= run.distinct) => dropped.duplicate += 1,
+            Ok(q) if before_q.iter().any(|b| problem.wrap.distance(b, &q) <= run.distinct) => dropped.duplicate += 1,
             Ok(q) => before_q.push(q),
         }
     }
@@ -213,7 +213,7 @@ fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, dist
             Some((q, d)) if d <= *db => (q, d, super::faithful::ITERATIONS),
             _ => (qb.clone(), *db, 0),
         };
-        if out.iter().any(|(c, _, _)| distance(c, &q) <= distinct) {
+        if out.iter().any(|(c, _, _)| hp.problem.wrap.distance(c, &q) <= distinct) {
             dropped.duplicate += 1;
         }
         out.push((q, d, Origin { kind: OriginKind::Before, index: i, d: *db, chain }));

@@ -10,7 +10,7 @@ use crate::collision::CollisionWorld;
 use crate::dynamics::mass_matrix;
 use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobian};
 use crate::math::{skew, Pose};
-use crate::model::Robot;
+use crate::model::{Robot, Wrap};
 use crate::task::Hole;
 use crate::vibration::{band_gradient, band_value, band_value_at, displacement, displacement_gradient, impact, natural_frequencies, resonance_margin, Metric, VibrationModel};
 
@@ -31,6 +31,9 @@ pub struct Problem<'a> {
     pub project: ProjectSettings,
     /// m: the tip's target at a hole is its contact point, this far out along the normal.
     pub rivet_tail: f64,
+    /// The robot's joints that wrap: configurations are kept canonical, distances taken modulo
+    /// whole turns.
+    pub wrap: Wrap,
 }
 
 /// Why a start gave no configuration.
@@ -53,7 +56,7 @@ impl<'a> Problem<'a> {
     pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric, band: f64, rivet_tail: f64) -> Problem<'a> {
         let mut model = model.clone();
         model.force_direction = model.force_direction.map(|u| world_from_base.rotation.transpose() * u);
-        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), robust_radius: 0.0, project: ProjectSettings::default(), rivet_tail }
+        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), robust_radius: 0.0, project: ProjectSettings::default(), rivet_tail, wrap: Wrap::of(robot) }
     }
 }
 
@@ -176,10 +179,11 @@ impl HoleProblem<'_, '_> {
         displacement_gradient(p.robot, &p.model, q, omega, p.metric).ok().map(|g| (g.value, g.gradient))
     }
 
-    /// Projects a start onto the hole and checks it: a valid configuration or why not.
+    /// Projects a start onto the hole and checks it: a valid configuration (canonical on
+    /// wrapping joints) or why not.
     pub fn accept(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
         let p = self.problem;
-        match project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project) {
+        match project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project).map(|q| p.wrap.canonical(q)) {
             None => Err(Rejection::NotConverged),
             Some(q) if !p.robot.within_limits(&q) => Err(Rejection::JointLimits),
             Some(q) if !p.world.is_valid(p.robot, &q) => Err(Rejection::Collision),

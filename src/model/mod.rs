@@ -222,6 +222,89 @@ impl Robot {
     }
 }
 
+/// Joints whose range exceeds one turn (a UR's ±360°, continuous joints): on them `q` and
+/// `q ± 2π` are one posture. Distances are taken to the nearest representative within the limits;
+/// a configuration's canonical representative is the one nearest the middle of each range.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Wrap {
+    /// Per joint, its limits when it wraps.
+    joints: Vec<Option<(f64, f64)>>,
+}
+
+const TURN: f64 = 2.0 * std::f64::consts::PI;
+
+/// `v + 2πk` within `[lower, upper]` nearest to `to` (`v` itself when no turn fits).
+fn nearest_turn(v: f64, to: f64, lower: f64, upper: f64) -> f64 {
+    let (k_min, k_max) = (((lower - v) / TURN).ceil(), ((upper - v) / TURN).floor());
+    if !(k_min <= k_max) {
+        return v;
+    }
+    let k = ((to - v) / TURN).round().clamp(k_min, k_max);
+    if k == 0.0 {
+        v
+    } else {
+        v + k * TURN
+    }
+}
+
+impl Wrap {
+    pub fn of(robot: &Robot) -> Wrap {
+        let joints: Vec<Option<(f64, f64)>> = robot.joints.iter().map(|j| (!j.kind.is_prismatic() && j.upper - j.lower > TURN).then_some((j.lower, j.upper))).collect();
+        Wrap { joints: if joints.iter().any(Option::is_some) { joints } else { Vec::new() } }
+    }
+
+    /// Whether no joint wraps (every configuration is its own and only representative).
+    pub fn is_none(&self) -> bool {
+        self.joints.is_empty()
+    }
+
+    /// Whether joint `i` wraps.
+    pub fn wraps(&self, i: usize) -> bool {
+        self.joints.get(i).is_some_and(Option::is_some)
+    }
+
+    /// The representative of `q` (each wrapping joint moved by whole turns within its limits)
+    /// nearest to `to`.
+    pub fn nearest(&self, q: &[f64], to: &[f64]) -> Vec<f64> {
+        if self.is_none() {
+            return q.to_vec();
+        }
+        q.iter().zip(to).zip(&self.joints).map(|((&v, &t), j)| j.map_or(v, |(l, u)| nearest_turn(v, t, l, u))).collect()
+    }
+
+    /// The canonical representative: each wrapping joint nearest the middle of its range (of
+    /// 0 for a continuous joint), so that one posture has one configuration.
+    pub fn canonical(&self, mut q: Vec<f64>) -> Vec<f64> {
+        for (v, j) in q.iter_mut().zip(&self.joints) {
+            if let Some((l, u)) = *j {
+                let middle = if (l + u).is_finite() { 0.5 * (l + u) } else { 0.0 };
+                *v = nearest_turn(*v, middle, l, u);
+            }
+        }
+        q
+    }
+
+    /// `‖b' − a‖²`, `b'` the representative of `b` nearest to `a` (the plain squared distance
+    /// when no joint wraps).
+    pub fn distance_squared(&self, a: &[f64], b: &[f64]) -> f64 {
+        if self.is_none() {
+            return a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+        }
+        a.iter()
+            .zip(b)
+            .zip(&self.joints)
+            .map(|((&x, &y), j)| {
+                let y = j.map_or(y, |(l, u)| nearest_turn(y, x, l, u));
+                (x - y) * (x - y)
+            })
+            .sum()
+    }
+
+    pub fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        self.distance_squared(a, b).sqrt()
+    }
+}
+
 /// A joint vector that does not fit the robot.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ConfigurationError {

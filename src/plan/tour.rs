@@ -15,8 +15,8 @@ use super::retreat::standoff_line;
 use super::rrt::{path_length, plan_segment, FailureKind, PlannerSettings, SegmentFailure, SegmentOutcome};
 use crate::collision::{validate_motion, CollisionWorld};
 use crate::ik::{distance, HoleResult};
-use crate::model::Robot;
-use crate::sequence::{select, select_min_displacement, EdgeCost};
+use crate::model::{Robot, Wrap};
+use crate::sequence::{select_min_displacement, select_wrapped, EdgeCost};
 
 /// `robotsp` (the layered-graph optimum) or `min-displacement` (the paper's baseline), as a
 /// task file and a plan name them.
@@ -260,7 +260,7 @@ fn select_approachable(
         let maps: Vec<Vec<usize>> = active.iter().map(|&h| (0..layers[h].len()).filter(|&i| !banned[h][i]).collect()).collect();
         let filtered: Vec<Vec<(Vec<f64>, f64)>> = active.iter().zip(&maps).map(|(&h, m)| m.iter().map(|&i| layers[h][i].clone()).collect()).collect();
         let indices = match request.selector {
-            Selector::RoboTsp(cost) => select(&filtered, request.start.as_deref(), cost).indices,
+            Selector::RoboTsp(cost) => select_wrapped(&filtered, request.start.as_deref(), cost, &Wrap::of(robot)).indices,
             Selector::MinDisplacement => select_min_displacement(&filtered),
         };
         let chosen: Vec<(usize, usize)> = active.iter().zip(&maps).zip(&indices).map(|((&h, m), &i)| (h, m[i])).collect();
@@ -282,6 +282,28 @@ fn select_approachable(
             return (kept, without, replaced);
         }
     }
+}
+
+/// Each chosen configuration, with its line, moved by whole turns on the joints that wrap to
+/// the representative nearest the one before it (the start for the first): the tour never
+/// swings a joint a turn round between neighbouring holes.
+fn nearest_turns(wrap: &Wrap, start: Option<&[f64]>, chosen: Vec<(usize, usize, Vec<Vec<f64>>)>) -> Vec<(usize, usize, Vec<Vec<f64>>)> {
+    if wrap.is_none() {
+        return chosen;
+    }
+    let mut previous: Option<Vec<f64>> = start.map(<[f64]>::to_vec);
+    chosen
+        .into_iter()
+        .map(|(h, i, line)| {
+            let contact = match &previous {
+                Some(p) => wrap.nearest(&line[0], p),
+                None => line[0].clone(),
+            };
+            let line: Vec<Vec<f64>> = line.iter().map(|c| wrap.nearest(c, &contact)).collect();
+            previous = Some(contact);
+            (h, i, line)
+        })
+        .collect()
 }
 
 /// A stop of the tour: a name, the contact configuration and its line out to the standoff
@@ -323,6 +345,7 @@ pub fn plan_tour(robot: &Robot, world: &CollisionWorld, request: &TourRequest) -
         round += 1;
         let selection_started = Instant::now();
         let (chosen, without, unapproachable) = select_approachable(robot, world, &layers, request, cache, &mut banned);
+        let chosen = nearest_turns(&Wrap::of(robot), request.start.as_deref(), chosen);
         selection_s += selection_started.elapsed().as_secs_f64();
         let stops = tour_stops(robot, world, request, &chosen, cache);
         let start_blocked = request.start.is_some() && stops[0].blocked;
@@ -414,7 +437,7 @@ fn finish_tour(
         .map(|&h| (request.holes[h].id.clone(), format!("none of its {} configurations can be approached along the hole's axis from the standoff", layers[h].len())))
         .collect();
     let selected: Vec<Selected> =
-        chosen.iter().map(|(h, i, _)| Selected { hole: request.holes[*h].id.clone(), index: *i, q: layers[*h][*i].0.clone(), d: layers[*h][*i].1 / 1e3 }).collect();
+        chosen.iter().map(|(h, i, line)| Selected { hole: request.holes[*h].id.clone(), index: *i, q: line[0].clone(), d: layers[*h][*i].1 / 1e3 }).collect();
     let mut path: Vec<Vec<f64>> = Vec::new();
     let mut path_holes: Vec<Option<String>> = Vec::new();
     let is_hole = |name: &str| selected.iter().any(|s| s.hole == name) || request.start_hole.as_deref() == Some(name);

@@ -4,5 +4,5 @@
 mod select;
 mod tsp;
 
-pub use select::{select, select_min_displacement, EdgeCost, EdgeCostKind, Selection};
+pub use select::{select, select_min_displacement, select_wrapped, EdgeCost, EdgeCostKind, Selection};
 pub use tsp::{open_tour, tour_length};

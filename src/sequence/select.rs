@@ -4,6 +4,8 @@
 
 use rayon::prelude::*;
 
+use crate::model::Wrap;
+
 /// Which edge weight the selection uses (the task's `[plan] edge_cost`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -109,6 +111,54 @@ pub fn select(layers: &[Vec<(Vec<f64>, f64)>], start: Option<&[f64]>, cost: Edge
                 })
                 .collect(),
         };
+        best = chosen.iter().map(|c| c.0).collect();
+        parents.push(chosen.iter().map(|c| c.1).collect());
+    }
+    let (mut j, total) = best.iter().enumerate().fold((0, f64::INFINITY), |acc, (j, &c)| if c < acc.1 { (j, c) } else { acc });
+    let mut indices = vec![0; layers.len()];
+    for l in (0..layers.len()).rev() {
+        indices[l] = j;
+        if l > 0 {
+            j = parents[l][j];
+        }
+    }
+    Selection { indices, cost: total }
+}
+
+/// [`select`] for a robot whose joints wrap: each edge's joint distance is taken to the
+/// nearest representative of its configurations ([`Wrap::distance_squared`]), by the plain
+/// dynamic programme (no dot-product folding). Without wrapping joints it is [`select`].
+pub fn select_wrapped(layers: &[Vec<(Vec<f64>, f64)>], start: Option<&[f64]>, cost: EdgeCost, wrap: &Wrap) -> Selection {
+    if wrap.is_none() || layers.is_empty() {
+        return select(layers, start, cost);
+    }
+    let weight = |qi: &[f64], di: f64, qj: &[f64], dj: f64| {
+        let squared = wrap.distance_squared(qi, qj);
+        match cost {
+            EdgeCost::Paper { lambda } => squared + 0.5 * lambda * (di + dj),
+            EdgeCost::Authors { lambda } => squared.sqrt() + lambda * di,
+        }
+    };
+    let mut best: Vec<f64> = match start {
+        Some(s) => layers[0].iter().map(|(q, d)| weight(s, 0.0, q, *d)).collect(),
+        None => vec![0.0; layers[0].len()],
+    };
+    let mut parents: Vec<Vec<usize>> = vec![Vec::new()];
+    for l in 1..layers.len() {
+        let prev = &layers[l - 1];
+        let chosen: Vec<(f64, usize)> = layers[l]
+            .par_iter()
+            .map(|(qj, dj)| {
+                let mut arg = (f64::INFINITY, 0);
+                for (i, ((qi, di), b)) in prev.iter().zip(&best).enumerate() {
+                    let c = b + weight(qi, *di, qj, *dj);
+                    if c < arg.0 {
+                        arg = (c, i);
+                    }
+                }
+                arg
+            })
+            .collect();
         best = chosen.iter().map(|c| c.0).collect();
         parents.push(chosen.iter().map(|c| c.1).collect());
     }
