@@ -167,6 +167,17 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     if request.soft_poses {
         print!("{}", rivet::pipeline::render_pose_errors(&library.holes));
     }
+    let short = library.short_holes();
+    if !short.is_empty() {
+        let listed: Vec<String> = short.iter().take(8).map(|(id, omega, n)| format!("{id} {n} at ω = {}", rivet::ik::omega_key(*omega))).collect();
+        let more = if short.len() > 8 { format!(", and {} more", short.len() - 8) } else { String::new() };
+        println!(
+            "{} hole–ω pairs hold fewer than M = {} distinct configurations (their manifold holds no more; kept as found, not padded): {}{more}",
+            short.len(),
+            request.configs_per_hole,
+            listed.join(", ")
+        );
+    }
     // Holes without configurations, explained by the reachability pre-check.
     let unreachable = cell.explain_unreachable(&library, 200);
     if !unreachable.is_empty() {

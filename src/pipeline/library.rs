@@ -303,6 +303,17 @@ impl Library {
         Ok(())
     }
 
+    /// The holes (with a configuration) that hold fewer than M After entries at some ω: their
+    /// manifold offers no more distinct configurations (a six-axis arm's is a curve). Per hole
+    /// and ω, the count.
+    pub fn short_holes(&self) -> Vec<(String, f64, usize)> {
+        let m = self.settings.optimize.configs_per_hole;
+        self.holes
+            .iter()
+            .flat_map(|h| h.solutions.iter().filter(|s| !s.after.is_empty() && s.after.len() < m).map(move |s| (h.id.clone(), s.omega, s.after.len())))
+            .collect()
+    }
+
     /// The hole of this id.
     pub fn hole(&self, id: &str) -> Option<&HoleResult> {
         self.holes.iter().find(|h| h.id == id)
