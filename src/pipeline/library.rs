@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
+use super::columnar;
 use super::shard::HoleRange;
 use super::Error;
 use crate::ik::{omega_key, parse_library, parse_library_for_planning, HoleResult, Mode, OmegaSolutions, ParsedLibrary, RunSettings};
@@ -208,9 +209,11 @@ impl Library {
         })
     }
 
-    /// Written atomically, one configuration per line.
+    /// Written atomically: JSON, one configuration per line; Arrow IPC for a path ending in
+    /// `.arrow`, `.feather` or `.ipc` (see [`super::columnar`]).
     pub fn save(&self, path: &Path) -> Result<(), Error> {
-        crate::output::write_atomically(path, crate::output::to_json_lines(&self.to_json()).as_bytes()).map_err(|e| Error::io(path, "write", &e))
+        let bytes = if columnar::is_columnar(path) { columnar::encode(self)? } else { crate::output::to_json_lines(&self.to_json()).into_bytes() };
+        crate::output::write_atomically(path, &bytes).map_err(|e| Error::io(path, "write", &e))
     }
 
     /// Parses a library document; `file` names it in errors.
@@ -219,10 +222,11 @@ impl Library {
         Library::assemble(parsed, file)
     }
 
-    /// Reads a library file whole.
+    /// Reads a library file whole, JSON or Arrow IPC (told apart by the file's first bytes).
     pub fn load(path: &Path) -> Result<Library, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read library", &e))?;
-        let mut library = Library::parse(&text, &path.display().to_string())?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, "read library", &e))?;
+        let file = path.display().to_string();
+        let mut library = if columnar::looks_columnar(&bytes) { columnar::decode(bytes, &file, None, 0)? } else { Library::parse(&text_of(bytes, &file)?, &file)? };
         library.file = Some(path.to_path_buf());
         Ok(library)
     }
@@ -235,14 +239,18 @@ impl Library {
             return Err(Error::invalid("configs_per_hole", "expected at least 1, found 0"));
         }
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read library", &e))?;
-        let parsed = parse_library_for_planning(&text, m, dof).map_err(|e| Error::Format(format!("{file}: {e}")))?;
-        let mut library = Library::assemble(parsed, &file)?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, "read library", &e))?;
+        let mut library = if columnar::looks_columnar(&bytes) {
+            columnar::decode(bytes, &file, Some(m.unwrap_or(usize::MAX)), dof)?
+        } else {
+            let parsed = parse_library_for_planning(&text_of(bytes, &file)?, m, dof).map_err(|e| Error::Format(format!("{file}: {e}")))?;
+            Library::assemble(parsed, &file)?
+        };
         library.file = Some(path.to_path_buf());
         Ok(library)
     }
 
-    fn assemble(parsed: ParsedLibrary, file: &str) -> Result<Library, Error> {
+    pub(super) fn assemble(parsed: ParsedLibrary, file: &str) -> Result<Library, Error> {
         // A library without recorded settings (hand-made, or of an early version) is read with
         // empty ones; planning from it then fails on the checks against the task, by name.
         let settings: LibrarySettings = if parsed.task.is_null() {
@@ -318,6 +326,11 @@ impl Library {
     pub fn hole(&self, id: &str) -> Option<&HoleResult> {
         self.holes.iter().find(|h| h.id == id)
     }
+}
+
+/// A JSON library's text.
+fn text_of(bytes: Vec<u8>, file: &str) -> Result<String, Error> {
+    String::from_utf8(bytes).map_err(|e| Error::Format(format!("{file}: not UTF-8 text at byte {} (neither a JSON library nor an Arrow IPC one)", e.utf8_error().valid_up_to())))
 }
 
 /// The holes' solutions at one ω only, the first `m` After entries of each.

@@ -5,6 +5,7 @@
 //! doors onto these calls.
 
 mod cell;
+pub mod columnar;
 mod error;
 mod library;
 mod plan;
