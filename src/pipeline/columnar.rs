@@ -21,10 +21,9 @@ use arrow_array::{Array, ArrayRef, FixedSizeListArray, Float64Array, RecordBatch
 use arrow_ipc::reader::FileReader;
 use arrow_ipc::writer::FileWriter;
 use arrow_schema::{DataType, Field, Schema};
-use serde_json::Value;
 
 use super::{Error, Library};
-use crate::ik::{omega_key, parse_library, After, Origin, OriginKind, Solution};
+use crate::ik::{omega_key, parse_library, After, HoleResult, OmegaSolutions, Origin, OriginKind, Solution};
 
 /// The metadata key of the rest of the document.
 const KEY: &str = "rivet.library";
@@ -75,13 +74,23 @@ enum Row<'a> {
 
 /// The file's bytes.
 pub(super) fn encode(library: &Library) -> Result<Vec<u8>, Error> {
-    let mut doc = library.to_json();
-    for hole in doc["holes"].as_array_mut().into_iter().flatten() {
-        for (_, s) in hole["solutions"].as_object_mut().into_iter().flatten() {
-            s["before"] = Value::Array(Vec::new());
-            s["after"] = Value::Array(Vec::new());
-        }
-    }
+    // The document without its configurations: each hole's solutions emptied.
+    let holes = library
+        .holes
+        .iter()
+        .map(|h| HoleResult {
+            id: h.id.clone(),
+            group: h.group.clone(),
+            cluster: h.cluster.clone(),
+            status: h.status,
+            reason: h.reason.clone(),
+            solutions: h.solutions.iter().map(|s| OmegaSolutions { omega: s.omega, before: Vec::new(), after: Vec::new() }).collect(),
+            dropped: h.dropped,
+            evaluations: h.evaluations,
+            seconds: h.seconds,
+        })
+        .collect();
+    let doc = Library { settings: library.settings.clone(), holes, timing: library.timing.clone(), file: None }.to_json();
     let n = library.holes.iter().flat_map(|h| &h.solutions).flat_map(|s| s.before.iter().map(|b| b.q.len()).chain(s.after.iter().map(|a| a.q.len()))).next().unwrap_or(library.settings.vibration.stiffness.len());
     let schema = Arc::new(schema(n, doc.to_string()));
     let rows: Vec<(&str, f64, Row)> = library
