@@ -268,11 +268,24 @@ fn select_approachable(
         let found: Vec<((usize, usize), Option<Vec<Vec<f64>>>)> =
             missing.par_iter().map(|&(h, i)| ((h, i), line_of(robot, world, &layers[h][i].0, request.standoff, cache))).collect();
         let mut blocked = false;
+        let mut crowded: Vec<usize> = Vec::new();
         for (c, line) in found {
             if line.is_none() {
                 banned[c.0][c.1] = true;
                 blocked = true;
                 replaced += 1;
+                crowded.push(c.0);
+            }
+            lines.insert(c, line);
+        }
+        // A hole whose chosen line is blocked has its neighbours' blocked too, often: every
+        // configuration of it is tried now, so that the next selection is the last for it
+        // (one round per such hole instead of one per configuration).
+        let rest: Vec<(usize, usize)> = crowded.iter().flat_map(|&h| (0..layers[h].len()).map(move |i| (h, i))).filter(|&(h, i)| !banned[h][i] && !lines.contains_key(&(h, i))).collect();
+        let tried: Vec<((usize, usize), Option<Vec<Vec<f64>>>)> = rest.par_iter().map(|&(h, i)| ((h, i), line_of(robot, world, &layers[h][i].0, request.standoff, cache))).collect();
+        for (c, line) in tried {
+            if line.is_none() {
+                banned[c.0][c.1] = true;
             }
             lines.insert(c, line);
         }
