@@ -15,8 +15,14 @@ fn neighbours(points: &[Vector3<f64>], k: usize) -> Vec<Vec<usize>> {
     (0..points.len())
         .map(|i| {
             let mut others: Vec<usize> = (0..points.len()).filter(|&j| j != i).collect();
-            others.sort_by(|&a, &b| (points[a] - points[i]).norm_squared().total_cmp(&(points[b] - points[i]).norm_squared()));
-            others.truncate(k);
+            let by_distance = |a: &usize, b: &usize| (points[*a] - points[i]).norm_squared().total_cmp(&(points[*b] - points[i]).norm_squared()).then(a.cmp(b));
+            // The k nearest in linear time, then sorted (ties by index: the same list as a
+            // full sort's).
+            if k < others.len() {
+                others.select_nth_unstable_by(k, by_distance);
+                others.truncate(k);
+            }
+            others.sort_by(by_distance);
             others
         })
         .collect()
