@@ -92,3 +92,18 @@ fn a_six_axis_arm_reports_holes_whose_curve_holds_fewer_than_m() {
         assert!(n > 20 && n < 8 * 63, "{id}: {n}");
     }
 }
+
+#[test]
+fn the_whole_study_runs_and_reports_on_a_six_axis_arm() {
+    let out = std::env::temp_dir().join(format!("rivet-arms-run-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = common::rivet(&["run", "--quick", "--task", &repo("tests/data/ur5e_wall.toml"), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for name in ["plan_robotsp.json", "plan_baseline.json", "plan_replan.json"] {
+        let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join(name)).unwrap()).unwrap();
+        assert_eq!(plan["metrics"]["valid"], true, "{name}");
+        assert!(plan["path"].as_array().unwrap().iter().all(|q| q.as_array().unwrap().len() == 6), "{name}: six joints");
+    }
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("ur5e_bar") || report.contains("W-00"), "the report is of this cell");
+}
