@@ -54,7 +54,11 @@ pub enum EdgeCost {
 
 impl EdgeCost {
     pub fn weight(&self, qi: &[f64], di_mm: f64, qj: &[f64], dj_mm: f64) -> f64 {
-        let squared: f64 = qi.iter().zip(qj).map(|(a, b)| (a - b) * (a - b)).sum();
+        self.weight_of(qi.iter().zip(qj).map(|(a, b)| (a - b) * (a - b)).sum(), di_mm, dj_mm)
+    }
+
+    /// The weight of an edge whose squared joint distance is `squared`.
+    pub fn weight_of(&self, squared: f64, di_mm: f64, dj_mm: f64) -> f64 {
         match *self {
             EdgeCost::Paper { lambda } => squared + 0.5 * lambda * (di_mm + dj_mm),
             EdgeCost::Authors { lambda } => squared.sqrt() + lambda * di_mm,
@@ -97,26 +101,36 @@ pub fn select(layers: &[Vec<(Vec<f64>, f64)>], start: Option<&[f64]>, cost: Edge
                     })
                     .collect()
             }
-            EdgeCost::Authors { .. } => next
-                .par_iter()
-                .map(|(qj, dj)| {
-                    let mut arg = (f64::INFINITY, 0);
-                    for (i, ((qi, di), b)) in prev.iter().zip(&best).enumerate() {
-                        let c = b + cost.weight(qi, *di, qj, *dj);
-                        if c < arg.0 {
-                            arg = (c, i);
-                        }
-                    }
-                    arg
-                })
-                .collect(),
+            EdgeCost::Authors { .. } => plain_layer(prev, &best, next, &|qi, di, qj, dj| cost.weight(qi, di, qj, dj)),
         };
         best = chosen.iter().map(|c| c.0).collect();
         parents.push(chosen.iter().map(|c| c.1).collect());
     }
+    backtrack(&best, &parents)
+}
+
+/// For each node of `next`, the cheapest way into it from `prev` (`best`: the cheapest path
+/// ending at each node of `prev`) under `weight`, edge by edge; ties go to the lowest index.
+fn plain_layer(prev: &[(Vec<f64>, f64)], best: &[f64], next: &[(Vec<f64>, f64)], weight: &(dyn Fn(&[f64], f64, &[f64], f64) -> f64 + Sync)) -> Vec<(f64, usize)> {
+    next.par_iter()
+        .map(|(qj, dj)| {
+            let mut arg = (f64::INFINITY, 0);
+            for (i, ((qi, di), b)) in prev.iter().zip(best).enumerate() {
+                let c = b + weight(qi, *di, qj, *dj);
+                if c < arg.0 {
+                    arg = (c, i);
+                }
+            }
+            arg
+        })
+        .collect()
+}
+
+/// The chosen index per layer, from the last layer's cheapest node back through `parents`.
+fn backtrack(best: &[f64], parents: &[Vec<usize>]) -> Selection {
     let (mut j, total) = best.iter().enumerate().fold((0, f64::INFINITY), |acc, (j, &c)| if c < acc.1 { (j, c) } else { acc });
-    let mut indices = vec![0; layers.len()];
-    for l in (0..layers.len()).rev() {
+    let mut indices = vec![0; parents.len()];
+    for l in (0..parents.len()).rev() {
         indices[l] = j;
         if l > 0 {
             j = parents[l][j];
@@ -132,45 +146,18 @@ pub fn select_wrapped(layers: &[Vec<(Vec<f64>, f64)>], start: Option<&[f64]>, co
     if wrap.is_none() || layers.is_empty() {
         return select(layers, start, cost);
     }
-    let weight = |qi: &[f64], di: f64, qj: &[f64], dj: f64| {
-        let squared = wrap.distance_squared(qi, qj);
-        match cost {
-            EdgeCost::Paper { lambda } => squared + 0.5 * lambda * (di + dj),
-            EdgeCost::Authors { lambda } => squared.sqrt() + lambda * di,
-        }
-    };
+    let weight = |qi: &[f64], di: f64, qj: &[f64], dj: f64| cost.weight_of(wrap.distance_squared(qi, qj), di, dj);
     let mut best: Vec<f64> = match start {
         Some(s) => layers[0].iter().map(|(q, d)| weight(s, 0.0, q, *d)).collect(),
         None => vec![0.0; layers[0].len()],
     };
     let mut parents: Vec<Vec<usize>> = vec![Vec::new()];
     for l in 1..layers.len() {
-        let prev = &layers[l - 1];
-        let chosen: Vec<(f64, usize)> = layers[l]
-            .par_iter()
-            .map(|(qj, dj)| {
-                let mut arg = (f64::INFINITY, 0);
-                for (i, ((qi, di), b)) in prev.iter().zip(&best).enumerate() {
-                    let c = b + weight(qi, *di, qj, *dj);
-                    if c < arg.0 {
-                        arg = (c, i);
-                    }
-                }
-                arg
-            })
-            .collect();
+        let chosen = plain_layer(&layers[l - 1], &best, &layers[l], &weight);
         best = chosen.iter().map(|c| c.0).collect();
         parents.push(chosen.iter().map(|c| c.1).collect());
     }
-    let (mut j, total) = best.iter().enumerate().fold((0, f64::INFINITY), |acc, (j, &c)| if c < acc.1 { (j, c) } else { acc });
-    let mut indices = vec![0; layers.len()];
-    for l in (0..layers.len()).rev() {
-        indices[l] = j;
-        if l > 0 {
-            j = parents[l][j];
-        }
-    }
-    Selection { indices, cost: total }
+    backtrack(&best, &parents)
 }
 
 /// Lanes of one block of the previous layer.
