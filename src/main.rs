@@ -9,5 +9,18 @@ mod cli;
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> std::process::ExitCode {
+    without_huge_pages();
     cli::main()
+}
+
+/// Linux backs fresh memory with 2 MB transparent huge pages where the system enables them
+/// (`always`); the allocator's freed and reused pages then come back as whole huge pages,
+/// each zeroed by the kernel. On the default `rivet optimize` that zeroing took 1.2–1.5 s of
+/// system time out of 8 (0.2–0.3 s without). Small pages for this process only.
+fn without_huge_pages() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: PR_SET_THP_DISABLE takes integer arguments only and changes no memory.
+    unsafe {
+        libc::prctl(libc::PR_SET_THP_DISABLE, 1, 0, 0, 0);
+    }
 }

@@ -44,6 +44,62 @@ pub fn to_json_lines(value: &serde_json::Value) -> String {
     out
 }
 
+/// The one-line form of `value` if it is at most [`LINE`] long. Serialisation stops at the
+/// limit: a large document is not written out whole at every level of its nesting.
+fn within_line(value: &serde_json::Value) -> Option<String> {
+    struct Bounded(Vec<u8>);
+    impl Write for Bounded {
+        fn write(&mut self, data: &[u8]) -> std::io::Result<usize> {
+            if self.0.len() + data.len() > LINE {
+                return Err(std::io::Error::other("longer than a line"));
+            }
+            self.0.extend_from_slice(data);
+            Ok(data.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut bounded = Bounded(Vec::with_capacity(LINE));
+    serde_json::to_writer(&mut bounded, value).ok()?;
+    String::from_utf8(bounded.0).ok()
+}
+
+/// [`to_json_lines`] of the object `head` with its field `key` (a placeholder in `head`) the
+/// array of `items`, each made and laid out in turn: the same text, without the whole document
+/// held as one tree (a library of many holes).
+pub fn to_json_lines_with_items(head: &serde_json::Value, key: &str, items: impl Iterator<Item = serde_json::Value>) -> String {
+    use serde_json::Value;
+    let mut items = items.peekable();
+    // An array of objects is laid out one item per line, and so is an object holding it;
+    // anything else is laid out whole.
+    let (Value::Object(map), Some(Value::Object(_))) = (head, items.peek()) else {
+        let mut whole = head.clone();
+        whole[key] = Value::Array(items.collect());
+        return to_json_lines(&whole);
+    };
+    let mut out = String::from("{\n");
+    for (k, (name, value)) in map.iter().enumerate() {
+        out.push_str("  ");
+        out.push_str(&Value::String(name.clone()).to_string());
+        out.push_str(": ");
+        if name == key {
+            out.push_str("[\n");
+            while let Some(item) = items.next() {
+                out.push_str("    ");
+                write_value(&mut out, &item, 2);
+                out.push_str(if items.peek().is_some() { ",\n" } else { "\n" });
+            }
+            out.push_str("  ]");
+        } else {
+            write_value(&mut out, value, 1);
+        }
+        out.push_str(if k + 1 < map.len() { ",\n" } else { "\n" });
+    }
+    out.push_str("}\n");
+    out
+}
+
 fn holds_list_of_objects(value: &serde_json::Value) -> bool {
     use serde_json::Value;
     match value {
@@ -55,12 +111,16 @@ fn holds_list_of_objects(value: &serde_json::Value) -> bool {
 
 fn write_value(out: &mut String, value: &serde_json::Value, indent: usize) {
     use serde_json::Value;
-    let one_line = value.to_string();
     let nested = matches!(value, Value::Array(_) | Value::Object(_));
-    if !nested || (one_line.len() <= LINE && !holds_list_of_objects(value)) {
-        out.push_str(&one_line);
+    if !nested {
+        out.push_str(&value.to_string());
         return;
     }
+    if let Some(one_line) = within_line(value)
+        && !holds_list_of_objects(value) {
+            out.push_str(&one_line);
+            return;
+        }
     let pad = "  ".repeat(indent + 1);
     match value {
         Value::Array(items) => {
@@ -103,5 +163,67 @@ mod tests {
         assert_eq!(back, value);
         // One configuration per line.
         assert!(text.lines().any(|l| l.trim() == r#"{"q":[0.1,0.2,3.141592653589793],"d":0.001},"#), "{text}");
+    }
+    /// The layout as first written: the whole one-line form at every level, then its length.
+    fn reference(out: &mut String, value: &serde_json::Value, indent: usize) {
+        use serde_json::Value;
+        let one_line = value.to_string();
+        let nested = matches!(value, Value::Array(_) | Value::Object(_));
+        if !nested || (one_line.len() <= LINE && !holds_list_of_objects(value)) {
+            out.push_str(&one_line);
+            return;
+        }
+        let pad = "  ".repeat(indent + 1);
+        let (open, close) = if value.is_array() { ("[\n", ']') } else { ("{\n", '}') };
+        out.push_str(open);
+        let items: Vec<(Option<&String>, &Value)> = match value {
+            Value::Array(items) => items.iter().map(|v| (None, v)).collect(),
+            Value::Object(map) => map.iter().map(|(k, v)| (Some(k), v)).collect(),
+            _ => unreachable!(),
+        };
+        for (k, (key, item)) in items.iter().enumerate() {
+            out.push_str(&pad);
+            if let Some(key) = key {
+                out.push_str(&Value::String((*key).clone()).to_string());
+                out.push_str(": ");
+            }
+            reference(out, item, indent + 1);
+            out.push_str(if k + 1 < items.len() { ",\n" } else { "\n" });
+        }
+        out.push_str(&"  ".repeat(indent));
+        out.push(close);
+    }
+
+    #[test]
+    fn the_line_layout_is_the_reference_layout_at_every_length() {
+        // Arrays and objects of every length around the line limit, nested, with long strings.
+        let mut holes = Vec::new();
+        for n in 0..60usize {
+            let q: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() / 3.0).collect();
+            holes.push(serde_json::json!({
+                "id": "x".repeat(n * 7), "q": q, "nested": {"a": [q.clone(), q.clone()], "b": {"c": n}},
+                "list": (0..n % 4).map(|k| serde_json::json!({"k": k})).collect::<Vec<_>>(),
+            }));
+        }
+        let value = serde_json::json!({"holes": holes, "long": "y".repeat(900), "n": 1});
+        let mut expected = String::new();
+        reference(&mut expected, &value, 0);
+        expected.push('\n');
+        assert_eq!(to_json_lines(&value), expected);
+    }
+    #[test]
+    fn items_laid_out_in_turn_give_the_whole_document_s_layout() {
+        let item = |n: usize| serde_json::json!({"id": n, "q": vec![0.5; n], "after": (0..n % 3).map(|k| serde_json::json!({"d": k})).collect::<Vec<_>>()});
+        for count in [0, 1, 2, 7] {
+            let head = serde_json::json!({"software": {"name": "rivet"}, "holes": null, "timing": {"total_s": 1.5}});
+            let mut whole = head.clone();
+            whole["holes"] = serde_json::Value::Array((0..count).map(item).collect());
+            assert_eq!(to_json_lines_with_items(&head, "holes", (0..count).map(item)), to_json_lines(&whole), "{count} items");
+        }
+        // Items that are not objects: laid out whole.
+        let head = serde_json::json!({"a": 1, "holes": null});
+        let mut whole = head.clone();
+        whole["holes"] = serde_json::json!([1, 2, 3]);
+        assert_eq!(to_json_lines_with_items(&head, "holes", [1, 2, 3].into_iter().map(serde_json::Value::from)), to_json_lines(&whole));
     }
 }

@@ -41,6 +41,9 @@ fn an_arrow_library_is_the_json_library_bit_for_bit() {
     assert_eq!(back.holes, library.holes, "every configuration and field, bit for bit");
     assert_eq!(back.timing, library.timing);
     assert_eq!(back.to_json(), library.to_json());
+    // The file, written one hole at a time, is the whole document laid out.
+    assert_eq!(library.to_json_text(), rivet::output::to_json_lines(&library.to_json()));
+    assert_eq!(std::fs::read_to_string(&json).unwrap(), library.to_json_text());
 
     // The planner's read of either form is the same sub-library.
     let dof = 7;

@@ -547,7 +547,7 @@ impl Library {
 
     /// The document as JSON text.
     fn to_json(&self) -> String {
-        rivet::output::to_json_lines(&self.library.to_json())
+        self.library.to_json_text()
     }
 
     /// Pickled as its JSON text (every float round-trips), so that a library travels between

@@ -289,7 +289,6 @@ impl CollisionWorld {
             let bound = (placed[a].center - placed[b].center).norm() - self.shapes[a].radius - self.shapes[b].radius;
             candidates.push((bound, a, Err(b)));
         }
-        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
         let signed = |p1: &ParryPose, s1: &SharedShape, p2: &ParryPose, s2: &SharedShape| -> f64 {
             let d = query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance).unwrap_or(0.0);
             if d > 0.0 {
@@ -300,21 +299,44 @@ impl CollisionWorld {
                 _ => 0.0,
             }
         };
+        let exact = |i: usize, other: Result<usize, usize>| -> f64 {
+            let (s, p) = (&self.shapes[i], &placed[i]);
+            match other {
+                Ok(o) => signed(&p.pose(), &s.shape, &self.obstacles[o].pose, &self.obstacles[o].shape),
+                Err(b) => signed(&p.pose(), &s.shape, &placed[b].pose(), &self.shapes[b].shape),
+            }
+        };
+        let pair = |i: usize, other: Result<usize, usize>| -> [String; 2] {
+            let name = match other {
+                Ok(o) => self.obstacles[o].name.clone(),
+                Err(b) => self.link_names[self.shapes[b].link].clone(),
+            };
+            [self.link_names[self.shapes[i].link].clone(), name]
+        };
+        // Pairs in the order of their bound, each until the bound reaches the best distance: the
+        // first (lowest bound, the first such in the list) at once; of the rest only those whose
+        // bound is below its distance can follow, so only they are sorted (stably: the order of
+        // a sort of the whole list).
         let mut best = Clearance { distance: f64::INFINITY, pair: None };
+        let Some(first) = (0..candidates.len()).min_by(|&x, &y| candidates[x].0.total_cmp(&candidates[y].0)) else { return best };
+        let (bound, i, other) = candidates.remove(first);
+        if !(bound < best.distance) {
+            return best;
+        }
+        let d = exact(i, other);
+        if d < best.distance {
+            best = Clearance { distance: d, pair: Some(pair(i, other)) };
+        }
+        let cut = best.distance;
+        candidates.retain(|c| c.0 < cut);
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
         for (bound, i, other) in candidates {
             if bound >= best.distance {
                 break;
             }
-            let (s, p) = (&self.shapes[i], &placed[i]);
-            let (d, name) = match other {
-                Ok(o) => {
-                    let ob = &self.obstacles[o];
-                    (signed(&p.pose(), &s.shape, &ob.pose, &ob.shape), ob.name.clone())
-                }
-                Err(b) => (signed(&p.pose(), &s.shape, &placed[b].pose(), &self.shapes[b].shape), self.link_names[self.shapes[b].link].clone()),
-            };
+            let d = exact(i, other);
             if d < best.distance {
-                best = Clearance { distance: d, pair: Some([self.link_names[s.link].clone(), name]) };
+                best = Clearance { distance: d, pair: Some(pair(i, other)) };
             }
         }
         best
@@ -499,4 +521,49 @@ fn shape_reach(robot: &Robot, shapes: &[RobotShape]) -> Vec<Vec<f64>> {
                 .collect()
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Every checked pair's exact signed distance, the least of them: no bound, no order.
+    fn brute_force(world: &CollisionWorld, robot: &Robot, q: &[f64]) -> f64 {
+        let placed = world.placements(robot, q);
+        let signed = |p1: &ParryPose, s1: &SharedShape, p2: &ParryPose, s2: &SharedShape| -> f64 {
+            match query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance) {
+                Ok(d) if d > 0.0 => d,
+                _ => match query::contact(p1, &**s1, p2, &**s2, 0.0) {
+                    Ok(Some(c)) => c.dist.min(0.0),
+                    _ => 0.0,
+                },
+            }
+        };
+        let mut best = f64::INFINITY;
+        for (i, s) in world.shapes.iter().enumerate() {
+            for (_, ob) in world.obstacles.iter().enumerate().filter(|&(o, _)| world.checked[i][o]) {
+                best = best.min(signed(&placed[i].pose(), &s.shape, &ob.pose, &ob.shape));
+            }
+        }
+        for &(a, b) in &world.self_pairs {
+            best = best.min(signed(&placed[a].pose(), &world.shapes[a].shape, &placed[b].pose(), &world.shapes[b].shape));
+        }
+        best
+    }
+
+    #[test]
+    fn the_clearance_is_the_least_distance_over_every_checked_pair() {
+        let task = crate::task::default_task();
+        let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut colliding = 0;
+        for _ in 0..60 {
+            let q: Vec<f64> = task.robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
+            let c = world.clearance(&task.robot, &q);
+            assert_eq!(c.distance, brute_force(&world, &task.robot, &q), "at {q:?}");
+            colliding += usize::from(c.distance <= 0.0);
+        }
+        assert!(colliding > 0 && colliding < 60, "{colliding} of 60 in contact: both cases must be met");
+    }
 }

@@ -9,6 +9,7 @@
 //! are the After set.
 
 use super::library::{Dropped, Origin, OriginKind};
+use super::near::NearSet;
 use super::problem::HoleProblem;
 
 /// Seeds descended per hole and ω.
@@ -151,13 +152,18 @@ pub fn after_set(
     for (q, d, o) in &seeds {
         pool.extend(descend(hp, q, *d, omega).into_iter().enumerate().map(|(k, (q, d))| (q, d, Origin { chain: o.chain + k + 1, ..*o })));
     }
-    let mut generated: Vec<Vec<f64>> = pool.iter().map(|(q, _, _)| q.clone()).collect();
+    let n = hp.problem.robot.dof();
+    let mut generated = NearSet::new(wrap, n, 0.5 * distinct);
+    for (q, _, _) in &pool {
+        generated.insert(q);
+    }
+    let mut chosen_near = NearSet::new(wrap, n, distinct);
     let mut queue: std::collections::BinaryHeap<Candidate> = pool.into_iter().map(|(q, d, origin)| Candidate { d, q, origin }).collect();
     let step = 1.02 * distinct.max(1e-3);
     let mut chosen: Vec<Point> = Vec::with_capacity(m);
     while chosen.len() < m {
         let Some(Candidate { d, q, origin }) = queue.pop() else { break };
-        if chosen.iter().any(|(c, _, _)| wrap.distance(c, &q) <= distinct) {
+        if chosen_near.any_within(&q) {
             continue;
         }
         let basis = null_basis(hp, &q);
@@ -174,9 +180,9 @@ pub fn after_set(
         for direction in directions {
             let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
             if let Ok(qn) = hp.accept(&trial)
-                && generated.iter().all(|g| wrap.distance(g, &qn) > 0.5 * distinct) {
+                && !generated.any_within(&qn) {
                     let dn = hp.d(&qn, omega);
-                    generated.push(qn.clone());
+                    generated.insert(&qn);
                     if dn.is_finite() {
                         queue.push(Candidate { d: dn, q: qn, origin: Origin { chain: origin.chain + 1, ..origin } });
                     } else {
@@ -184,6 +190,7 @@ pub fn after_set(
                     }
                 }
         }
+        chosen_near.insert(&q);
         chosen.push((q, d, origin));
     }
     // The lattice samples a basin's floor only to within its spacing: the best points descend

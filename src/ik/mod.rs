@@ -6,6 +6,7 @@ pub mod adam;
 mod fast;
 mod faithful;
 pub mod library;
+mod near;
 mod optimize;
 mod problem;
 mod project;

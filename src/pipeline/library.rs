@@ -196,6 +196,13 @@ impl Library {
 
     /// The document (`LIBRARY.json`).
     pub fn to_json(&self) -> Value {
+        let mut doc = self.head();
+        doc["holes"] = Value::Array(self.holes.iter().map(HoleResult::to_json).collect());
+        doc
+    }
+
+    /// The document with `holes` null.
+    fn head(&self) -> Value {
         let s = &self.settings;
         json!({
             "software": {"name": "rivet", "version": env!("CARGO_PKG_VERSION")},
@@ -204,7 +211,7 @@ impl Library {
             "mode": s.optimize.mode.name(),
             "metric": s.vibration.metric.name(),
             "omegas": s.optimize.omegas,
-            "holes": self.holes.iter().map(HoleResult::to_json).collect::<Vec<_>>(),
+            "holes": null,
             "timing": self.timing,
         })
     }
@@ -212,8 +219,14 @@ impl Library {
     /// Written atomically: JSON, one configuration per line; Arrow IPC for a path ending in
     /// `.arrow`, `.feather` or `.ipc` (see [`super::columnar`]).
     pub fn save(&self, path: &Path) -> Result<(), Error> {
-        let bytes = if columnar::is_columnar(path) { columnar::encode(self)? } else { crate::output::to_json_lines(&self.to_json()).into_bytes() };
+        let bytes = if columnar::is_columnar(path) { columnar::encode(self)? } else { self.to_json_text().into_bytes() };
         crate::output::write_atomically(path, &bytes).map_err(|e| Error::io(path, "write", &e))
+    }
+
+    /// The JSON file's text: `to_json` laid out by [`crate::output::to_json_lines`], one hole
+    /// made at a time.
+    pub fn to_json_text(&self) -> String {
+        crate::output::to_json_lines_with_items(&self.head(), "holes", self.holes.iter().map(HoleResult::to_json))
     }
 
     /// Parses a library document; `file` names it in errors.
