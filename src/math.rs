@@ -70,6 +70,12 @@ pub fn rotation_from_rpy([roll, pitch, yaw]: [f64; 3]) -> Matrix3<f64> {
 #[inline]
 pub fn rotation_about(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
+    rotation_from_sin_cos(axis, s, c)
+}
+
+/// [`rotation_about`] from the angle's sine `s` and cosine `c`.
+#[inline]
+pub fn rotation_from_sin_cos(axis: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Matrix3::new(

@@ -3,13 +3,13 @@
 
 use std::cell::Cell;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix6};
 
-use super::project::{hole_error, project_to_hole, ProjectSettings};
+use super::project::{gram, hole_error, project_to_hole, task_jacobian, ProjectSettings};
 use crate::collision::CollisionWorld;
 use crate::dynamics::mass_matrix;
 use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobian};
-use crate::math::{skew, Pose};
+use crate::math::Pose;
 use crate::model::{Robot, Wrap};
 use crate::task::Hole;
 use crate::vibration::{band_gradient, band_value, band_value_at, displacement, displacement_gradient, impact, natural_frequencies, resonance_margin, Metric, VibrationModel};
@@ -202,14 +202,11 @@ impl HoleProblem<'_, '_> {
         let p = self.problem;
         let n = p.robot.dof();
         let kin = forward_kinematics_from(p.robot, q, &p.world_from_base);
-        let jac = tip_jacobian(&kin);
-        let mut a = DMatrix::zeros(6, n);
-        a.view_mut((0, 0), (3, n)).copy_from(&jac.fixed_rows::<3>(0));
-        a.view_mut((3, 0), (3, n)).copy_from(&(-skew(&kin.tool_axis()) * jac.fixed_rows::<3>(3)));
-        let aat = &a * a.transpose() + DMatrix::identity(6, 6) * 1e-10;
-        match aat.cholesky() {
-            Some(c) => DMatrix::identity(n, n) - a.transpose() * c.solve(&a),
-            None => DMatrix::zeros(n, n),
-        }
+        let a = task_jacobian(&kin);
+        let aat = gram(&a) + Matrix6::identity() * 1e-10;
+        let Some(c) = aat.cholesky() else { return DMatrix::zeros(n, n) };
+        // I − Aᵀ X with X = (A Aᵀ)⁻¹ A, each entry summed over the rows in order.
+        let x = c.solve(&a);
+        DMatrix::from_fn(n, n, |i, j| f64::from(u8::from(i == j)) - (0..6).fold(0.0, |s, r| s + a[(r, i)] * x[(r, j)]))
     }
 }

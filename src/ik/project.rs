@@ -5,9 +5,9 @@
 //! `Δq = −Jᵀ (J Jᵀ + μ² I)⁻¹ f`, at most `max_step` long, clamped to the joint limits. A start
 //! that stops converging (its residual not halved over 10 iterations) is given up early.
 
-use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix6, Matrix6xX, Vector3, Vector6};
 
-use crate::kinematics::{forward_kinematics_from, tip_jacobian};
+use crate::kinematics::{forward_kinematics_from, tip_jacobian, Kinematics};
 use crate::math::{skew, Pose};
 use crate::model::Robot;
 use crate::task::Hole;
@@ -41,6 +41,81 @@ pub fn hole_error(robot: &Robot, world_from_base: &Pose, hole: &Hole, q: &[f64])
     (position, axis)
 }
 
+/// Joints of the longest chain whose projection step stays on the stack (longer: on the heap).
+const MAX_JOINTS: usize = 64;
+
+/// The 5-DoF task's Jacobian `A = [J_v; −[z]× J_ω]` (6 × n) at `kin`: the tip's velocity and
+/// the tool axis' (z) rate of change per unit joint rate.
+pub(crate) fn task_jacobian(kin: &Kinematics) -> Matrix6xX<f64> {
+    let jac = tip_jacobian(kin);
+    let mut a = Matrix6xX::zeros(jac.ncols());
+    a.fixed_rows_mut::<3>(0).copy_from(&jac.fixed_rows::<3>(0));
+    a.fixed_rows_mut::<3>(3).copy_from(&(-skew(&kin.tool_axis()) * jac.fixed_rows::<3>(3)));
+    a
+}
+
+/// `A Aᵀ`, each entry summed over the columns in order. Written out: a general product of
+/// dynamic matrices this size picks its SIMD kernel at run time, and its bits with it.
+pub(crate) fn gram(a: &Matrix6xX<f64>) -> Matrix6<f64> {
+    let mut sums = [[0.0; 6]; 6];
+    for column in a.column_iter() {
+        for r in 0..6 {
+            for c in 0..=r {
+                sums[r][c] += column[r] * column[c];
+            }
+        }
+    }
+    Matrix6::from_fn(|r, c| if c <= r { sums[r][c] } else { sums[c][r] })
+}
+
+/// `x` with `m x = f` for a symmetric positive definite `m`, by Cholesky (`m = L Lᵀ`, two
+/// triangular solves); `None` when `m` is not positive definite.
+pub(crate) fn solve_spd(m: &Matrix6<f64>, f: &Vector6<f64>) -> Option<Vector6<f64>> {
+    let mut l = [[0.0; 6]; 6];
+    for j in 0..6 {
+        let mut diagonal = m[(j, j)];
+        for k in 0..j {
+            diagonal -= l[j][k] * l[j][k];
+        }
+        if !(diagonal > 0.0) {
+            return None;
+        }
+        let pivot = diagonal.sqrt();
+        l[j][j] = pivot;
+        for i in j + 1..6 {
+            let mut x = m[(i, j)];
+            for k in 0..j {
+                x -= l[i][k] * l[j][k];
+            }
+            l[i][j] = x / pivot;
+        }
+    }
+    let mut y = [0.0; 6];
+    for i in 0..6 {
+        let mut x = f[i];
+        for k in 0..i {
+            x -= l[i][k] * y[k];
+        }
+        y[i] = x / l[i][i];
+    }
+    let mut out = Vector6::zeros();
+    for i in (0..6).rev() {
+        let mut x = y[i];
+        for k in i + 1..6 {
+            x -= l[k][i] * out[k];
+        }
+        out[i] = x / l[i][i];
+    }
+    Some(out)
+}
+
+/// `out = Aᵀ y`, each entry summed over the rows in order.
+pub(crate) fn transpose_times(a: &Matrix6xX<f64>, y: &Vector6<f64>, out: &mut [f64]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = (0..6).fold(0.0, |s, r| s + a[(r, i)] * y[r]);
+    }
+}
+
 /// Projects `q0` onto the hole; `None` if it does not converge within the limits.
 pub fn project_to_hole(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &[f64], settings: &ProjectSettings) -> Option<Vec<f64>> {
     let n = robot.dof();
@@ -63,21 +138,49 @@ pub fn project_to_hole(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &
             }
             checkpoint = residual;
         }
-        let jac = tip_jacobian(&kin);
-        let mut a = DMatrix::zeros(6, n);
-        a.view_mut((0, 0), (3, n)).copy_from(&jac.fixed_rows::<3>(0));
-        a.view_mut((3, 0), (3, n)).copy_from(&(-skew(&z) * jac.fixed_rows::<3>(3)));
+        let a = task_jacobian(&kin);
         let f = Vector6::new(dp.x, dp.y, dp.z, dz.x, dz.y, dz.z);
-        let jjt: Matrix6<f64> = (&a * a.transpose()).fixed_view::<6, 6>(0, 0).into_owned() + Matrix6::identity() * settings.damping.powi(2);
-        let y = jjt.cholesky()?.solve(&f);
-        let mut step: DVector<f64> = a.transpose() * DVector::from_column_slice(y.as_slice());
-        let length = step.norm();
+        let jjt = gram(&a) + Matrix6::identity() * settings.damping.powi(2);
+        let y = solve_spd(&jjt, &f)?;
+        let (mut stack, mut heap) = ([0.0; MAX_JOINTS], Vec::new());
+        let step: &mut [f64] = if n <= MAX_JOINTS {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        transpose_times(&a, &y, step);
+        let length = step.iter().map(|x| x * x).sum::<f64>().sqrt();
         if length > settings.max_step {
-            step *= settings.max_step / length;
+            let scale = settings.max_step / length;
+            step.iter_mut().for_each(|x| *x *= scale);
         }
         for (i, j) in robot.joints.iter().enumerate() {
             q[i] = (q[i] - step[i]).clamp(j.lower, j.upper);
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_cholesky_solve_agrees_with_nalgebra_s() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..200 {
+            let a = Matrix6xX::from_fn(7, |_, _| rng.random_range(-1.0..1.0));
+            let m = gram(&a) + Matrix6::identity() * 1e-6;
+            let f = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let ours = solve_spd(&m, &f).unwrap();
+            let theirs = m.cholesky().unwrap().solve(&f);
+            assert!((ours - theirs).norm() <= 1e-9 * theirs.norm().max(1.0), "{ours} vs {theirs}");
+            assert!((m * ours - f).norm() <= 1e-9);
+        }
+        // Not positive definite: refused, as nalgebra refuses it.
+        let m = Matrix6::from_diagonal(&Vector6::new(1.0, 1.0, -1.0, 1.0, 1.0, 1.0));
+        assert!(solve_spd(&m, &Vector6::zeros()).is_none() && m.cholesky().is_none());
+    }
 }

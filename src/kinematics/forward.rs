@@ -1,8 +1,8 @@
 //! Forward kinematics and the geometric Jacobian of the tip.
 
-use nalgebra::{Matrix6xX, Vector3};
+use nalgebra::{Matrix3, Matrix6xX, Vector3};
 
-use crate::math::{rotation_about, Motion, Pose};
+use crate::math::{rotation_from_sin_cos, Motion, Pose};
 use crate::model::{JointKind, Robot};
 
 /// Placements at one configuration. Computed by [`forward_kinematics`], read by everything
@@ -42,24 +42,49 @@ pub fn forward_kinematics_from(robot: &Robot, q: &[f64], world_from_root: &Pose)
     let mut world_from_body = Vec::with_capacity(n + 1);
     let mut joint_motion = Vec::with_capacity(n);
     world_from_body.push(*world_from_root);
+    // Every joint's sine and cosine first: the loop below then calls nothing.
+    let trig: Vec<(f64, f64)> = q.iter().map(|x| x.sin_cos()).collect();
+    // The body placed last, kept at hand rather than read back from the list.
+    let mut current = *world_from_root;
     for (i, joint) in robot.joints.iter().enumerate() {
-        let world_from_joint = world_from_body[i].compose(&joint.parent_from_joint);
+        let world_from_joint = current.compose(&joint.parent_from_joint);
         let axis = world_from_joint.rotation * joint.axis;
-        let (motion, joint_from_child) = match joint.kind {
+        let (motion, world_from_child) = match joint.kind {
             JointKind::Prismatic => (
                 Motion { angular: Vector3::zeros(), linear: axis },
-                Pose::new(nalgebra::Matrix3::identity(), joint.axis * q[i]),
+                world_from_joint.compose(&Pose::new(Matrix3::identity(), joint.axis * q[i])),
             ),
             JointKind::Revolute | JointKind::Continuous => (
                 Motion { angular: axis, linear: world_from_joint.translation.cross(&axis) },
-                Pose::new(rotation_about(&joint.axis, q[i]), Vector3::zeros()),
+                Pose::new(turned(&world_from_joint.rotation, &joint.axis, trig[i]), world_from_joint.translation),
             ),
         };
         joint_motion.push(motion);
-        world_from_body.push(world_from_joint.compose(&joint_from_child));
+        world_from_body.push(world_from_child);
+        current = world_from_child;
     }
-    let world_from_tip = world_from_body[n].compose(&robot.body_from_tip);
+    let world_from_tip = current.compose(&robot.body_from_tip);
     Kinematics { world_from_body, joint_motion, world_from_tip }
+}
+
+/// `w · R(axis, angle)` (Rodrigues' rotation, [`crate::math::rotation_about`]) from the angle's sine and cosine. For an axis along ±x, ±y
+/// or ±z (most joints) only the two columns in the plane of rotation are mixed: each entry of
+/// the product is then a sum of two non-zero terms (the third is a product with an exact
+/// zero), which is the general product's value in any order of summation.
+fn turned(w: &Matrix3<f64>, axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
+    let Some((k, sign)) = (0..3).find(|&k| axis[k].abs() == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0).map(|k| (k, axis[k])) else {
+        return w * rotation_from_sin_cos(axis, s, c);
+    };
+    // R[u][u] = R[v][v] = c, R[v][u] = ±s, R[u][v] = ∓s, R[k][k] = (1 − c) + c.
+    let (u, v) = ((k + 1) % 3, (k + 2) % 3);
+    let s = if sign > 0.0 { s } else { -s };
+    let mut out = Matrix3::zeros();
+    for i in 0..3 {
+        out[(i, u)] = w[(i, u)] * c + w[(i, v)] * s;
+        out[(i, v)] = w[(i, u)] * -s + w[(i, v)] * c;
+        out[(i, k)] = w[(i, k)] * ((1.0 - c) + c);
+    }
+    out
 }
 
 /// The 6×n geometric Jacobian of the tip point in world axes: rows 0–2 the tip's linear
@@ -75,4 +100,47 @@ pub fn tip_jacobian(kin: &Kinematics) -> Matrix6xX<f64> {
         jac.fixed_view_mut::<3, 1>(3, i).copy_from(&s.angular);
     }
     jac
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rotation_about;
+    use rand::{Rng, SeedableRng};
+
+    /// The placements as first written: every joint's rotation made whole and composed.
+    fn reference(robot: &Robot, q: &[f64], world_from_root: &Pose) -> Vec<Pose> {
+        let mut out = vec![*world_from_root];
+        for (i, joint) in robot.joints.iter().enumerate() {
+            let world_from_joint = out[i].compose(&joint.parent_from_joint);
+            let child = match joint.kind {
+                JointKind::Prismatic => Pose::new(Matrix3::identity(), joint.axis * q[i]),
+                _ => Pose::new(rotation_about(&joint.axis, q[i]), Vector3::zeros()),
+            };
+            out.push(world_from_joint.compose(&child));
+        }
+        out
+    }
+
+    #[test]
+    fn placements_are_those_of_whole_rotations_composed() {
+        let robot = crate::model::panda("bar_tip").unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let root = Pose::new(rotation_about(&Vector3::new(0.0, 0.6, 0.8), 0.7), Vector3::new(0.5, -1.0, 0.25));
+        // The Panda's axes are ±z; the same arm with its axes along ±x, ±y and off-axis.
+        let mut turned_robot = robot.clone();
+        for (i, joint) in turned_robot.joints.iter_mut().enumerate() {
+            joint.axis = [Vector3::x(), -Vector3::y(), -Vector3::z(), Vector3::y(), -Vector3::x(), Vector3::new(0.0, 0.6, -0.8), Vector3::z()][i % 7];
+        }
+        for r in [&robot, &turned_robot] {
+            for _ in 0..200 {
+                let q: Vec<f64> = r.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
+                let fast = forward_kinematics_from(r, &q, &root).world_from_body;
+                for (a, b) in fast.iter().zip(reference(r, &q, &root)) {
+                    assert_eq!(a.rotation, b.rotation, "at {q:?}");
+                    assert_eq!(a.translation, b.translation, "at {q:?}");
+                }
+            }
+        }
+    }
 }
