@@ -229,13 +229,18 @@ fn q_key(q: &[f64], standoff: f64) -> Vec<u64> {
     std::iter::once(standoff.to_bits()).chain(q.iter().map(|x| x.to_bits())).collect()
 }
 
-/// The standoff line of `q`, from the cache when it has it.
+/// The standoff line of `q`, from the cache when it has it. A line is kept only when its first
+/// step, out of the contact, passes the final validation as well (continuous, every pair
+/// certified apart): a contact configuration that touches the structure within the
+/// validation's certainty is blocked here, and another configuration of its hole chosen,
+/// instead of its approach and retreat being rejected at the end. (The whole line validated
+/// here cost the selection 3× at 1 000 holes and gave the same tour.)
 fn line_of(robot: &Robot, world: &CollisionWorld, q: &[f64], standoff: f64, cache: &SegmentCache) -> Option<Vec<Vec<f64>>> {
     let key = q_key(q, standoff);
     if let Some(line) = cache.lines.lock().unwrap().get(&key).cloned() {
         return line;
     }
-    let line = standoff_line(robot, world, q, standoff);
+    let line = standoff_line(robot, world, q, standoff).filter(|line| line.len() < 2 || validate_motion(world, robot, &line[0], &line[1]).valid);
     cache.lines.lock().unwrap().insert(key, line.clone());
     line
 }
