@@ -436,3 +436,74 @@ fn a_failed_segment_keeps_the_rest_of_the_plan_and_exits_3() {
     let waypoints: usize = solved.iter().map(|s| s["waypoints"].as_u64().unwrap() as usize).sum();
     assert!(doc["path"].as_array().unwrap().len() >= waypoints);
 }
+
+#[test]
+fn a_contact_that_the_final_validation_cannot_certify_is_not_selected() {
+    use rivet::collision::validate_motion;
+    use rivet::ik::{project_to_hole, After, HoleResult, HoleStatus, OmegaSolutions, ProjectSettings};
+    use rivet::plan::{plan_tour, standoff_line, Selector, TourRequest};
+    let mut task = default_task();
+    let robot = task.robot.clone();
+    let world = CollisionWorld::new(&robot, &task.scene, &task.collision).unwrap();
+    // At some hole, a configuration `touching` and one with more room; the margin then set so
+    // that `touching` sits half a micrometre beyond it: valid, its discrete standoff line free,
+    // but closer than the final validation certifies.
+    let mut found = None;
+    'holes: for hole in task.scene.holes.iter().step_by(3) {
+        let contact = hole.contact(task.collision.rivet_tail);
+        let mut on_hole: Vec<(f64, Vec<f64>)> = random_configurations(&robot, 300, 21)
+            .into_iter()
+            .filter_map(|q0| project_to_hole(&robot, &task.scene.world_from_base, &contact, &q0, &ProjectSettings::default()))
+            .filter(|q| world.is_valid(&robot, q))
+            .map(|q| (world.clearance(&robot, &q).distance, q))
+            .collect();
+        on_hole.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (room, touching) in &on_hole {
+            let Some((_, free)) = on_hole.iter().rev().find(|(c, _)| *c > room + 1e-3) else { continue };
+            let mut tight = task.clone();
+            tight.collision.margin = room - 5e-7;
+            let tight_world = CollisionWorld::new(&robot, &tight.scene, &tight.collision).unwrap();
+            let line = standoff_line(&robot, &tight_world, touching, task.cell.standoff);
+            let free_line = standoff_line(&robot, &tight_world, free, task.cell.standoff);
+            if let (Some(line), Some(_)) = (line, free_line)
+                && !validate_motion(&tight_world, &robot, &line[0], &line[1]).valid {
+                    found = Some((hole.id.clone(), touching.clone(), free.clone(), tight));
+                    break 'holes;
+                }
+        }
+    }
+    let (id, touching, free, tight) = found.expect("a hole with a contact configuration the discrete checks pass and the validation does not");
+    task = tight;
+    let world = CollisionWorld::new(&robot, &task.scene, &task.collision).unwrap();
+    let after = |q: &Vec<f64>, d| After { q: q.clone(), d, before_index: None, origin: None, position_error: 0.0, axis_error: 0.0, clearance: 0.0, sensitivity: None, worst_omega: None, resonance_margin: None };
+    let hole = HoleResult {
+        id: id.clone(),
+        group: String::new(),
+        cluster: String::new(),
+        status: HoleStatus::Ok,
+        reason: String::new(),
+        // The lowest d is the touching configuration's: the baseline's first choice.
+        solutions: vec![OmegaSolutions { omega: 70.0, before: Vec::new(), after: vec![after(&touching, 1e-3), after(&free, 2e-3)] }],
+        dropped: Default::default(),
+        evaluations: 0,
+        seconds: 0.0,
+    };
+    let request = TourRequest {
+        holes: vec![&hole],
+        omega_key: "70".into(),
+        selector: Selector::MinDisplacement,
+        start: None,
+        start_hole: None,
+        finish: None,
+        standoff: task.cell.standoff,
+        planner: PlannerSettings::default(),
+        seed: 3,
+        cache: None,
+        stop: None,
+    };
+    let tour = plan_tour(&robot, &world, &request);
+    assert_eq!(tour.selected.len(), 1, "{id}: the hole is visited");
+    assert_eq!(tour.selected[0].q, free, "{id}: the configuration with room is chosen");
+    assert_eq!(tour.unapproachable, 1);
+    assert!(tour.valid);
+}
