@@ -342,46 +342,53 @@ fn the_retreat_backs_the_tool_out_along_its_axis() {
     }
 }
 
-#[test]
-fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
+/// A hole of a library at ω = 70 with the After list `after` (configuration, d).
+fn hole_result(id: &str, after: &[(&[f64], f64)]) -> rivet::ik::HoleResult {
     use rivet::ik::{After, HoleResult, HoleStatus, OmegaSolutions};
-    use rivet::plan::{plan_tour, SegmentCache, Selector, TourRequest};
-    let task = default_task();
-    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
-    let ids = ["R-B02", "R-M02", "R-T02", "L-M02"];
-    let holes: Vec<HoleResult> = ids
+    let after = after
         .iter()
-        .zip(hole_configurations(&task, &world, &ids))
-        .map(|(id, q)| HoleResult {
-            id: id.to_string(),
-            group: String::new(),
-            cluster: String::new(),
-            status: HoleStatus::Ok,
-            reason: String::new(),
-            solutions: vec![OmegaSolutions {
-                omega: 70.0,
-                before: Vec::new(),
-                after: vec![After { q, d: 1e-3, before_index: None, origin: None, position_error: 0.0, axis_error: 0.0, clearance: 0.0, sensitivity: None, worst_omega: None, resonance_margin: None }],
-            }],
-            dropped: Default::default(),
-            evaluations: 0,
-            seconds: 0.0,
-        })
+        .map(|(q, d)| After { q: q.to_vec(), d: *d, before_index: None, origin: None, position_error: 0.0, axis_error: 0.0, clearance: 0.0, sensitivity: None, worst_omega: None, resonance_margin: None })
         .collect();
-    let cache = SegmentCache::default();
-    let request = |cache| TourRequest {
-        holes: holes.iter().collect(),
+    HoleResult {
+        id: id.to_string(),
+        group: String::new(),
+        cluster: String::new(),
+        status: HoleStatus::Ok,
+        reason: String::new(),
+        solutions: vec![OmegaSolutions { omega: 70.0, before: Vec::new(), after }],
+        dropped: Default::default(),
+        evaluations: 0,
+        seconds: 0.0,
+    }
+}
+
+/// The baseline's tour of `holes` at ω = 70, no start or finish, seed 3, no cache.
+fn baseline_request<'a>(holes: Vec<&'a rivet::ik::HoleResult>, standoff: f64) -> rivet::plan::TourRequest<'a> {
+    rivet::plan::TourRequest {
+        holes,
         omega_key: "70".into(),
-        selector: Selector::MinDisplacement,
+        selector: rivet::plan::Selector::MinDisplacement,
         start: None,
         start_hole: None,
         finish: None,
-        standoff: task.cell.standoff,
+        standoff,
         planner: PlannerSettings::default(),
         seed: 3,
-        cache,
+        cache: None,
         stop: None,
-    };
+    }
+}
+
+#[test]
+fn segments_between_groups_are_planned_and_the_cache_returns_the_same_tour() {
+    use rivet::ik::HoleResult;
+    use rivet::plan::{plan_tour, SegmentCache, TourRequest};
+    let task = default_task();
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    let ids = ["R-B02", "R-M02", "R-T02", "L-M02"];
+    let holes: Vec<HoleResult> = ids.iter().zip(hole_configurations(&task, &world, &ids)).map(|(id, q)| hole_result(id, &[(&q, 1e-3)])).collect();
+    let cache = SegmentCache::default();
+    let request = |cache| TourRequest { cache, ..baseline_request(holes.iter().collect(), task.cell.standoff) };
     let fresh = plan_tour(&task.robot, &world, &request(None));
     assert!(!fresh.partial() && fresh.valid, "bottom → middle → top → the other wing: every segment solved and valid");
     let first = plan_tour(&task.robot, &world, &request(Some(&cache)));
@@ -440,8 +447,8 @@ fn a_failed_segment_keeps_the_rest_of_the_plan_and_exits_3() {
 #[test]
 fn a_contact_that_the_final_validation_cannot_certify_is_not_selected() {
     use rivet::collision::validate_motion;
-    use rivet::ik::{project_to_hole, After, HoleResult, HoleStatus, OmegaSolutions, ProjectSettings};
-    use rivet::plan::{plan_tour, standoff_line, Selector, TourRequest};
+    use rivet::ik::{project_to_hole, ProjectSettings};
+    use rivet::plan::{plan_tour, standoff_line};
     let mut task = default_task();
     let robot = task.robot.clone();
     let world = CollisionWorld::new(&robot, &task.scene, &task.collision).unwrap();
@@ -475,32 +482,9 @@ fn a_contact_that_the_final_validation_cannot_certify_is_not_selected() {
     let (id, touching, free, tight) = found.expect("a hole with a contact configuration the discrete checks pass and the validation does not");
     task = tight;
     let world = CollisionWorld::new(&robot, &task.scene, &task.collision).unwrap();
-    let after = |q: &Vec<f64>, d| After { q: q.clone(), d, before_index: None, origin: None, position_error: 0.0, axis_error: 0.0, clearance: 0.0, sensitivity: None, worst_omega: None, resonance_margin: None };
-    let hole = HoleResult {
-        id: id.clone(),
-        group: String::new(),
-        cluster: String::new(),
-        status: HoleStatus::Ok,
-        reason: String::new(),
-        // The lowest d is the touching configuration's: the baseline's first choice.
-        solutions: vec![OmegaSolutions { omega: 70.0, before: Vec::new(), after: vec![after(&touching, 1e-3), after(&free, 2e-3)] }],
-        dropped: Default::default(),
-        evaluations: 0,
-        seconds: 0.0,
-    };
-    let request = TourRequest {
-        holes: vec![&hole],
-        omega_key: "70".into(),
-        selector: Selector::MinDisplacement,
-        start: None,
-        start_hole: None,
-        finish: None,
-        standoff: task.cell.standoff,
-        planner: PlannerSettings::default(),
-        seed: 3,
-        cache: None,
-        stop: None,
-    };
+    // The lowest d is the touching configuration's: the baseline's first choice.
+    let hole = hole_result(&id, &[(&touching, 1e-3), (&free, 2e-3)]);
+    let request = baseline_request(vec![&hole], task.cell.standoff);
     let tour = plan_tour(&robot, &world, &request);
     assert_eq!(tour.selected.len(), 1, "{id}: the hole is visited");
     assert_eq!(tour.selected[0].q, free, "{id}: the configuration with room is chosen");
