@@ -23,7 +23,7 @@ fn solve(task: &Task, holes: &[Hole], settings: &RunSettings, threads: usize) ->
     let model = task.vibration.resolve(7).unwrap();
     let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| optimize_holes(&problem, holes, 0, settings, &|_| None, &AtomicBool::new(false), &|_| {})).into_iter().map(Option::unwrap).collect()
+    pool.install(|| optimize_holes(&|_| &problem, holes, 0, settings, &|_| None, &AtomicBool::new(false), &|_| {})).into_iter().map(Option::unwrap).collect()
 }
 
 fn some_holes(task: &Task) -> Vec<Hole> {

@@ -196,11 +196,27 @@ fn a_robot_without_limits_is_refused_by_name_when_timing_is_asked() {
     let cell = rivet::Cell::new(task.clone()).unwrap();
     let e = cell.limits().unwrap_err().to_string();
     assert!(e.contains("panda_joint3") && e.contains("velocity"), "{e}");
-    // With velocities given, a robot that is not the embedded Panda still needs its
-    // acceleration and jerk.
+    // With velocities given, a robot without Franka's velocity limits is not taken for a Panda:
+    // it still needs its acceleration and jerk.
     task.limits.velocity = Some(rivet::task::JointValues::All(2.0));
     let e = rivet::Cell::new(task).unwrap().limits().unwrap_err().to_string();
     assert!(e.contains("limits.acceleration"), "{e}");
+}
+
+#[test]
+fn a_panda_loaded_from_its_file_is_timed_with_franka_limits_and_a_renamed_arm_is_not() {
+    let embedded = panda_limits();
+    let mut task = rivet::task::default_task();
+    task.robot = rivet::model::load_urdf_file(std::path::Path::new("robots/panda_bucking_bar.urdf"), "bar_tip").unwrap();
+    assert!(!task.robot.source.starts_with("embedded:"), "{}", task.robot.source);
+    assert_eq!(rivet::Cell::new(task).unwrap().limits().unwrap(), embedded);
+    // The same arm under other joint names is another robot: no datasheet to default to.
+    let text = std::fs::read_to_string("robots/panda_bucking_bar.urdf").unwrap().replace("panda_joint", "arm_joint");
+    let mut task = rivet::task::default_task();
+    task.robot = rivet::model::load_urdf_str(&text, "renamed.urdf", "bar_tip", std::path::Path::new("robots")).unwrap();
+    assert_eq!(task.robot.joints[0].name, "arm_joint1");
+    let e = rivet::Cell::new(task).unwrap().limits().unwrap_err().to_string();
+    assert!(e.contains("limits.acceleration") && e.contains("arm_joint1"), "{e}");
 }
 
 #[test]

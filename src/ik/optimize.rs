@@ -238,7 +238,15 @@ fn soft_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64) -> Vec<(
 
 /// [`optimize_holes`] for several problems at once (see [`optimize_hole_for`]): per hole, one
 /// result per problem, each the one `optimize_holes` gives for that problem alone.
-pub fn optimize_holes_for(problems: &[&Problem], holes: &[Hole], first: usize, run: &RunSettings, stop: &AtomicBool, done: &(dyn Fn(usize) + Sync)) -> Vec<Option<Vec<HoleResult>>> {
+/// `problems_of(k)`: the problems of the task's hole `k` (e.g. those of its station's base).
+pub fn optimize_holes_for<'p>(
+    problems_of: &(dyn Fn(usize) -> &'p [&'p Problem<'p>] + Sync),
+    holes: &[Hole],
+    first: usize,
+    run: &RunSettings,
+    stop: &AtomicBool,
+    done: &(dyn Fn(usize) + Sync),
+) -> Vec<Option<Vec<HoleResult>>> {
     holes
         .par_iter()
         .enumerate()
@@ -246,7 +254,7 @@ pub fn optimize_holes_for(problems: &[&Problem], holes: &[Hole], first: usize, r
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = optimize_hole_for(problems, first + i, hole, run);
+            let r = optimize_hole_for(problems_of(first + i), first + i, hole, run);
             done(i);
             Some(r)
         })
@@ -258,8 +266,9 @@ pub fn optimize_holes_for(problems: &[&Problem], holes: &[Hole], first: usize, r
 /// starting (they come back `None`). `known(i)` gives a hole already computed (resume).
 /// `holes` are the task's from index `first` on: each hole's random stream is the seed's and
 /// its index in the task, so that a part of the task (a shard) gives its holes bit for bit.
-pub fn optimize_holes(
-    problem: &Problem,
+/// `problem_of(k)`: the problem of the task's hole `k` (one for all, or its station's).
+pub fn optimize_holes<'p>(
+    problem_of: &(dyn Fn(usize) -> &'p Problem<'p> + Sync),
     holes: &[Hole],
     first: usize,
     run: &RunSettings,
@@ -278,7 +287,7 @@ pub fn optimize_holes(
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = optimize_hole(problem, first + i, hole, run);
+            let r = optimize_hole(problem_of(first + i), first + i, hole, run);
             done(i);
             Some(r)
         })

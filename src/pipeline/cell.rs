@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use super::library::{has_omega, Library, LibrarySettings};
-use super::plan::{ordered, selector, unique_ids, visit_order, Plan, PlanSettingsRecord, ReplanInfo};
+use super::plan::{ordered, selector, unique_ids, visit_order, Plan, PlanSettingsRecord, ReplanInfo, StationVisit};
 use super::shard::{HoleRange, HoleSelection};
 use super::Error;
 use crate::collision::{links_without_geometry, Clearance, CollisionWorld, ConfigurationCheck};
@@ -21,6 +21,11 @@ pub struct Cell {
     pub task: Task,
     pub world: CollisionWorld,
     pub model: VibrationModel,
+    /// Per `[[cell.station]]`, the cell with the robot's base at that station (its task without
+    /// stations, its own collision world); empty without stations.
+    pub stations: Vec<Cell>,
+    /// Per hole of the task, the index of its station.
+    station_of: Vec<usize>,
 }
 
 /// One configuration against the structure and the robot itself.
@@ -128,7 +133,20 @@ impl Cell {
     pub fn new(task: Task) -> Result<Cell, Error> {
         let model = task.vibration.resolve(task.robot.dof()).map_err(|e| Error::Format(format!("{}: vibration.{e}", task.source)))?;
         let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).map_err(|e| Error::Failed(format!("{}: collision model: {e}", task.source)))?;
-        Ok(Cell { task, world, model })
+        let mut stations = Vec::with_capacity(task.cell.stations.len());
+        for s in &task.cell.stations {
+            let mut placed = task.clone();
+            placed.scene.world_from_base = s.world_from_base;
+            placed.cell.stations.clear();
+            stations.push(Cell::new(placed)?);
+        }
+        let station_of = task.station_of_holes();
+        Ok(Cell { task, world, model, stations, station_of })
+    }
+
+    /// The cell hole `index` of the task is worked in: its station's, else this one.
+    pub fn for_hole(&self, index: usize) -> &Cell {
+        self.stations.get(self.station_of[index]).unwrap_or(self)
     }
 
     /// The cell of a task file.
@@ -198,12 +216,12 @@ impl Cell {
             Some(library) => self.resumable(library, &settings)?,
         };
         let run = run_settings(&self.task, request);
-        let problem = self.problem(request);
+        let problems: Vec<Problem> = self.placements().iter().map(|c| c.problem(request)).collect();
         let total = range.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let started = Instant::now();
         let holes = &self.task.scene.holes[range.start..range.end];
-        let results = optimize_holes(&problem, holes, range.start, &run, &|i| known[range.start + i].clone(), stop, &|_| {
+        let results = optimize_holes(&|k| &problems[self.station_of[k]], holes, range.start, &run, &|i| known[range.start + i].clone(), stop, &|_| {
             let n = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             progress(n, total);
         });
@@ -221,12 +239,13 @@ impl Cell {
         }
         let range = self.hole_range(request)?;
         let run = run_settings(&self.task, request);
-        let problems: Vec<Problem> = requests.iter().map(|r| self.problem(r)).collect();
-        let refs: Vec<&Problem> = problems.iter().collect();
+        let placements = self.placements();
+        let problems: Vec<Vec<Problem>> = placements.iter().map(|c| requests.iter().map(|r| c.problem(r)).collect()).collect();
+        let refs: Vec<Vec<&Problem>> = problems.iter().map(|p| p.iter().collect()).collect();
         let total = range.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let started = Instant::now();
-        let results = optimize_holes_for(&refs, &self.task.scene.holes[range.start..range.end], range.start, &run, stop, &|_| {
+        let results = optimize_holes_for(&|k| &refs[self.station_of[k]], &self.task.scene.holes[range.start..range.end], range.start, &run, stop, &|_| {
             let n = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             progress(n, total);
         });
@@ -237,6 +256,11 @@ impl Cell {
             .enumerate()
             .map(|(k, r)| Library::new(self.library_settings(r), finished.iter().map(|per| per[k].clone()).collect(), seconds, rayon::current_num_threads()))
             .collect())
+    }
+
+    /// The cells holes are worked in: one per station, else this one.
+    fn placements(&self) -> Vec<&Cell> {
+        if self.stations.is_empty() { vec![self] } else { self.stations.iter().collect() }
     }
 
     /// The optimisation problem of `request`: this cell's robot, world and task with the
@@ -282,7 +306,8 @@ impl Cell {
             .filter(|h| h.status != HoleStatus::Ok)
             .map(|h| {
                 let (index, hole) = self.task.scene.holes.iter().enumerate().find(|(_, x)| x.id == h.id).expect("a hole of the task");
-                let reach = reachability(&self.task.robot, &self.world, &self.task.scene.world_from_base, hole, self.task.collision.rivet_tail, starts, library.settings.optimize.seed, index as u64);
+                let at = self.for_hole(index);
+                let reach = reachability(&self.task.robot, &at.world, &at.task.scene.world_from_base, hole, self.task.collision.rivet_tail, starts, library.settings.optimize.seed, index as u64);
                 (h.id.clone(), format!("{}: {}; pre-check: {}", h.status.name(), h.reason, reach.explanation()))
             })
             .collect()
@@ -363,11 +388,14 @@ impl Cell {
         if !has_omega(&library.holes, request.omega) {
             return Err(Error::Format(format!("{}: no configurations at ω = {} rad/s", library.name(), crate::ik::omega_key(request.omega))));
         }
-        if let Some(q) = &request.start {
-            self.check_start(q)?;
-        }
         if let Order::Ids(ids) = &request.order {
             unique_ids("order", ids)?;
+        }
+        if !self.stations.is_empty() {
+            return self.plan_stations(library, request, stop);
+        }
+        if let Some(q) = &request.start {
+            self.check_start(q)?;
         }
         let ids = self.visit_order(library, &request.order, request.start.as_deref());
         let (visit, skipped) = ordered(&library.holes, &ids, request.omega)?;
@@ -387,6 +415,75 @@ impl Cell {
         Ok((Plan::from_tour(&tour, &record, &skipped), tour))
     }
 
+    /// [`Cell::plan_with_tour`] of a task with stations: station by station in the task's
+    /// order, each station's holes in the requested order (the TSP's within the station), from
+    /// the start (else the hub state) back to it, planned in the station's cell; the base is
+    /// moved between stations with the arm there.
+    fn plan_stations(&self, library: &Library, request: &PlanRequest, stop: Option<&AtomicBool>) -> Result<(Plan, Tour), Error> {
+        let start = match (&request.start, &self.task.plan.hub) {
+            (Some(q), _) | (None, Some(q)) => q.clone(),
+            (None, None) => {
+                return Err(Error::invalid(
+                    "start",
+                    "a task with stations needs a start configuration (`[plan] start`, --start) or an SRDF hub state (`[plan] hub_state`): the arm waits in it while the base moves between stations",
+                ))
+            }
+        };
+        for (station, cell) in self.task.cell.stations.iter().zip(&self.stations) {
+            cell.check_start(&start).map_err(|e| match e {
+                Error::Invalid { field, message } => Error::Invalid { field, message: format!("at {}: {message}", station.name) },
+                other => other,
+            })?;
+        }
+        let index: std::collections::HashMap<&str, usize> = self.task.scene.holes.iter().enumerate().map(|(i, h)| (h.id.as_str(), i)).collect();
+        if let Order::Ids(ids) = &request.order {
+            if let Some(id) = ids.iter().find(|id| !index.contains_key(id.as_str()) || library.hole(id).is_none()) {
+                return Err(Error::invalid("order", format!("unknown hole id `{id}`")));
+            }
+        }
+        let in_library: std::collections::HashSet<&str> = library.holes.iter().map(|h| h.id.as_str()).collect();
+        let record = PlanSettingsRecord {
+            selector: request.selector,
+            edge_cost: request.edge_cost,
+            lambda: request.lambda,
+            omega: request.omega,
+            seed: request.seed,
+            standoff: self.task.cell.standoff,
+            task: self.task.source.clone(),
+            start: Some(start.clone()),
+            finish: Some(start.clone()),
+        };
+        let mut tours = Vec::with_capacity(self.stations.len());
+        let mut skipped = Vec::new();
+        let mut visits = Vec::with_capacity(self.stations.len());
+        let (mut segments, mut waypoints) = (0, 0);
+        for (k, (station, cell)) in self.task.cell.stations.iter().zip(&self.stations).enumerate() {
+            let here = |id: &str| index.get(id).is_some_and(|&i| self.station_of[i] == k) && in_library.contains(id);
+            let ids = match &request.order {
+                Order::Ids(ids) => ids.iter().filter(|id| here(id)).cloned().collect(),
+                order => super::plan::visit_order_among(&cell.task, &here, order, Some(&start)),
+            };
+            let (visit, left_out) = ordered(&library.holes, &ids, request.omega)?;
+            skipped.extend(left_out);
+            let tour = cell.tour(&record, visit, None, Some(&start), None, stop);
+            visits.push(StationVisit {
+                station: station.name.clone(),
+                order: tour.selected.iter().map(|s| s.hole.clone()).collect(),
+                first_segment: segments,
+                segments: tour.segments.len(),
+                first_waypoint: waypoints,
+                waypoints: tour.path.len(),
+            });
+            segments += tour.segments.len();
+            waypoints += tour.path.len();
+            tours.push(tour);
+        }
+        let tour = Tour::joined(tours);
+        let mut plan = Plan::from_tour(&tour, &record, &skipped);
+        plan.stations = visits;
+        Ok((plan, tour))
+    }
+
     /// The remaining holes replanned from hole `at` of `plan` (the robot in contact there, at
     /// the plan's configuration), in the operator's new `order` (without `at`, without holes
     /// visited before it), with the plan's settings.
@@ -398,6 +495,9 @@ impl Cell {
     pub fn replan_with_tour(&self, plan: &Plan, library: &Library, at: &str, order: &[String], stop: Option<&AtomicBool>) -> Result<(Plan, Tour), Error> {
         let started = Instant::now();
         library.check_against(&self.task)?;
+        if !self.stations.is_empty() {
+            return Err(Error::invalid("at", "replanning a task with stations is not available: plan again with the remaining holes as `[plan] order`"));
+        }
         let done_count = plan.order.iter().position(|id| id == at).ok_or_else(|| Error::invalid("at", format!("hole `{at}` is not in the plan")))?;
         let q = &plan.selected.iter().find(|s| s.hole == at).ok_or_else(|| Error::Format(format!("the plan: selected: no entry for hole `{at}` of its order")))?.q;
         self.task.robot.check_configuration(q).map_err(|e| Error::Format(format!("the plan: selected `{at}`.q: {e}")))?;

@@ -20,7 +20,7 @@ pub use library::{at_omega, has_omega, Library, LibraryCollision, LibraryOptimiz
 pub use shard::{HoleRange, HoleSelection};
 pub use plan::{
     ordered, problems, selector, trajectory_csv, unique_ids, visit_order, InvalidAt, Plan, PlanMetrics, PlanSegment, PlanSettingsRecord, ReplanInfo, SegmentFailureDoc,
-    SegmentStatus, SelectedConfiguration, SkippedHole, NO_CONFIGURATION,
+    SegmentStatus, SelectedConfiguration, SkippedHole, StationVisit, NO_CONFIGURATION,
 };
 pub use study::{band_library_file, library_file, render_band_table, render_pose_errors, render_table, BandTable, summary, Comparison, Observer, Outputs, Quiet, ReplanSummary, Software, StageTime, Study, StudyResults, StudySettings, TableRow, TourMetrics};
 pub use sweep::{lambda_label, objective_parts, parse_lambdas, render_lambda_sweep, LambdaPoint, LambdaSweep};

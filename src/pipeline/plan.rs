@@ -154,6 +154,32 @@ pub struct Plan {
     /// Seconds per hole and of the tour, once timed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<super::timing::PlanTiming>,
+    /// With `[[cell.station]]`: the tour's part at each station, in the order worked. Each
+    /// starts and ends at the plan's start; the base moves between them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stations: Vec<StationVisit>,
+}
+
+/// The part of a plan worked from one station.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StationVisit {
+    /// The station's name in the task.
+    pub station: String,
+    /// Its holes in visiting order.
+    pub order: Vec<String>,
+    /// The first of its segments in the plan's `segments`, and how many.
+    pub first_segment: usize,
+    pub segments: usize,
+    /// The first of its waypoints in the plan's `path`, and how many.
+    pub first_waypoint: usize,
+    pub waypoints: usize,
+}
+
+impl Plan {
+    /// The index of the station whose part holds segment `index`, if the plan has stations.
+    pub fn station_of_segment(&self, index: usize) -> Option<usize> {
+        self.stations.iter().position(|s| (s.first_segment..s.first_segment + s.segments).contains(&index))
+    }
 }
 
 /// The settings a plan is made with.
@@ -215,6 +241,7 @@ impl Plan {
             metrics: PlanMetrics::of(tour),
             replan: None,
             timing: None,
+            stations: Vec::new(),
         }
     }
 
@@ -297,7 +324,13 @@ pub fn ordered<'a>(holes: &'a [HoleResult], ids: &[String], omega: f64) -> Resul
 /// The library's holes in the order asked for: the task's, the TSP's through the hole positions
 /// (from the hole nearest to the start's tip, when there is a start), or the listed ids.
 pub fn visit_order(task: &Task, holes: &[HoleResult], order: &Order, start: Option<&[f64]>) -> Vec<String> {
-    let library_ids: Vec<String> = task.scene.holes.iter().filter(|h| holes.iter().any(|l| l.id == h.id)).map(|h| h.id.clone()).collect();
+    let known: std::collections::HashSet<&str> = holes.iter().map(|h| h.id.as_str()).collect();
+    visit_order_among(task, &|id| known.contains(id), order, start)
+}
+
+/// [`visit_order`] over the task's holes that `keep` keeps (a listed order is returned as listed).
+pub fn visit_order_among(task: &Task, keep: &dyn Fn(&str) -> bool, order: &Order, start: Option<&[f64]>) -> Vec<String> {
+    let library_ids: Vec<String> = task.scene.holes.iter().filter(|h| keep(&h.id)).map(|h| h.id.clone()).collect();
     match order {
         Order::Task => library_ids,
         Order::Ids(ids) => ids.clone(),

@@ -38,14 +38,25 @@ pub struct PlanTiming {
     pub check: LimitCheck,
 }
 
+/// Franka's velocity limits of the Panda's joints, rad/s (its datasheet, as its URDF gives them).
+const PANDA_VELOCITY: [f64; 7] = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61];
+
+/// A Franka Panda, from wherever it was loaded: seven joints named `panda_joint1` … `panda_joint7`
+/// with Franka's velocity limits. Its acceleration and jerk limits are then Franka's datasheet's
+/// (a URDF has no field for them).
+pub fn is_franka_panda(robot: &crate::model::Robot) -> bool {
+    robot.joints.len() == 7 && robot.joints.iter().enumerate().all(|(k, j)| j.name == format!("panda_joint{}", k + 1) && j.velocity_limit == PANDA_VELOCITY[k])
+}
+
 impl Cell {
     /// The joint limits of timed trajectories: `[limits]`, else the URDF's velocity and, for
-    /// the embedded Panda, Franka's acceleration and jerk; all scaled by `[limits] scale`.
+    /// a Franka Panda (embedded or loaded from a file, see [`is_franka_panda`]), Franka's
+    /// acceleration and jerk; all scaled by `[limits] scale`.
     pub fn limits(&self) -> Result<Limits, Error> {
         let robot = &self.task.robot;
         let l = &self.task.limits;
         let n = robot.dof();
-        let panda = robot.source.starts_with("embedded:") && n == 7;
+        let panda = is_franka_panda(robot);
         let velocity = match &l.velocity {
             Some(v) => v.values(n),
             None => {
@@ -92,13 +103,21 @@ impl Cell {
                 steps.push(Step { kind: StepKind::Dwell, hole: Some(first.clone()), motion: None, q: Some(contact), dwell_s: options.dwell_s });
             }
         }
-        for seg in &plan.segments {
+        if !self.stations.is_empty() && plan.stations.iter().map(|s| s.segments).sum::<usize>() != plan.segments.len() {
+            return Err(Error::Format(format!("the plan: stations: its parts hold {} segments of {}: a plan of this task's stations is needed", plan.stations.iter().map(|s| s.segments).sum::<usize>(), plan.segments.len())));
+        }
+        for (j, seg) in plan.segments.iter().enumerate() {
+            // Each station's motions are certified in its own cell (the base where it stands).
+            let world = match plan.station_of_segment(j) {
+                Some(k) => &self.stations.get(k).ok_or_else(|| Error::Format(format!("the plan: stations[{k}]: the task has {} stations", self.stations.len())))?.world,
+                None => &self.world,
+            };
             let to_hole = plan.order.contains(&seg.to).then(|| seg.to.clone());
             if let Some(path) = line_path(robot, &seg.retreat) {
                 let motion = time_path(path, &limits, options.approach_speed, &options).map_err(fail(format!("retreat from {}", seg.from)))?;
                 steps.push(Step { kind: StepKind::Retreat, hole: Some(seg.from.clone()), motion: Some(motion), q: None, dwell_s: 0.0 });
             }
-            for path in blended_checked(robot, &self.world, &seg.motion, options.blend_deviation) {
+            for path in blended_checked(robot, world, &seg.motion, options.blend_deviation) {
                 let motion = time_path(path, &limits, f64::INFINITY, &options).map_err(fail(format!("motion {} → {}", seg.from, seg.to)))?;
                 steps.push(Step { kind: StepKind::Move, hole: to_hole.clone(), motion: Some(motion), q: None, dwell_s: 0.0 });
             }

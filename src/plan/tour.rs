@@ -192,7 +192,7 @@ pub struct Segment {
     pub validation_checks: usize,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tour {
     pub selected: Vec<Selected>,
     pub segments: Vec<Segment>,
@@ -222,6 +222,31 @@ pub struct Tour {
 impl Tour {
     pub fn partial(&self) -> bool {
         self.segments.iter().any(|s| s.failure.is_some())
+    }
+
+    /// Tours worked one after the other (one per station, the base moved between them) as one:
+    /// their lists end to end, their lengths and times summed, `d` averaged over every hole.
+    pub fn joined(parts: Vec<Tour>) -> Tour {
+        let holes: usize = parts.iter().map(|t| t.selected.len()).sum();
+        let d_sum: f64 = parts.iter().map(|t| t.mean_displacement * t.selected.len() as f64).sum();
+        let mut out = Tour { valid: true, ..Tour::default() };
+        for t in parts {
+            out.selected.extend(t.selected);
+            out.segments.extend(t.segments);
+            out.path.extend(t.path);
+            out.path_holes.extend(t.path_holes);
+            out.skipped.extend(t.skipped);
+            out.unapproachable += t.unapproachable;
+            out.selection_s += t.selection_s;
+            out.planning_s += t.planning_s;
+            out.shortcut_s += t.shortcut_s;
+            out.validation_s += t.validation_s;
+            out.trajectory_length += t.trajectory_length;
+            out.selection_length += t.selection_length;
+            out.valid &= t.valid;
+        }
+        out.mean_displacement = if holes == 0 { 0.0 } else { d_sum / holes as f64 };
+        out
     }
 }
 

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::holes::load_holes_csv;
-use super::scene::{load_scene_file, panel64, Scene};
+use super::scene::{load_scene_file, panel64, pose_si, RawPose, Scene};
+use crate::math::Pose;
 use super::TaskError;
 use crate::collision::CollisionSettings;
 use crate::ik::Mode;
@@ -54,11 +55,48 @@ pub struct CellSettings {
     pub approach_speed: f64,
     /// s in contact at each hole (the riveting). Default 2.
     pub dwell_s: f64,
+    /// `[[cell.station]]`: where the robot's base stands for each cluster of holes (on a track,
+    /// a mobile base). Empty: the scene's `robot_base` for every hole.
+    pub stations: Vec<Station>,
 }
 
 impl Default for CellSettings {
     fn default() -> Self {
-        CellSettings { standoff: 0.02, approach_speed: 0.05, dwell_s: 2.0 }
+        CellSettings { standoff: 0.02, approach_speed: 0.05, dwell_s: 2.0, stations: Vec::new() }
+    }
+}
+
+/// One base placement and the holes worked from it. The stations partition the task's holes;
+/// the tour works them station by station, in the file's order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Station {
+    /// `name`, default `station <k>` (from 1).
+    pub name: String,
+    /// `base`: where the robot's root link stands in the world (as the scene's `robot_base`,
+    /// in m and rad).
+    pub world_from_base: Pose,
+    /// `holes`: indices into the task's holes, in the task's order.
+    pub holes: Vec<usize>,
+}
+
+impl Task {
+    /// Per hole of the task, the index of its station (all 0 without stations).
+    pub fn station_of_holes(&self) -> Vec<usize> {
+        let mut of = vec![0; self.scene.holes.len()];
+        for (k, s) in self.cell.stations.iter().enumerate() {
+            for &i in &s.holes {
+                of[i] = k;
+            }
+        }
+        of
+    }
+
+    /// Where the robot's base stands for hole `index`: its station's base, else the scene's.
+    pub fn base_of_hole(&self, index: usize) -> Pose {
+        match self.cell.stations.iter().find(|s| s.holes.contains(&index)) {
+            Some(s) => s.world_from_base,
+            None => self.scene.world_from_base,
+        }
     }
 }
 
@@ -210,6 +248,55 @@ struct RawCell {
     standoff: Option<f64>,
     approach_speed: Option<f64>,
     dwell_s: Option<f64>,
+    #[serde(default)]
+    station: Vec<RawStation>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStation {
+    name: Option<String>,
+    base: Option<RawPose>,
+    holes: Option<Vec<String>>,
+}
+
+/// `[[cell.station]]`: each named, placed and with holes of the scene, every hole in exactly one.
+fn stations(raw: &[RawStation], scene: &Scene) -> Result<Vec<Station>, (String, String)> {
+    let mut owner: Vec<Option<usize>> = vec![None; scene.holes.len()];
+    let mut out: Vec<Station> = Vec::new();
+    for (k, r) in raw.iter().enumerate() {
+        let at = format!("cell.station[{k}]");
+        let name = r.name.clone().unwrap_or_else(|| format!("station {}", k + 1));
+        if let Some(j) = out.iter().position(|s| s.name == name) {
+            return Err((format!("{at}.name"), format!("`{name}` is also the name of cell.station[{j}]")));
+        }
+        let base = r.base.as_ref().ok_or_else(|| (format!("{at}.base"), "missing: expected the base's pose, e.g. base = { position = [x, y, z], rpy = [r, p, y] } (m, rad)".to_string()))?;
+        let world_from_base = pose_si(base, &format!("{at}.base"))?;
+        let ids = r.holes.as_ref().ok_or_else(|| (format!("{at}.holes"), "missing: expected the ids of the holes worked from this station".to_string()))?;
+        if ids.is_empty() {
+            return Err((format!("{at}.holes"), "expected at least one hole id, found none".into()));
+        }
+        let mut holes = Vec::with_capacity(ids.len());
+        for (j, id) in ids.iter().enumerate() {
+            let i = scene.holes.iter().position(|h| &h.id == id).ok_or_else(|| (format!("{at}.holes[{j}]"), format!("unknown hole id `{id}` (not in the scene `{}`)", scene.source)))?;
+            if let Some(other) = owner[i] {
+                let place = if other == k { "earlier in this station".to_string() } else { format!("in cell.station[{other}]") };
+                return Err((format!("{at}.holes[{j}]"), format!("hole `{id}` is also {place}: each hole belongs to one station")));
+            }
+            owner[i] = Some(k);
+            holes.push(i);
+        }
+        holes.sort_unstable();
+        out.push(Station { name, world_from_base, holes });
+    }
+    if !out.is_empty() {
+        let missing: Vec<&str> = scene.holes.iter().zip(&owner).filter(|(_, o)| o.is_none()).map(|(h, _)| h.id.as_str()).collect();
+        if let Some(first) = missing.first() {
+            let more = if missing.len() > 1 { format!(" and {} more", missing.len() - 1) } else { String::new() };
+            return Err(("cell.station".into(), format!("hole `{first}`{more} in no station: with stations, every hole of the task belongs to one")));
+        }
+    }
+    Ok(out)
 }
 
 #[derive(Deserialize, Default)]
@@ -297,24 +384,29 @@ struct RawPlan {
 /// Holes the robot cannot possibly work: farther from its base than its reach (millimetres
 /// read as metres?); or normals that point away from the base (signs flipped: the bar would come
 /// through the structure): one within 25° of straight away, or most of them facing away.
-fn check_holes_against_robot(robot: &Robot, scene: &Scene) -> Result<(), (String, String)> {
-    let base = scene.world_from_base.translation;
-    let reach = robot.reach();
-    let facing = |h: &crate::task::Hole| {
-        let to_base = base - h.position;
-        if to_base.norm() > 0.0 { h.normal.dot(&to_base) / to_base.norm() } else { 1.0 }
-    };
-    for h in &scene.holes {
-        let distance = (base - h.position).norm();
-        if distance > reach {
-            return Err((
-                format!("holes: hole {}", h.id),
-                format!("{distance:.3} m from the robot's base; the arm reaches at most {reach:.3} m: are the holes in millimetres?"),
-            ));
+/// With stations, each hole against its station's base.
+fn check_holes_against_robot(robot: &Robot, scene: &Scene, stations: &[Station]) -> Result<(), (String, String)> {
+    let mut bases = vec![(scene.world_from_base.translation, String::new()); scene.holes.len()];
+    for s in stations {
+        for &i in &s.holes {
+            bases[i] = (s.world_from_base.translation, format!(" at {}", s.name));
         }
     }
-    let away: Vec<&crate::task::Hole> = scene.holes.iter().filter(|h| facing(h) < 0.0).collect();
-    let straight_away = scene.holes.iter().find(|h| facing(h) < -(25f64.to_radians().cos()));
+    let reach = robot.reach();
+    let facing = |i: usize, h: &crate::task::Hole| {
+        let to_base = bases[i].0 - h.position;
+        if to_base.norm() > 0.0 { h.normal.dot(&to_base) / to_base.norm() } else { 1.0 }
+    };
+    for (i, h) in scene.holes.iter().enumerate() {
+        let (base, station) = &bases[i];
+        let distance = (base - h.position).norm();
+        if distance > reach {
+            let hint = if stations.is_empty() { "are the holes in millimetres?" } else { "is the hole in the right station, the base where it should be (or the holes in millimetres)?" };
+            return Err((format!("holes: hole {}", h.id), format!("{distance:.3} m from the robot's base{station}; the arm reaches at most {reach:.3} m: {hint}")));
+        }
+    }
+    let away: Vec<&crate::task::Hole> = scene.holes.iter().enumerate().filter(|(i, h)| facing(*i, h) < 0.0).map(|(_, h)| h).collect();
+    let straight_away = scene.holes.iter().enumerate().find(|(i, h)| facing(*i, h) < -(25f64.to_radians().cos())).map(|(_, h)| h);
     if let Some(h) = straight_away.or_else(|| (2 * away.len() > scene.holes.len()).then(|| away[0])) {
         return Err((
             format!("holes: hole {}", h.id),
@@ -507,13 +599,14 @@ pub fn parse_task(text: &str, file: &str, base_dir: &Path) -> Result<Task, TaskE
     if let Some(start) = &plan.start {
         robot.check_within_limits(start).map_err(|e| invalid("plan.start", e.to_string()))?;
     }
-    check_holes_against_robot(&robot, &scene).map_err(|(field, message)| invalid(&field, message))?;
     let cd = CellSettings::default();
     let cell = CellSettings {
         standoff: raw.cell.standoff.unwrap_or(cd.standoff),
         approach_speed: raw.cell.approach_speed.unwrap_or(cd.approach_speed),
         dwell_s: raw.cell.dwell_s.unwrap_or(cd.dwell_s),
+        stations: stations(&raw.cell.station, &scene).map_err(|(field, message)| invalid(&field, message))?,
     };
+    check_holes_against_robot(&robot, &scene, &cell.stations).map_err(|(field, message)| invalid(&field, message))?;
     if !(cell.standoff.is_finite() && cell.standoff >= 0.0) {
         return Err(invalid("cell.standoff", format!("expected a non-negative length in m, found {}", cell.standoff)));
     }

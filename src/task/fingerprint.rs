@@ -71,6 +71,9 @@ pub fn fingerprint(task: &Task) -> Fingerprint {
     let mut scene = Fnv::new();
     scene.text(&task.scene.world_from_base);
     scene.text(&task.scene.obstacles);
+    if !task.cell.stations.is_empty() {
+        scene.text(&task.cell.stations);
+    }
     let mut holes = Fnv::new();
     holes.text(&task.scene.holes);
     Fingerprint { robot: robot_digest(&task.robot), scene: scene.hex(), holes: holes.hex() }

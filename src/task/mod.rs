@@ -7,7 +7,7 @@ mod fingerprint;
 mod holes;
 mod scene;
 
-pub use file::{default_task, load_robot, load_task_file, parse_task, CellSettings, JointValues, LimitSettings, OptimizeSettings, Order, PlanSettings, Task, TimingSettings, DEFAULT_TASK_TOML};
+pub use file::{default_task, load_robot, load_task_file, parse_task, CellSettings, JointValues, LimitSettings, OptimizeSettings, Order, PlanSettings, Station, Task, TimingSettings, DEFAULT_TASK_TOML};
 pub use fingerprint::{fingerprint, is_default_panel, Fingerprint};
 pub use holes::{load_holes_csv, parse_holes_csv, Hole};
 pub use scene::{load_scene_file, panel64, parse_scene, Obstacle, ObstacleShape, Scene, PANEL64_JSON};

@@ -105,7 +105,7 @@ fn units(raw: Option<&RawUnits>) -> Result<Units, (String, String)> {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawPose {
+pub(crate) struct RawPose {
     #[serde(default)]
     position: Option<[f64; 3]>,
     #[serde(default)]
@@ -195,6 +195,11 @@ fn finite<const N: usize>(v: [f64; N], field: &str) -> Result<[f64; N], (String,
     } else {
         Err((field.into(), format!("expected finite numbers, found {v:?}")))
     }
+}
+
+/// A pose given in metres and radians (a task file's), `at` naming its field.
+pub(crate) fn pose_si(p: &RawPose, at: &str) -> Result<Pose, (String, String)> {
+    pose(p, at, Units { length: 1.0, angle: 1.0 })
 }
 
 fn pose(p: &RawPose, at: &str, units: Units) -> Result<Pose, (String, String)> {

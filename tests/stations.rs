@@ -1,0 +1,215 @@
+//! `[[cell.station]]`: the robot's base placed per cluster of holes. A station at the scene's own
+//! base changes nothing; moved stations give configurations and motions that an independently
+//! built cell, with its `robot_base` at the station, finds right; bad stations are refused by name.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use nalgebra::Vector3;
+use rivet::collision::CollisionWorld;
+use rivet::ik::hole_error;
+use rivet::kinematics::forward_kinematics_from;
+use rivet::math::Pose;
+use rivet::task::{default_task, parse_task, Station, Task};
+use rivet::pipeline::{OptimizeRequest, PlanRequest};
+use rivet::Cell;
+
+/// The default task on a few holes of each side of the panel, M = 4 at one ω.
+fn small_task(ids: &[&str]) -> Task {
+    let mut task = default_task();
+    task.scene.holes.retain(|h| ids.contains(&h.id.as_str()));
+    assert_eq!(task.scene.holes.len(), ids.len());
+    task.optimize.configs_per_hole = 4;
+    task.omegas = Some(vec![70.0]);
+    task
+}
+
+const RIGHT: [&str; 3] = ["R-T01", "R-T04", "R-M02"];
+const LEFT: [&str; 3] = ["L-T01", "L-T04", "L-M02"];
+
+fn ids() -> Vec<&'static str> {
+    RIGHT.iter().chain(LEFT.iter()).copied().collect()
+}
+
+fn indices(task: &Task, ids: &[&str]) -> Vec<usize> {
+    let mut out: Vec<usize> = ids.iter().map(|id| task.scene.holes.iter().position(|h| h.id == *id).unwrap()).collect();
+    out.sort_unstable();
+    out
+}
+
+fn shifted(dy: f64) -> Pose {
+    Pose::new(nalgebra::Matrix3::identity(), Vector3::new(0.0, dy, 0.0))
+}
+
+fn with_stations(mut task: Task, stations: &[(&str, Pose, &[&str])]) -> Task {
+    task.cell.stations = stations.iter().map(|(name, base, ids)| Station { name: name.to_string(), world_from_base: *base, holes: indices(&task, ids) }).collect();
+    task
+}
+
+fn optimize(cell: &Cell) -> rivet::Library {
+    let request = OptimizeRequest::of_task(&cell.task);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    pool.install(|| cell.optimize(&request, None, &|_, _| {}, &AtomicBool::new(false))).unwrap()
+}
+
+#[test]
+fn one_station_at_the_scenes_base_gives_the_library_and_plan_of_none() {
+    let task = small_task(&ids());
+    let plain = Cell::new(task.clone()).unwrap();
+    let base = task.scene.world_from_base;
+    let placed = Cell::new(with_stations(task, &[("all", base, &ids())])).unwrap();
+    let (mut a, mut b) = (optimize(&plain), optimize(&placed));
+    for h in a.holes.iter_mut().chain(b.holes.iter_mut()) {
+        h.seconds = 0.0;
+    }
+    assert!(a.holes == b.holes, "the same configurations, bit for bit");
+    assert_ne!(a.settings.fingerprint, b.settings.fingerprint, "a library records its stations");
+    let mut request = PlanRequest::of_task(&plain.task);
+    request.start = plain.task.plan.hub.clone();
+    let p = plain.plan(&a, &request, None, None).unwrap();
+    let q = placed.plan(&b, &request, None, None).unwrap();
+    assert!(p.valid() && q.valid());
+    assert_eq!(p.order, q.order);
+    assert_eq!(p.selected, q.selected);
+    assert_eq!(p.path, q.path);
+    assert_eq!(q.stations.len(), 1);
+    assert_eq!((q.stations[0].first_segment, q.stations[0].segments), (0, q.segments.len()));
+}
+
+/// Every After configuration and every motion of the plan against a cell built apart, from a
+/// task whose scene has the robot's base at the station (no stations in it); motions are
+/// checked at 0.01 rad steps.
+#[test]
+fn moved_stations_work_their_holes_from_their_own_base() {
+    let right = shifted(-0.12);
+    let left = shifted(0.12);
+    let task = with_stations(small_task(&ids()), &[("right", right, &RIGHT), ("left", left, &LEFT)]);
+    let cell = Cell::new(task.clone()).unwrap();
+    let library = optimize(&cell);
+    let apart = |base: Pose| {
+        let mut t = small_task(&ids());
+        t.scene.world_from_base = base;
+        let world = CollisionWorld::new(&t.robot, &t.scene, &t.collision).unwrap();
+        (t, world)
+    };
+    let rivet_tail = task.collision.rivet_tail;
+    let mut checked = 0;
+    for (name, base, holes) in [("right", right, RIGHT), ("left", left, LEFT)] {
+        let (t, world) = apart(base);
+        for id in holes {
+            let hole = t.scene.holes.iter().find(|h| h.id == id).unwrap();
+            let result = library.hole(id).unwrap();
+            for a in &result.solutions[0].after {
+                let (position, angle) = hole_error(&t.robot, &base, &hole.contact(rivet_tail), &a.q);
+                assert!(position < 1e-4 && angle < 0.1f64.to_radians(), "{name} {id}: pose error {position} m, {angle} rad");
+                assert!(world.is_valid(&t.robot, &a.q), "{name} {id}: in collision from the station's base");
+                // From the scene's base the same joints put the bar elsewhere: the base was used.
+                let (off, _) = hole_error(&t.robot, &task.scene.world_from_base, &hole.contact(rivet_tail), &a.q);
+                assert!(off > 0.1, "{name} {id}: {off} m from the hole at the scene's base");
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 6 * 4, "every hole has its four configurations");
+
+    let mut request = PlanRequest::of_task(&task);
+    request.order = rivet::task::Order::Tsp;
+    let plan = cell.plan(&library, &request, None, None).unwrap();
+    assert!(plan.valid(), "{:?}", plan.segments.iter().filter(|s| !s.valid).map(|s| (&s.from, &s.to)).collect::<Vec<_>>());
+    let hub = task.plan.hub.clone().expect("the embedded Panda's ready state");
+    assert_eq!(plan.start.as_ref(), Some(&hub), "the hub state is the start without one");
+    assert_eq!(plan.stations.iter().map(|s| s.station.as_str()).collect::<Vec<_>>(), ["right", "left"]);
+    for (k, (visit, (base, holes))) in plan.stations.iter().zip([(right, RIGHT), (left, LEFT)]).enumerate() {
+        // Its own holes, each visited or left out with a reason.
+        assert!(visit.order.len() >= 2, "station {k}: {:?}, left out {:?}", visit.order, plan.skipped);
+        for id in holes {
+            let visited = visit.order.iter().filter(|h| *h == id).count();
+            let left_out = plan.skipped.iter().any(|s| s.hole == id);
+            assert!(visited + usize::from(left_out) == 1, "station {k}, {id}: visited {visited} times, left out {left_out}");
+        }
+        assert!(visit.order.iter().all(|h| holes.contains(&h.as_str())), "station {k}: {:?}", visit.order);
+        let (t, world) = apart(base);
+        let segments = &plan.segments[visit.first_segment..visit.first_segment + visit.segments];
+        assert_eq!(segments.first().unwrap().retreat.first().or(segments[0].motion.first()), Some(&hub), "station {k} starts at the hub");
+        for s in segments {
+            let waypoints: Vec<&Vec<f64>> = s.retreat.iter().chain(&s.motion).chain(&s.approach).collect();
+            for w in waypoints.windows(2) {
+                let steps = (rivet::ik::distance(w[0], w[1]) / 0.01).ceil().max(1.0) as usize;
+                for i in 0..=steps {
+                    let f = i as f64 / steps as f64;
+                    let q: Vec<f64> = w[0].iter().zip(w[1]).map(|(a, b)| a + f * (b - a)).collect();
+                    assert!(t.robot.within_limits(&q), "station {k}, {} → {}: outside the limits", s.from, s.to);
+                    assert!(world.is_valid(&t.robot, &q), "station {k}, {} → {}: in collision at {f} of a step", s.from, s.to);
+                }
+            }
+        }
+        // Each selected configuration of the station reaches its hole from the station's base.
+        for id in &visit.order {
+            let sel = plan.selected.iter().find(|s| &s.hole == id).unwrap();
+            let tip = forward_kinematics_from(&t.robot, &sel.q, &base).tip_position();
+            let hole = t.scene.holes.iter().find(|h| &h.id == id).unwrap();
+            assert!((tip - hole.contact(rivet_tail).position).norm() < 1e-4, "station {k}, {id}");
+        }
+    }
+    // Timed: one trajectory through both stations, each certified in its own cell.
+    let (trajectory, timing) = cell.time_plan(&plan).unwrap();
+    assert_eq!(timing.holes.iter().map(|h| h.hole.clone()).collect::<Vec<_>>(), plan.order);
+    assert!(timing.check.worst() <= 1.0 + 1e-9, "{}", timing.check.worst());
+    assert!(trajectory.steps.len() > 6);
+}
+
+#[test]
+fn a_task_with_stations_and_no_start_or_hub_is_refused_by_name() {
+    let mut task = with_stations(small_task(&ids()), &[("right", shifted(-0.12), &RIGHT), ("left", shifted(0.12), &LEFT)]);
+    task.plan.hub = None;
+    let cell = Cell::new(task).unwrap();
+    let library = optimize(&cell);
+    let e = cell.plan(&library, &PlanRequest::of_task(&cell.task), None, None).unwrap_err().to_string();
+    assert!(e.contains("start") && e.contains("stations"), "{e}");
+}
+
+fn parse(stations: &str) -> Result<Task, String> {
+    let text = format!("tip = \"bar_tip\"\nscene = \"scenes/panel64.json\"\n[collision]\nignore_pairs = [[\"panda_link1\", \"floor\"]]\n{stations}");
+    parse_task(&text, "stations.toml", Path::new(env!("CARGO_MANIFEST_DIR"))).map_err(|e| e.to_string())
+}
+
+fn all_ids(prefix: &str) -> String {
+    let task = default_task();
+    let ids: Vec<String> = task.scene.holes.iter().filter(|h| h.id.starts_with(prefix)).map(|h| format!("\"{}\"", h.id)).collect();
+    ids.join(", ")
+}
+
+#[test]
+fn stations_are_read_from_the_task_file() {
+    let text = format!(
+        "[[cell.station]]\nname = \"right\"\nbase = {{ position = [0.0, -0.1, 0.0] }}\nholes = [{}]\n[[cell.station]]\nbase = {{ position = [0.0, 0.1, 0.0], rpy = [0.0, 0.0, 0.05] }}\nholes = [{}]\n",
+        all_ids("R-"),
+        all_ids("L-")
+    );
+    let task = parse(&text).unwrap();
+    assert_eq!(task.cell.stations.len(), 2);
+    assert_eq!(task.cell.stations[1].name, "station 2");
+    assert_eq!(task.cell.stations[0].world_from_base.translation, Vector3::new(0.0, -0.1, 0.0));
+    let r = task.cell.stations[1].world_from_base.rotation;
+    assert!((r[(1, 0)] - 0.05f64.sin()).abs() < 1e-15, "{r}");
+    let of = task.station_of_holes();
+    for (i, h) in task.scene.holes.iter().enumerate() {
+        assert_eq!(of[i], usize::from(h.id.starts_with("L-")), "{}", h.id);
+    }
+}
+
+#[test]
+fn bad_stations_are_refused_naming_the_field() {
+    let cases = [
+        ("[[cell.station]]\nbase = { position = [0.0, 0.0, 0.0] }\nholes = [\"R-T01\", \"X-99\"]\n", "cell.station[0].holes[1]", "X-99"),
+        (&*format!("[[cell.station]]\nbase = {{}}\nholes = [{}]\n[[cell.station]]\nbase = {{}}\nholes = [\"R-T01\", {}]\n", all_ids("R-"), all_ids("L-")), "cell.station[1].holes[0]", "cell.station[0]"),
+        (&*format!("[[cell.station]]\nbase = {{}}\nholes = [{}]\n", all_ids("R-")), "cell.station", "L-"),
+        (&*format!("[[cell.station]]\nholes = [{}]\n", all_ids("")), "cell.station[0].base", "missing"),
+        (&*format!("[[cell.station]]\nbase = {{ position = [0.0, 0.0, 0.0] }}\nholes = [{}]\n[[cell.station]]\nbase = {{ position = [5.0, 0.0, 0.0] }}\nholes = [{}]\n", all_ids("R-"), all_ids("L-")), "holes: hole L-", "station 2"),
+        ("[[cell.station]]\nbase = { position = [0.0, 0.0, 0.0] }\nholes = []\n", "cell.station[0].holes", "at least one"),
+    ];
+    for (stations, field, word) in cases {
+        let e = parse(stations).unwrap_err();
+        assert!(e.starts_with("stations.toml: ") && e.contains(field) && e.contains(word), "expected `{field}` and `{word}` in: {e}");
+    }
+}
