@@ -213,3 +213,47 @@ fn bad_stations_are_refused_naming_the_field() {
         assert!(e.starts_with("stations.toml: ") && e.contains(field) && e.contains(word), "expected `{field}` and `{word}` in: {e}");
     }
 }
+
+mod common;
+
+#[test]
+fn optimize_plan_and_check_a_task_with_stations_from_the_command_line() {
+    let holes = common::scratch("stations_holes.csv", &common::panel_holes_csv(&["R-T01", "R-T04", "L-T01", "L-T04"]));
+    let task = common::scratch(
+        "stations.toml",
+        &format!(
+            "tip = \"bar_tip\"\nholes = \"{}\"\n[optimize]\nconfigs_per_hole = 4\n[vibration]\nomegas = [70.0]\n[collision]\nignore_pairs = [[\"panda_link1\", \"floor\"]]\n\
+             [[cell.station]]\nname = \"right\"\nbase = {{ position = [0.0, -0.12, 0.0] }}\nholes = [\"R-T01\", \"R-T04\"]\n\
+             [[cell.station]]\nname = \"left\"\nbase = {{ position = [0.0, 0.12, 0.0] }}\nholes = [\"L-T01\", \"L-T04\"]\n",
+            holes.display()
+        ),
+    );
+    let dir = task.parent().unwrap();
+    let (library, plan) = (dir.join("stations_library.json"), dir.join("stations_plan.json"));
+    let t = task.to_str().unwrap();
+    let out = common::rivet(&["optimize", "--task", t, "--out", library.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = common::rivet(&["plan", "--task", t, "--library", library.to_str().unwrap(), "--out", plan.to_str().unwrap(), "--timed"]);
+    assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let stations: Vec<&str> = doc["stations"].as_array().unwrap().iter().map(|s| s["station"].as_str().unwrap()).collect();
+    assert_eq!(stations, ["right", "left"]);
+    assert!(doc["timing"]["total_s"].as_f64().unwrap() > 0.0);
+    // The right station's chosen configurations, checked from its base and from nowhere.
+    let right: Vec<&serde_json::Value> = doc["selected"].as_array().unwrap().iter().filter(|s| s["hole"].as_str().unwrap().starts_with("R-")).map(|s| &s["q"]).collect();
+    let configs = common::scratch("stations_configs.json", &serde_json::to_string(&right).unwrap());
+    let out = common::rivet(&["check", "--task", t, "--configs", configs.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("--station") && e.contains("right, left"), "{e}");
+    let out = common::rivet(&["check", "--task", t, "--configs", configs.to_str().unwrap(), "--station", "right"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    let out = common::rivet(&["check", "--task", t, "--configs", configs.to_str().unwrap(), "--station", "middle"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no station named `middle`"));
+    let out = common::rivet(&["check", "--task", t, "--holes", "--starts", "40"]);
+    assert!(out.status.success(), "every hole reached from its station: {}", String::from_utf8_lossy(&out.stdout));
+    // The study is made from one base.
+    let out = common::rivet(&["run", "--task", t, "--out", dir.join("stations_run").to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cell.station"), "{}", String::from_utf8_lossy(&out.stderr));
+}

@@ -8,7 +8,7 @@ use serde_json::{json, Value};
 
 use super::inspect::read_configurations;
 use super::Failure;
-use rivet::collision::{CollisionWorld, ConfigurationCheck};
+use rivet::collision::ConfigurationCheck;
 use rivet::task::{default_task, load_task_file, Task};
 use rivet::Cell;
 
@@ -32,17 +32,21 @@ pub struct CheckArgs {
     /// Starts per hole for --holes.
     #[arg(long, value_name = "N", default_value_t = 200, allow_negative_numbers = true)]
     starts: usize,
+    /// With `[[cell.station]]`: the station whose base --configs and --path are checked from.
+    #[arg(long, value_name = "NAME")]
+    station: Option<String>,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     json: bool,
 }
 
 /// `rivet check --holes`: prints the pre-check of every hole; whether every hole is reached.
-fn check_holes(task: &Task, world: &CollisionWorld, starts: usize, json: bool) -> Result<bool, Failure> {
+fn check_holes(cell: &Cell, starts: usize, json: bool) -> Result<bool, Failure> {
     if starts == 0 {
         return Err(Failure::Usage(anyhow!("--starts: expected at least 1, found 0")));
     }
-    let rows = rivet::ik::reachability_of_holes(task, world, starts);
+    let task = &cell.task;
+    let rows = cell.reachability_of_holes(starts);
     if json {
         println!("{}", rivet::output::to_json_lines(&json!({"task": task.source, "starts": starts, "holes": rows})));
     } else {
@@ -91,16 +95,27 @@ fn check_json(q: &[f64], check: &ConfigurationCheck) -> Value {
 
 pub fn run(args: CheckArgs) -> Result<(), Failure> {
     let cell = load_cell(args.task.as_ref())?;
-    let (task, world) = (&cell.task, &cell.world);
     if args.holes {
-        let all = check_holes(task, world, args.starts, args.json)?;
+        let all = check_holes(&cell, args.starts, args.json)?;
         if args.configs.is_none() && args.path.is_none() {
             return if all { Ok(()) } else { Err(Failure::Invalid) };
         }
     }
+    let at = match &args.station {
+        Some(name) => cell.station(name).map_err(|e| Failure::Usage(anyhow!("--station: {e}")))?,
+        None if !cell.stations.is_empty() => {
+            let names: Vec<&str> = cell.task.cell.stations.iter().map(|s| s.name.as_str()).collect();
+            return Err(Failure::Usage(anyhow!("the task places the robot at stations ({}): name the one to check from with --station", names.join(", "))));
+        }
+        None => &cell,
+    };
+    let (task, world) = (&cell.task, &at.world);
     let robot = &task.robot;
     let mut doc = serde_json::Map::new();
     doc.insert("task".into(), json!(task.source));
+    if let Some(name) = &args.station {
+        doc.insert("station".into(), json!(name));
+    }
     let mut all_valid = true;
     let mut text = String::new();
     if let Some(file) = &args.configs {

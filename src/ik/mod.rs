@@ -18,6 +18,6 @@ pub use fast::{descend, distance};
 pub use library::{omega_key, parse_library, parse_library_for_planning, After, Dropped, HoleResult, HoleStatus, LibraryError, OmegaSolutions, ParsedLibrary, Origin, OriginKind, Solution};
 pub use optimize::{optimize_hole, optimize_hole_for, optimize_holes, optimize_holes_for, random_configuration, Mode, RunSettings};
 pub use problem::{check_radius, sensitivity_band, HoleProblem, Problem, Rejection, Robustness};
-pub use reach::{reachability, reachability_of_holes, Reachability};
+pub use reach::{reachability, Reachability};
 pub use project::{hole_error, project_to_hole, ProjectSettings};
 pub use table::{median, paper_reduction, table_one, TableCell};

@@ -78,15 +78,3 @@ pub fn reachability(robot: &Robot, world: &CollisionWorld, world_from_base: &Pos
     out.colliding_pairs.sort_by(|x, y| y.2.cmp(&x.2).then_with(|| (&x.0, &x.1).cmp(&(&y.0, &y.1))));
     out
 }
-
-/// The pre-check of every hole of a task, in parallel (each hole its own stream: the result does
-/// not depend on the thread count).
-pub fn reachability_of_holes(task: &crate::task::Task, world: &CollisionWorld, starts: usize) -> Vec<Reachability> {
-    use rayon::prelude::*;
-    task.scene
-        .holes
-        .par_iter()
-        .enumerate()
-        .map(|(i, h)| reachability(&task.robot, world, &task.scene.world_from_base, h, task.collision.rivet_tail, starts, task.optimize.seed, i as u64))
-        .collect()
-}

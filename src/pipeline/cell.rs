@@ -258,6 +258,34 @@ impl Cell {
             .collect())
     }
 
+    /// The cell of the station named `name` (`Error::Invalid` on `station` naming the others).
+    pub fn station(&self, name: &str) -> Result<&Cell, Error> {
+        match self.task.cell.stations.iter().position(|s| s.name == name) {
+            Some(k) => Ok(&self.stations[k]),
+            None => {
+                let names: Vec<String> = self.task.cell.stations.iter().map(|s| format!("`{}`", s.name)).collect();
+                let known = if names.is_empty() { "the task has no stations".to_string() } else { format!("the task's stations are {}", names.join(", ")) };
+                Err(Error::invalid("station", format!("no station named `{name}`: {known}")))
+            }
+        }
+    }
+
+    /// The reachability pre-check of every hole from where it is worked (its station's base), in
+    /// parallel; each hole its own stream (the result does not depend on the thread count).
+    pub fn reachability_of_holes(&self, starts: usize) -> Vec<crate::ik::Reachability> {
+        use rayon::prelude::*;
+        let task = &self.task;
+        task.scene
+            .holes
+            .par_iter()
+            .enumerate()
+            .map(|(i, h)| {
+                let at = self.for_hole(i);
+                reachability(&task.robot, &at.world, &at.task.scene.world_from_base, h, task.collision.rivet_tail, starts, task.optimize.seed, i as u64)
+            })
+            .collect()
+    }
+
     /// The cells holes are worked in: one per station, else this one.
     fn placements(&self) -> Vec<&Cell> {
         if self.stations.is_empty() { vec![self] } else { self.stations.iter().collect() }

@@ -416,6 +416,9 @@ impl Study {
     pub fn run(cell: &Cell, settings: &StudySettings, out: &Path, observer: &dyn Observer, stop: &AtomicBool) -> Result<Study, Error> {
         let total = Instant::now();
         let task = &cell.task;
+        if !task.cell.stations.is_empty() {
+            return Err(Error::invalid("cell.station", "the study is made from one base: a task with stations is run stage by stage (`rivet optimize`, then `rivet plan`)"));
+        }
         let configs_per_hole = settings.configs_per_hole.unwrap_or(if settings.quick { 50 } else { task.optimize.configs_per_hole });
         if configs_per_hole == 0 {
             return Err(Error::invalid("configs_per_hole", "expected at least 1, found 0"));

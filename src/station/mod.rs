@@ -123,6 +123,9 @@ impl Station {
     /// A station on `library` (made for this cell) at `omega`.
     pub fn new(cell: Cell, library: Library, omega: f64) -> Result<Station, Error> {
         library.check_against(&cell.task)?;
+        if !cell.task.cell.stations.is_empty() {
+            return Err(Error::invalid("cell.station", "the operator's station replans from one base: a task with base stations is planned with `rivet plan`"));
+        }
         if !(omega.is_finite() && omega > 0.0) {
             return Err(Error::invalid("omega", format!("expected a positive frequency in rad/s, found {omega}")));
         }
