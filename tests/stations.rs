@@ -131,18 +131,7 @@ fn moved_stations_work_their_holes_from_their_own_base() {
         let (t, world) = apart(base);
         let segments = &plan.segments[visit.first_segment..visit.first_segment + visit.segments];
         assert_eq!(segments.first().unwrap().retreat.first().or(segments[0].motion.first()), Some(&hub), "station {k} starts at the hub");
-        for s in segments {
-            let waypoints: Vec<&Vec<f64>> = s.retreat.iter().chain(&s.motion).chain(&s.approach).collect();
-            for w in waypoints.windows(2) {
-                let steps = (rivet::ik::distance(w[0], w[1]) / 0.01).ceil().max(1.0) as usize;
-                for i in 0..=steps {
-                    let f = i as f64 / steps as f64;
-                    let q: Vec<f64> = w[0].iter().zip(w[1]).map(|(a, b)| a + f * (b - a)).collect();
-                    assert!(t.robot.within_limits(&q), "station {k}, {} → {}: outside the limits", s.from, s.to);
-                    assert!(world.is_valid(&t.robot, &q), "station {k}, {} → {}: in collision at {f} of a step", s.from, s.to);
-                }
-            }
-        }
+        motions_free(segments, &t, &world).unwrap_or_else(|e| panic!("station {k}: {e}"));
         // Each selected configuration of the station reaches its hole from the station's base.
         for id in &visit.order {
             let sel = plan.selected.iter().find(|s| &s.hole == id).unwrap();
@@ -151,11 +140,47 @@ fn moved_stations_work_their_holes_from_their_own_base() {
             assert!((tip - hole.contact(rivet_tail).position).norm() < 1e-4, "station {k}, {id}");
         }
     }
+    // Replanned from the first hole: the rest of its station, then the other station.
+    let at = plan.order[0].clone();
+    let rest: Vec<String> = plan.order[1..].iter().rev().cloned().collect();
+    let replanned = cell.replan(&plan, &library, &at, &rest, None).unwrap();
+    assert!(replanned.valid());
+    let first: Vec<&str> = rest.iter().filter(|id| id.starts_with(&at[..2])).map(String::as_str).collect();
+    assert_eq!(replanned.stations[0].station, plan.stations[0].station);
+    assert_eq!(replanned.stations[0].order, first, "the rest of `at`'s station first, in the asked order");
+    assert_eq!(replanned.stations.len(), 2);
+    assert_eq!(replanned.segments[0].from, at);
+    assert_eq!(replanned.segments[0].retreat[0], plan.selected[0].q, "out of the contact at `at`");
+    for (visit, base) in replanned.stations.iter().zip([right, left]) {
+        let (t, world) = apart(base);
+        motions_free(&replanned.segments[visit.first_segment..visit.first_segment + visit.segments], &t, &world).unwrap();
+    }
+    cell.time_plan(&replanned).unwrap();
+
     // Timed: one trajectory through both stations, each certified in its own cell.
     let (trajectory, timing) = cell.time_plan(&plan).unwrap();
     assert_eq!(timing.holes.iter().map(|h| h.hole.clone()).collect::<Vec<_>>(), plan.order);
     assert!(timing.check.worst() <= 1.0 + 1e-9, "{}", timing.check.worst());
     assert!(trajectory.steps.len() > 6);
+}
+
+/// Every step of the segments' retreats, motions and approaches, at 0.01 rad, within the limits
+/// and free in `world`.
+fn motions_free(segments: &[rivet::pipeline::PlanSegment], t: &Task, world: &CollisionWorld) -> Result<(), String> {
+    for s in segments {
+        let waypoints: Vec<&Vec<f64>> = s.retreat.iter().chain(&s.motion).chain(&s.approach).collect();
+        for w in waypoints.windows(2) {
+            let steps = (rivet::ik::distance(w[0], w[1]) / 0.01).ceil().max(1.0) as usize;
+            for i in 0..=steps {
+                let f = i as f64 / steps as f64;
+                let q: Vec<f64> = w[0].iter().zip(w[1]).map(|(a, b)| a + f * (b - a)).collect();
+                if !t.robot.within_limits(&q) || !world.is_valid(&t.robot, &q) {
+                    return Err(format!("{} → {}: outside the limits or in collision at {f} of a step", s.from, s.to));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 #[test]
@@ -256,4 +281,56 @@ fn optimize_plan_and_check_a_task_with_stations_from_the_command_line() {
     let out = common::rivet(&["run", "--task", t, "--out", dir.join("stations_run").to_str().unwrap()]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("cell.station"), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// The fuselage generator's section: every hole on the inner face of a skin facet with that
+/// facet's inward normal, clear of every frame and stringer by more than the bar's radius, each
+/// station's holes in its own frame bay; and every hole reached from its station.
+#[test]
+fn the_fuselage_generator_writes_a_section_whose_holes_lie_on_the_skin_and_are_reached() {
+    let dir = std::env::temp_dir().join(format!("rivet-tests-{}", std::process::id())).join("fuselage");
+    let out = std::process::Command::new("python3").args(["scenes/fuselage.py", "330", dir.to_str().unwrap()]).output().expect("python3");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let task = rivet::task::load_task_file(&dir.join("task.toml")).unwrap();
+    assert_eq!(task.scene.holes.len(), 330);
+    assert_eq!(task.cell.stations.len(), 3, "160 holes per frame bay");
+    let boxes: Vec<(&str, &Pose, [f64; 3])> = task
+        .scene
+        .obstacles
+        .iter()
+        .filter_map(|o| match o.shape {
+            rivet::task::ObstacleShape::Box { size } => Some((o.name.as_str(), &o.world_from_obstacle, size)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(boxes.len(), task.scene.obstacles.len());
+    let local = |pose: &Pose, p: Vector3<f64>| pose.rotation.transpose() * (p - pose.translation);
+    for (i, h) in task.scene.holes.iter().enumerate() {
+        // On a facet's inner face (local −x), inside its outline, the normal along −x.
+        let on: Vec<&str> = boxes
+            .iter()
+            .filter(|(name, pose, size)| {
+                let p = local(pose, h.position);
+                name.starts_with("skin") && (p.x + size[0] / 2.0).abs() < 1e-7 && p.y.abs() <= size[1] / 2.0 && p.z.abs() <= size[2] / 2.0
+            })
+            .map(|(name, pose, _)| {
+                let n = pose.rotation.transpose() * h.normal;
+                assert!((n - Vector3::new(-1.0, 0.0, 0.0)).norm() < 1e-9, "{}: normal {n} in {name}'s frame", h.id);
+                *name
+            })
+            .collect();
+        assert_eq!(on.len(), 1, "{} lies on {on:?}", h.id);
+        // The bar (radius 0.02 m) fits: every other box is farther than that from the hole.
+        for (name, pose, size) in boxes.iter().filter(|(name, ..)| !name.starts_with("skin")) {
+            let p = local(pose, h.position);
+            let outside = Vector3::new((p.x.abs() - size[0] / 2.0).max(0.0), (p.y.abs() - size[1] / 2.0).max(0.0), (p.z.abs() - size[2] / 2.0).max(0.0));
+            assert!(outside.norm() > 0.025, "{} is {:.4} m from {name}", h.id, outside.norm());
+        }
+        // Worked from the middle of its own frame bay.
+        let base = task.base_of_hole(i).translation;
+        assert!((h.position.y - base.y).abs() < 0.25 && base.x == 0.0, "{}: y {} from a base at {}", h.id, h.position.y, base.y);
+    }
+    let out = common::rivet(&["check", "--task", dir.join("task.toml").to_str().unwrap(), "--holes", "--starts", "100"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("330 of 330 holes reached"), "{}", text.lines().last().unwrap_or(""));
 }

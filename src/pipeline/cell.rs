@@ -481,11 +481,9 @@ impl Cell {
             start: Some(start.clone()),
             finish: Some(start.clone()),
         };
-        let mut tours = Vec::with_capacity(self.stations.len());
+        let mut parts = Vec::with_capacity(self.stations.len());
         let mut skipped = Vec::new();
-        let mut visits = Vec::with_capacity(self.stations.len());
-        let (mut segments, mut waypoints) = (0, 0);
-        for (k, (station, cell)) in self.task.cell.stations.iter().zip(&self.stations).enumerate() {
+        for (k, cell) in self.stations.iter().enumerate() {
             let here = |id: &str| index.get(id).is_some_and(|&i| self.station_of[i] == k) && in_library.contains(id);
             let ids = match &request.order {
                 Order::Ids(ids) => ids.iter().filter(|id| here(id)).cloned().collect(),
@@ -493,9 +491,32 @@ impl Cell {
             };
             let (visit, left_out) = ordered(&library.holes, &ids, request.omega)?;
             skipped.extend(left_out);
-            let tour = cell.tour(&record, visit, None, Some(&start), None, stop);
+            parts.push(StationPart { station: k, holes: visit, start: start.clone(), start_hole: None });
+        }
+        let (tour, visits) = self.tour_stations(&record, parts, stop);
+        let mut plan = Plan::from_tour(&tour, &record, &skipped);
+        plan.stations = visits;
+        Ok((plan, tour))
+    }
+
+    /// The tours of `parts`, one station after the other, each in its station's cell from its
+    /// part's start to `record.finish`, joined; with each part's place in the whole.
+    fn tour_stations(&self, record: &PlanSettingsRecord, parts: Vec<StationPart>, stop: Option<&AtomicBool>) -> (Tour, Vec<StationVisit>) {
+        use rayon::prelude::*;
+        // The stations' tours are independent: planned side by side, joined in order.
+        let planned: Vec<(usize, Tour)> = parts
+            .into_par_iter()
+            .map(|part| {
+                let here = PlanSettingsRecord { start: Some(part.start.clone()), ..record.clone() };
+                (part.station, self.stations[part.station].tour(&here, part.holes, part.start_hole, Some(&part.start), None, stop))
+            })
+            .collect();
+        let mut tours = Vec::with_capacity(planned.len());
+        let mut visits = Vec::with_capacity(planned.len());
+        let (mut segments, mut waypoints) = (0, 0);
+        for (station, tour) in planned {
             visits.push(StationVisit {
-                station: station.name.clone(),
+                station: self.task.cell.stations[station].name.clone(),
                 order: tour.selected.iter().map(|s| s.hole.clone()).collect(),
                 first_segment: segments,
                 segments: tour.segments.len(),
@@ -506,10 +527,7 @@ impl Cell {
             waypoints += tour.path.len();
             tours.push(tour);
         }
-        let tour = Tour::joined(tours);
-        let mut plan = Plan::from_tour(&tour, &record, &skipped);
-        plan.stations = visits;
-        Ok((plan, tour))
+        (Tour::joined(tours), visits)
     }
 
     /// The remaining holes replanned from hole `at` of `plan` (the robot in contact there, at
@@ -523,9 +541,6 @@ impl Cell {
     pub fn replan_with_tour(&self, plan: &Plan, library: &Library, at: &str, order: &[String], stop: Option<&AtomicBool>) -> Result<(Plan, Tour), Error> {
         let started = Instant::now();
         library.check_against(&self.task)?;
-        if !self.stations.is_empty() {
-            return Err(Error::invalid("at", "replanning a task with stations is not available: plan again with the remaining holes as `[plan] order`"));
-        }
         let done_count = plan.order.iter().position(|id| id == at).ok_or_else(|| Error::invalid("at", format!("hole `{at}` is not in the plan")))?;
         let q = &plan.selected.iter().find(|s| s.hole == at).ok_or_else(|| Error::Format(format!("the plan: selected: no entry for hole `{at}` of its order")))?.q;
         self.task.robot.check_configuration(q).map_err(|e| Error::Format(format!("the plan: selected `{at}`.q: {e}")))?;
@@ -539,7 +554,6 @@ impl Cell {
         if let Some(done) = order.iter().find(|id| plan.order[..done_count].contains(id)) {
             return Err(Error::invalid("order", format!("hole `{done}` was visited before `{at}` in the plan: give the remaining holes only")));
         }
-        let (visit, skipped) = ordered(&library.holes, order, plan.omega)?;
         let record = PlanSettingsRecord {
             selector: plan.selector,
             edge_cost: plan.edge_cost,
@@ -551,10 +565,56 @@ impl Cell {
             start: Some(q.clone()),
             finish: plan.finish.clone(),
         };
-        let tour = self.tour(&record, visit, Some(at.to_string()), Some(q), None, stop);
+        let (tour, skipped, visits) = if self.stations.is_empty() {
+            let (visit, skipped) = ordered(&library.holes, order, plan.omega)?;
+            (self.tour(&record, visit, Some(at.to_string()), Some(q), None, stop), skipped, Vec::new())
+        } else {
+            self.replan_stations(plan, library, at, q, order, &record, stop)?
+        };
         let mut out = Plan::from_tour(&tour, &record, &skipped);
+        out.stations = visits;
         out.replan = Some(ReplanInfo { at: at.to_string(), replan_s: started.elapsed().as_secs_f64() });
         Ok((out, tour))
+    }
+}
+
+/// One station's part of a tour: its holes in order, where it starts, and the hole that start is
+/// in contact with.
+struct StationPart<'a> {
+    station: usize,
+    holes: Vec<&'a HoleResult>,
+    start: Vec<f64>,
+    start_hole: Option<String>,
+}
+
+impl Cell {
+    /// [`Cell::replan_with_tour`] of a task with stations: the rest of `at`'s station from the
+    /// contact at `at` back to the plan's start, then each station of the remaining holes (in
+    /// the order they first come in `order`) from the start back to it.
+    #[allow(clippy::too_many_arguments)]
+    fn replan_stations(&self, plan: &Plan, library: &Library, at: &str, q: &[f64], order: &[String], record: &PlanSettingsRecord, stop: Option<&AtomicBool>) -> Result<(Tour, Vec<String>, Vec<StationVisit>), Error> {
+        let travel = plan.finish.clone().ok_or_else(|| Error::Format("the plan: finish: a plan of stations ends back at its start, and this one has none".into()))?;
+        let index: std::collections::HashMap<&str, usize> = self.task.scene.holes.iter().enumerate().map(|(i, h)| (h.id.as_str(), self.station_of[i])).collect();
+        let station_of = |id: &str| index.get(id).copied();
+        let first = station_of(at).ok_or_else(|| Error::invalid("at", format!("unknown hole id `{at}`")))?;
+        let mut stations = vec![first];
+        for id in order {
+            let k = station_of(id).ok_or_else(|| Error::invalid("order", format!("unknown hole id `{id}`")))?;
+            if !stations.contains(&k) {
+                stations.push(k);
+            }
+        }
+        let mut parts = Vec::with_capacity(stations.len());
+        let mut skipped = Vec::new();
+        for (n, &k) in stations.iter().enumerate() {
+            let ids: Vec<String> = order.iter().filter(|id| station_of(id) == Some(k)).cloned().collect();
+            let (visit, left_out) = ordered(&library.holes, &ids, record.omega)?;
+            skipped.extend(left_out);
+            let (start, start_hole) = if n == 0 { (q.to_vec(), Some(at.to_string())) } else { (travel.clone(), None) };
+            parts.push(StationPart { station: k, holes: visit, start, start_hole });
+        }
+        let (tour, visits) = self.tour_stations(record, parts, stop);
+        Ok((tour, skipped, visits))
     }
 }
 
