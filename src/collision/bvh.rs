@@ -93,4 +93,45 @@ impl ObstacleTree {
         }
         true
     }
+
+    /// Every obstacle whose box may lie within `*bound` of a sphere (centre `c`, radius `r`,
+    /// less `margin`): `visit(obstacle, bound)` at each, nearer subtrees first, and `visit` may
+    /// lower the bound as it goes. A subtree is skipped when the distance from the sphere to its
+    /// box, less the margin, exceeds the bound: computed as a leaf's own (the same operations
+    /// in the same order), it never exceeds that of a box inside, so no obstacle within the
+    /// bound is skipped.
+    pub fn within_bound(&self, c: &Vector3<f64>, r: f64, margin: f64, bound: &mut f64, visit: &mut dyn FnMut(usize, &mut f64)) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let gap = |node: &Node| {
+            let mut d2 = 0.0;
+            for k in 0..3 {
+                let e = if c[k] < node.lo[k] { node.lo[k] - c[k] } else if c[k] > node.hi[k] { c[k] - node.hi[k] } else { 0.0 };
+                d2 += e * e;
+            }
+            (f64::sqrt(d2) - r) - margin
+        };
+        let mut stack = [(0usize, 0.0f64); 64];
+        stack[0] = (0, gap(&self.nodes[0]));
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (index, lower) = stack[top];
+            if lower > *bound {
+                continue;
+            }
+            let node = &self.nodes[index];
+            if node.obstacle != usize::MAX {
+                visit(node.obstacle, bound);
+                continue;
+            }
+            let (l, r_) = (gap(&self.nodes[node.left]), gap(&self.nodes[node.right]));
+            // The nearer child on top of the stack, taken first.
+            let (near, far) = if l <= r_ { ((node.left, l), (node.right, r_)) } else { ((node.right, r_), (node.left, l)) };
+            stack[top] = far;
+            stack[top + 1] = near;
+            top += 2;
+        }
+    }
 }

@@ -71,6 +71,47 @@ const SPHERE_SHORTCUT: f64 = 0.05;
 
 /// Validates `q0 → q1` continuously (limits at both ends and, the path being straight, between).
 ///
+/// Over the obstacles checked against robot shape `i` (bounding sphere `c`, `r`), the least of
+/// each one's distance less `margin`: its box's gap to the sphere when that exceeds
+/// [`SPHERE_SHORTCUT`], else the exact distance `exact(o)`; with the obstacle (the first in
+/// order of gap, then index, among those at the least; `usize::MAX` when none is checked).
+/// Obstacles come from the tree, nearer first, and those whose box is beyond the least so far
+/// are never asked for.
+fn nearest_obstacle(world: &CollisionWorld, i: usize, c: &nalgebra::Vector3<f64>, r: f64, margin: f64, exact: &dyn Fn(usize) -> f64) -> (f64, usize) {
+    let mut best = (f64::INFINITY, (f64::INFINITY, usize::MAX));
+    let mut bound = f64::INFINITY;
+    world.checked_within_bound(i, c, r, margin, &mut bound, &mut |o, bound| {
+        let gap = world.obstacle_sphere_distance(o, c, r) - margin;
+        if gap > best.0 {
+            return;
+        }
+        let d = if gap > SPHERE_SHORTCUT { gap } else { exact(o) - margin };
+        if d < best.0 || (d == best.0 && (gap, o) < best.1) {
+            best = (d, (gap, o));
+            *bound = d;
+        }
+    });
+    (best.0, best.1 .1)
+}
+
+/// [`nearest_obstacle`] by a scan of every checked obstacle in order of gap: its slow twin.
+#[cfg(test)]
+fn nearest_obstacle_by_scan(world: &CollisionWorld, i: usize, c: &nalgebra::Vector3<f64>, r: f64, margin: f64, exact: &dyn Fn(usize) -> f64) -> (f64, usize) {
+    let mut gaps: Vec<(f64, usize)> = world.checked_obstacles(i).map(|o| (world.obstacle_sphere_distance(o, c, r) - margin, o)).collect();
+    gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = (f64::INFINITY, usize::MAX);
+    for (gap, o) in gaps {
+        if gap >= best.0 {
+            break;
+        }
+        let d = if gap > SPHERE_SHORTCUT { gap } else { exact(o) - margin };
+        if d < best.0 {
+            best = (d, o);
+        }
+    }
+    best
+}
+
 /// Each robot shape (against all its obstacles) and each pair of robot shapes advances on its
 /// own: from a check at `t` with smallest distance `d` it is next checked at `t + d / B` (B its
 /// speed bound, the sum of both for two shapes), taken from a queue in time order. Obstacles
@@ -142,21 +183,11 @@ pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[
         // (rate, smallest distance less the margin, the other side: obstacle or robot shape)
         let (rate, distance, other) = match item {
             Item::Shape(i) => {
-                // Nearest boxes first, so that the exact queries stop early.
-                let mut gaps: Vec<(f64, usize)> = world.checked_obstacles(i).map(|o| (world.obstacle_sphere_distance(o, &poses[i].1, poses[i].2) - margin, o)).collect();
-                gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let mut best = (f64::INFINITY, Ok(usize::MAX));
-                for (gap, o) in gaps {
-                    if gap >= best.0 {
-                        break;
-                    }
+                let (d, o) = nearest_obstacle(world, i, &poses[i].1, poses[i].2, margin, &|o| {
                     let (pose_o, shape_o, _) = world.obstacle(o);
-                    let d = if gap > SPHERE_SHORTCUT { gap } else { exact(i, pose_o, shape_o, None) - margin };
-                    if d < best.0 {
-                        best = (d, Ok(o));
-                    }
-                }
-                (speed_now(i), best.0, best.1)
+                    exact(i, pose_o, shape_o, None)
+                });
+                (speed_now(i), d, Ok(o))
             }
             Item::SelfPair(i, j) => {
                 let gap = (poses[i].1 - poses[j].1).norm() - poses[i].2 - poses[j].2;
@@ -184,4 +215,48 @@ pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+
+    /// The tree's nearest obstacle equals the scan's, distance to the bit and obstacle, for every
+    /// shape on configurations in and out of contact, with and without a margin, in the panel and
+    /// in the panel repeated along y (five copies: 5 × its boxes, most far from the robot).
+    #[test]
+    fn the_trees_nearest_obstacle_is_the_scans() {
+        let task = crate::task::default_task();
+        let mut long = task.clone();
+        for k in 1..5 {
+            for o in &task.scene.obstacles {
+                let mut copy = o.clone();
+                copy.name = format!("{}_{k}", o.name);
+                copy.world_from_obstacle.translation.y += 1.2 * k as f64;
+                long.scene.obstacles.push(copy);
+            }
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut compared = 0;
+        for (t, margin) in [(&task, 0.0), (&task, 0.01), (&long, 0.0)] {
+            let world = CollisionWorld::new(&t.robot, &t.scene, &t.collision).unwrap();
+            for _ in 0..300 {
+                let q = crate::ik::random_configuration(&t.robot, &mut rng);
+                let (poses, _) = world.shape_poses(&t.robot, &q);
+                for i in 0..poses.len() {
+                    let exact = |o: usize| {
+                        let (pose_o, shape_o, _) = world.obstacle(o);
+                        query::distance(&poses[i].0, &**world.shape(i), pose_o, &**shape_o).map(|d| d.distance).unwrap_or(0.0)
+                    };
+                    let fast = nearest_obstacle(&world, i, &poses[i].1, poses[i].2, margin, &exact);
+                    let slow = nearest_obstacle_by_scan(&world, i, &poses[i].1, poses[i].2, margin, &exact);
+                    assert_eq!((fast.0.to_bits(), fast.1), (slow.0.to_bits(), slow.1), "shape {i} at {q:?}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 5000, "{compared}");
+    }
 }

@@ -439,6 +439,16 @@ impl CollisionWorld {
         (0..self.obstacles.len()).filter(move |&o| self.checked[shape][o])
     }
 
+    /// [`ObstacleTree::within_bound`] over the obstacles checked against robot shape `shape`.
+    pub(super) fn checked_within_bound(&self, shape: usize, c: &Vector3<f64>, r: f64, margin: f64, bound: &mut f64, visit: &mut dyn FnMut(usize, &mut f64)) {
+        let checked = &self.checked[shape];
+        self.tree.within_bound(c, r, margin, bound, &mut |o, bound| {
+            if checked[o] {
+                visit(o, bound);
+            }
+        });
+    }
+
     /// A lower bound of the distance from a sphere to obstacle `o` (its bounding box).
     pub(super) fn obstacle_sphere_distance(&self, o: usize, center: &Vector3<f64>, radius: f64) -> f64 {
         sphere_aabb_distance(center, radius, &self.obstacles[o].aabb)
