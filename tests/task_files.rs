@@ -346,5 +346,6 @@ fn the_readme_task_file_reads_as_written() {
     assert_eq!(task.cell.dwell_s, 2.0);
     assert_eq!(task.limits.scale, 0.9);
     assert_eq!(task.scene.holes.len(), 3);
+    assert_eq!(task.cell.stations.iter().map(|s| (s.name.as_str(), s.holes.len())).collect::<Vec<_>>(), [("bay 1", 2), ("bay 2", 1)]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
