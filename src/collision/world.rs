@@ -477,6 +477,12 @@ impl CollisionWorld {
     }
 
     /// Where the robot's root sits in the world.
+    /// The same robot and structure with the robot's base placed at `world_from_base` (a
+    /// station of the cell): shares the robot's shapes, copies the rest.
+    pub fn placed_at(&self, world_from_base: Pose) -> CollisionWorld {
+        CollisionWorld { world_from_base, ..self.clone() }
+    }
+
     pub fn world_from_base(&self) -> &Pose {
         &self.world_from_base
     }
@@ -537,6 +543,27 @@ fn shape_reach(robot: &Robot, shapes: &[RobotShape]) -> Vec<Vec<f64>> {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// A world placed at another base answers as one built from a scene with its base there.
+    #[test]
+    fn a_placed_world_is_the_world_built_at_that_base() {
+        let task = crate::task::default_task();
+        let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+        let base = Pose::new(crate::math::rotation_from_rpy([0.0, 0.0, 0.3]), Vector3::new(0.05, -0.2, 0.0));
+        let mut scene = task.scene.clone();
+        scene.world_from_base = base;
+        let built = CollisionWorld::new(&task.robot, &scene, &task.collision).unwrap();
+        let placed = world.placed_at(base);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut differ = 0;
+        for _ in 0..400 {
+            let q = crate::ik::random_configuration(&task.robot, &mut rng);
+            assert_eq!(placed.check(&task.robot, &q), built.check(&task.robot, &q));
+            assert_eq!(placed.clearance(&task.robot, &q), built.clearance(&task.robot, &q));
+            differ += usize::from(placed.check(&task.robot, &q) != world.check(&task.robot, &q));
+        }
+        assert!(differ > 0, "the base moved nothing");
+    }
 
     /// Every checked pair's exact signed distance, the least of them: no bound, no order.
     fn brute_force(world: &CollisionWorld, robot: &Robot, q: &[f64]) -> f64 {

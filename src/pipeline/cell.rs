@@ -138,7 +138,8 @@ impl Cell {
             let mut placed = task.clone();
             placed.scene.world_from_base = s.world_from_base;
             placed.cell.stations.clear();
-            stations.push(Cell::new(placed)?);
+            let world = world.placed_at(s.world_from_base);
+            stations.push(Cell { task: placed, world, model: model.clone(), stations: Vec::new(), station_of: vec![0; task.scene.holes.len()] });
         }
         let station_of = task.station_of_holes();
         Ok(Cell { task, world, model, stations, station_of })
