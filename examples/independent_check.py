@@ -9,7 +9,9 @@ apart in joint space and tested for collision. Fails (exit 1) on any penetration
 where. Pinocchio's meshes are the raw meshes, which rivet's convex hulls contain, so a plan
 rivet calls valid must pass here. With `--trajectory trajectory.csv` the timed trajectory (its
 blended corners and axis splines, not the plan's polyline) is checked the same way: every row,
-and the straight steps between consecutive rows sampled at most `--step` rad apart.
+and the straight steps between consecutive rows sampled at most `--step` rad apart. With
+`--stations TASK.toml`, each part of a plan made with `[[cell.station]]` is checked from its
+station's base (read from the task file), and no edge joins two parts.
 
     pip install pin numpy
     python3 examples/independent_check.py --urdf robots/panda_bucking_bar.urdf \
@@ -63,58 +65,91 @@ def main():
     parser.add_argument("--srdf", default=None, help="a MoveIt SRDF: self-collision is checked too, every pair of links on two joints but its disable_collisions pairs (Pinocchio's removeCollisionPairs)")
     parser.add_argument("--step", type=float, default=0.01, help="largest joint-space step (rad) between samples of an edge")
     parser.add_argument("--trajectory", action="append", default=[], help="a timed trajectory.csv (t, q…, …): every row and the straight steps between rows checked too")
+    parser.add_argument("--stations", default=None, help="the task file (TOML) of plans made with `[[cell.station]]`: each part of a plan is checked from its station's base")
     parser.add_argument("plans", nargs="*")
     args = parser.parse_args()
 
     model = pin.buildModelFromUrdf(args.urdf)
     package_dir = args.package_dir or (args.urdf.rsplit("/", 1)[0] if "/" in args.urdf else ".")
-    geom = pin.buildGeomFromUrdf(model, args.urdf, pin.GeometryType.COLLISION, package_dirs=[package_dir])
-    robot_geoms = list(range(len(geom.geometryObjects)))
     scene = json.load(open(args.scene))
     scene_dir = args.scene.rsplit("/", 1)[0] if "/" in args.scene else "."
-    base = obstacle_placement(scene.get("robot_base", {}))
-    # Obstacles in the robot's base frame (Pinocchio's world is the root link).
-    names = []
-    for o in scene["obstacles"]:
-        placement = base.inverse() * obstacle_placement(o["pose"])
-        obj = pin.GeometryObject(o["name"], 0, 0, placement, obstacle_geometry(o, scene_dir))
-        geom.addGeometryObject(obj)
-        names.append(o["name"])
     ignore = {tuple(p.split(",")) for p in args.ignore}
-    for r in robot_geoms:
-        link = geom.geometryObjects[r].name.rsplit("_", 1)[0]
-        if geom.geometryObjects[r].parentJoint == 0:
-            continue  # the root link stands on the structure
-        for k, name in enumerate(names):
-            if (link, name) in ignore:
-                continue
-            geom.addCollisionPair(pin.CollisionPair(r, len(robot_geoms) + k))
-    if args.srdf:
-        for a in robot_geoms:
-            for b in robot_geoms[a + 1 :]:
-                if geom.geometryObjects[a].parentJoint != geom.geometryObjects[b].parentJoint:
-                    geom.addCollisionPair(pin.CollisionPair(a, b))
-        pin.removeCollisionPairs(model, geom, args.srdf)
-    data, gdata = model.createData(), pin.GeometryData(geom)
+
+    def placed(base):
+        """The robot's collision model with the scene's obstacles seen from a base in the world."""
+        geom = pin.buildGeomFromUrdf(model, args.urdf, pin.GeometryType.COLLISION, package_dirs=[package_dir])
+        robot_geoms = list(range(len(geom.geometryObjects)))
+        # Obstacles in the robot's base frame (Pinocchio's world is the root link).
+        names = []
+        for o in scene["obstacles"]:
+            placement = base.inverse() * obstacle_placement(o["pose"])
+            obj = pin.GeometryObject(o["name"], 0, 0, placement, obstacle_geometry(o, scene_dir))
+            geom.addGeometryObject(obj)
+            names.append(o["name"])
+        for r in robot_geoms:
+            link = geom.geometryObjects[r].name.rsplit("_", 1)[0]
+            if geom.geometryObjects[r].parentJoint == 0:
+                continue  # the root link stands on the structure
+            for k, name in enumerate(names):
+                if (link, name) in ignore:
+                    continue
+                geom.addCollisionPair(pin.CollisionPair(r, len(robot_geoms) + k))
+        if args.srdf:
+            for a in robot_geoms:
+                for b in robot_geoms[a + 1 :]:
+                    if geom.geometryObjects[a].parentJoint != geom.geometryObjects[b].parentJoint:
+                        geom.addCollisionPair(pin.CollisionPair(a, b))
+            pin.removeCollisionPairs(model, geom, args.srdf)
+        return geom, pin.GeometryData(geom)
+
+    if args.stations and args.trajectory:
+        raise SystemExit("--trajectory: a timed trajectory of stations is not checked here (its rows do not say where the base stands)")
+    bases = {}
+    if args.stations:
+        import tomllib
+
+        with open(args.stations, "rb") as f:
+            for k, station in enumerate(tomllib.load(f).get("cell", {}).get("station", [])):
+                bases[station.get("name", f"station {k + 1}")] = obstacle_placement(station["base"])
+    geom, gdata = placed(obstacle_placement(scene.get("robot_base", {})))
+    data = model.createData()
+    models = {}
 
     failed = False
     for path in args.plans:
         plan = json.load(open(path))
         waypoints = [np.array(q, dtype=float) for q in plan["path"]]
+        # Per waypoint, the collision model it is checked in; no edge joins two stations' parts
+        # (the base moves between them).
+        where = [(geom, gdata)] * len(waypoints)
+        breaks = set()
+        for part in plan.get("stations", []):
+            if part["station"] not in bases:
+                raise SystemExit(f"{path}: station {part['station']!r} is not in --stations {args.stations}")
+            if part["station"] not in models:
+                models[part["station"]] = placed(bases[part["station"]])
+            first, count = part["first_waypoint"], part["waypoints"]
+            where[first : first + count] = [models[part["station"]]] * count
+            if first > 0:
+                breaks.add(first - 1)
         worst = (np.inf, None, None)
         for i, q in enumerate(waypoints):
-            pin.computeDistances(model, data, geom, gdata, q)
-            for k, result in enumerate(gdata.distanceResults):
+            g, gd = where[i]
+            pin.computeDistances(model, data, g, gd, q)
+            for k, result in enumerate(gd.distanceResults):
                 if result.min_distance < worst[0]:
-                    pair = geom.collisionPairs[k]
-                    worst = (result.min_distance, i, (geom.geometryObjects[pair.first].name, geom.geometryObjects[pair.second].name))
+                    pair = g.collisionPairs[k]
+                    worst = (result.min_distance, i, (g.geometryObjects[pair.first].name, g.geometryObjects[pair.second].name))
         samples, hits = 0, []
         for i in range(len(waypoints) - 1):
+            if i in breaks:
+                continue
+            g, gd = where[i]
             a, b = waypoints[i], waypoints[i + 1]
             steps = max(1, int(np.ceil(np.max(np.abs(b - a)) / args.step)))
             for s in range(1, steps):
                 samples += 1
-                if pin.computeCollisions(model, data, geom, gdata, a + (b - a) * (s / steps), True):
+                if pin.computeCollisions(model, data, g, gd, a + (b - a) * (s / steps), True):
                     hits.append((i, s / steps))
                     break
         print(f"{path}: {len(waypoints)} waypoints, smallest distance {worst[0] * 1e3:.3f} mm "

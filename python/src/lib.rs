@@ -645,6 +645,13 @@ impl Plan {
         rivet::output::to_json_lines(&self.plan.to_json())
     }
 
+    /// With `[[cell.station]]`, the tour's part at each station: `station`, `order`,
+    /// `first_segment`, `segments`, `first_waypoint`, `waypoints`; empty without stations.
+    #[getter]
+    fn stations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_python(py, &serde_json::to_value(&self.plan.stations).expect("serialises"))
+    }
+
     /// Seconds per hole and of the tour (`None` until timed: `Cell.time_plan`).
     #[getter]
     fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -791,14 +798,26 @@ impl Cell {
         self.cell.warnings()
     }
 
+    /// The names of the task's `[[cell.station]]`s, in the order they are worked.
+    #[getter]
+    fn stations(&self) -> Vec<String> {
+        self.cell.task.cell.stations.iter().map(|s| s.name.clone()).collect()
+    }
+
     /// One configuration against the joint limits, the structure and the robot itself: `valid`,
-    /// `within_limits`, `collisions` (pairs of names), `clearance` (m) and `closest` (a pair).
-    fn check<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    /// `within_limits`, `collisions` (pairs of names), `clearance` (m) and `closest` (a pair);
+    /// from the named station's base with `station`, else from the scene's.
+    #[pyo3(signature = (q, station = None))]
+    fn check<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, station: Option<&str>) -> PyResult<Bound<'py, PyDict>> {
         let q = configurations(py, "q", q, self.cell.task.robot.dof())?;
         if !q.single {
             return Err(invalid(py, format!("q: expected one configuration of shape ({},)", self.cell.task.robot.dof())));
         }
-        let r = self.cell.check(&q.values).map_err(|e| raise(py, e))?;
+        let at = match station {
+            Some(name) => self.cell.station(name).map_err(|e| raise(py, e))?,
+            None => &self.cell,
+        };
+        let r = at.check(&q.values).map_err(|e| raise(py, e))?;
         let d = PyDict::new(py);
         d.set_item("valid", r.valid())?;
         d.set_item("within_limits", r.check.within_limits)?;

@@ -186,3 +186,32 @@ def test_a_band_library_and_soft_poses_from_python_are_the_commands(cell, tmp_pa
         cell.optimize(soft_poses=True)
     soft = json.loads(cell.optimize(configs_per_hole=2, mode="faithful", soft_poses=True).to_json())
     assert soft["task"]["optimize"]["soft_poses"] is True
+
+
+def test_a_task_with_stations_plans_from_python_as_on_the_command_line(tmp_path):
+    ids = ["R-T01", "R-T04", "L-T01", "L-T04"]
+    panel = read_json(ROOT / "scenes" / "panel64.json")
+    rows = ["id,x,y,z,nx,ny,nz,group,cluster"] + [
+        ",".join([h["id"], *map(repr, h["position"]), *map(repr, h["normal"]), h["group"], h["cluster"]]) for h in panel["holes"] if h["id"] in ids
+    ]
+    (tmp_path / "holes.csv").write_text("\n".join(rows) + "\n")
+    (tmp_path / "task.toml").write_text(
+        'tip = "bar_tip"\nholes = "holes.csv"\n[optimize]\nconfigs_per_hole = 4\n[vibration]\nomegas = [70.0]\n'
+        '[collision]\nignore_pairs = [["panda_link1", "floor"]]\n'
+        '[[cell.station]]\nname = "right"\nbase = { position = [0.0, -0.12, 0.0] }\nholes = ["R-T01", "R-T04"]\n'
+        '[[cell.station]]\nname = "left"\nbase = { position = [0.0, 0.12, 0.0] }\nholes = ["L-T01", "L-T04"]\n'
+    )
+    task = str(tmp_path / "task.toml")
+    run_cli("optimize", "--task", task, "--out", str(tmp_path / "library.json"))
+    run_cli("plan", "--task", task, "--library", str(tmp_path / "library.json"), "--out", str(tmp_path / "plan.json"))
+    cell = rivet.Cell.load(task)
+    assert cell.stations == ["right", "left"]
+    library = cell.optimize(threads=2)
+    assert library == rivet.Library.load(tmp_path / "library.json")
+    plan = cell.plan(library)
+    assert timeless(plan.to_dict()) == timeless(read_json(tmp_path / "plan.json"))
+    assert [s["station"] for s in plan.stations] == ["right", "left"]
+    right = next(s for s in plan.selected if s["hole"].startswith("R-"))
+    assert cell.check(np.array(right["q"]), station="right")["valid"]
+    with pytest.raises(ValueError, match="no station named `middle`"):
+        cell.check(np.array(right["q"]), station="middle")
