@@ -125,6 +125,9 @@ class Plan:
     def to_dict(self) -> Dict[str, Any]: ...
     @property
     def timing(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def stations(self) -> List[Dict[str, Any]]:
+        """With [[cell.station]]: per station worked, station, order, first_segment, segments, first_waypoint, waypoints."""
 
 class Trajectory:
     """A timed trajectory (trajectory.json): steps from rest to rest within the joint limits at 1 kHz."""
@@ -158,8 +161,11 @@ class Cell:
     def source(self) -> str: ...
     @property
     def warnings(self) -> List[str]: ...
-    def check(self, q: ArrayLike) -> Dict[str, Any]:
-        """valid, within_limits, collisions, clearance (m), closest."""
+    @property
+    def stations(self) -> List[str]:
+        """The names of the task's [[cell.station]]s, in the order they are worked."""
+    def check(self, q: ArrayLike, station: Optional[str] = None) -> Dict[str, Any]:
+        """valid, within_limits, collisions, clearance (m), closest; from the named station's base with station."""
     def optimize(
         self,
         configs_per_hole: Optional[int] = None,
