@@ -216,7 +216,7 @@ fn a_panda_loaded_from_its_file_is_timed_with_franka_limits_and_a_renamed_arm_is
     task.robot = rivet::model::load_urdf_str(&text, "renamed.urdf", "bar_tip", std::path::Path::new("robots")).unwrap();
     assert_eq!(task.robot.joints[0].name, "arm_joint1");
     let e = rivet::Cell::new(task).unwrap().limits().unwrap_err().to_string();
-    assert!(e.contains("limits.acceleration") && e.contains("arm_joint1"), "{e}");
+    assert!(e.contains("limits.acceleration") && e.contains("arm_joint1") && e.contains("give `[limits] acceleration` in the task"), "{e}");
 }
 
 #[test]

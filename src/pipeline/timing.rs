@@ -70,7 +70,7 @@ impl Cell {
             match v {
                 Some(v) => Ok(v.values(n)),
                 None if panda => Ok(panda_values.to_vec()),
-                None => Err(Error::invalid(field, format!("not given, and {} has no default (first joint `{}`): give `[{}]` in the task", robot.source, robot.joints[0].name, field.replace('.', "] ")))),
+                None => Err(Error::invalid(field, format!("not given, and {} has no default (first joint `{}`): give `[{}` in the task", robot.source, robot.joints[0].name, field.replacen('.', "] ", 1)))),
             }
         };
         let acceleration = given(&l.acceleration, "limits.acceleration", &PANDA_ACCELERATION)?;
