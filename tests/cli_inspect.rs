@@ -241,3 +241,35 @@ fn inspect_takes_the_tasks_vibration_settings_and_flags_win() {
     assert_eq!((doc["settings"]["harmonics"].clone(), doc["settings"]["stiffness"][0].clone()), (serde_json::json!(7), serde_json::json!(2e5)));
     assert_eq!(doc["configurations"][0]["displacement"].as_array().unwrap().len(), 2);
 }
+
+/// A force direction in world axes is turned into the robot's base frame as the optimiser
+/// turns it: from the named station's base, else the scene's; the printed `d` is the one the
+/// station's cell evaluates, to the bit.
+#[test]
+fn the_force_direction_is_turned_from_the_base_it_is_worked_from() {
+    let ids: Vec<String> = rivet::task::default_task().scene.holes.iter().map(|h| format!("\"{}\"", h.id)).collect();
+    let text = format!(
+        "tip = \"bar_tip\"\n[vibration]\nforce_direction = [0.0, 0.6, 0.8]\nomegas = [70.0]\n[collision]\nignore_pairs = [[\"panda_link1\", \"floor\"]]\n\
+         [[cell.station]]\nname = \"turned\"\nbase = {{ position = [0.0, 0.0, 0.0], rpy = [0.0, 0.0, 0.4] }}\nholes = [{}]\n",
+        ids.join(", ")
+    );
+    let task = scratch("inspect-station.toml", &text);
+    let impact = |extra: &[&str]| -> f64 {
+        let mut args = vec!["inspect", "--task", task.to_str().unwrap(), "--q", READY, "--json"];
+        args.extend(extra);
+        let o = rivet(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(doc["settings"]["force_direction"], serde_json::json!([0.0, 0.6, 0.8]), "reported in world axes");
+        doc["configurations"][0]["displacement"][0]["impact"].as_f64().unwrap()
+    };
+    let cell = rivet::Cell::load(&task).unwrap();
+    let q: Vec<f64> = READY.split(',').map(|t| t.parse().unwrap()).collect();
+    let of = |c: &rivet::Cell| rivet::inspect::inspect(&c.task.robot, &c.model_in_base(), &q, &[70.0], 0.05).unwrap().displacement[0].response.impact;
+    let (turned, scene) = (impact(&["--station", "turned"]), impact(&[]));
+    assert_eq!(turned.to_bits(), of(&cell.stations[0]).to_bits());
+    assert_eq!(scene.to_bits(), of(&cell).to_bits());
+    assert!((turned - scene).abs() > 1e-3 * scene, "the turn changes d: {turned} vs {scene}");
+    let o = rivet(&["inspect", "--task", task.to_str().unwrap(), "--q", READY, "--station", "bay"]);
+    assert_refused(&o, 2, &["--station", "no station named `bay`", "turned"]);
+}

@@ -64,6 +64,10 @@ pub struct InspectArgs {
     /// and its ratio to d(ω) (the sensitivity) [default: the task's omega_band, else 0.05].
     #[arg(long, value_name = "b", value_parser = finite, allow_hyphen_values = true)]
     omega_band: Option<f64>,
+    /// With a task of `[[cell.station]]`s: the station whose base the force direction is turned
+    /// from (world axes into the robot's) [default: the scene's `robot_base`].
+    #[arg(long, value_name = "NAME", requires = "task")]
+    station: Option<String>,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     json: bool,
@@ -128,6 +132,22 @@ pub fn run(args: InspectArgs) -> Result<(), Failure> {
     };
     let omegas: Vec<f64> = args.omega.clone().map(|l| l.0).or(task.as_ref().and_then(|t| t.omegas.clone())).unwrap_or(vec![70.0, 100.0, 150.0]);
     let model = settings.resolve(robot.dof()).map_err(|e| Failure::Usage(anyhow!("--{}", e.to_string().replace('_', "-"))))?;
+    // The force direction is given in world axes; `d` is evaluated in the robot's base frame,
+    // as the optimiser evaluates it: from the station's base, else the scene's.
+    let mut evaluated = model.clone();
+    if let Some(t) = &task {
+        let base = match &args.station {
+            Some(name) => match t.cell.stations.iter().find(|s| &s.name == name) {
+                Some(s) => s.world_from_base,
+                None => {
+                    let names: Vec<&str> = t.cell.stations.iter().map(|s| s.name.as_str()).collect();
+                    return Err(Failure::Usage(anyhow!("--station: no station named `{name}` in {} (its stations: {})", t.source, if names.is_empty() { "none".to_string() } else { names.join(", ") })));
+                }
+            },
+            None => t.scene.world_from_base,
+        };
+        evaluated.force_direction = model.force_direction.map(|u| base.rotation.transpose() * u);
+    }
     if let Some(&w) = omegas.iter().find(|w| **w <= 0.0) {
         return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
     }
@@ -144,7 +164,7 @@ pub fn run(args: InspectArgs) -> Result<(), Failure> {
     let reports = configs
         .iter()
         .enumerate()
-        .map(|(i, q)| inspect(&robot, &model, q, &omegas, band).with_context(|| format!("configuration {i}")))
+        .map(|(i, q)| inspect(&robot, &evaluated, q, &omegas, band).with_context(|| format!("configuration {i}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
     if args.json {
         let doc = document(&robot, &model, &reports);
