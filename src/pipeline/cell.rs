@@ -22,7 +22,7 @@ pub struct Cell {
     pub world: CollisionWorld,
     pub model: VibrationModel,
     /// Per `[[cell.station]]`, the cell with the robot's base at that station (its task without
-    /// stations, its own collision world); empty without stations.
+    /// stations, this cell's collision world placed there); empty without stations.
     pub stations: Vec<Cell>,
     /// Per hole of the task, the index of its station.
     station_of: Vec<usize>,
@@ -447,7 +447,8 @@ impl Cell {
     /// [`Cell::plan_with_tour`] of a task with stations: station by station in the task's
     /// order, each station's holes in the requested order (the TSP's within the station), from
     /// the start (else the hub state) back to it, planned in the station's cell; the base is
-    /// moved between stations with the arm there.
+    /// moved between stations with the arm there. No segment cache: a motion free at one
+    /// station need not be at another.
     fn plan_stations(&self, library: &Library, request: &PlanRequest, stop: Option<&AtomicBool>) -> Result<(Plan, Tour), Error> {
         let start = match (&request.start, &self.task.plan.hub) {
             (Some(q), _) | (None, Some(q)) => q.clone(),
