@@ -3,7 +3,7 @@
 //! library gone stale after a stiffness or a scene change; holes without configurations show in
 //! the exit codes.
 
-mod common;
+use crate::common;
 
 use common::{panel_holes_csv, rivet, scratch};
 use rivet::task::default_task;

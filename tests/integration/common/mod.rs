@@ -49,8 +49,12 @@ pub fn rivet(args: &[&str]) -> std::process::Output {
 }
 
 /// Writes `contents` to a file in this test process's scratch folder.
+#[track_caller]
 pub fn scratch(name: &str, contents: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("rivet-tests-{}", std::process::id()));
+    // One directory per test module (the caller's file), so that modules sharing the process
+    // never share a name.
+    let module = std::path::Path::new(std::panic::Location::caller().file()).file_stem().unwrap().to_owned();
+    let dir = std::env::temp_dir().join(format!("rivet-tests-{}", std::process::id())).join(module);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::write(&path, contents).unwrap();

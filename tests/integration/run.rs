@@ -1,7 +1,7 @@
 //! `rivet run --quick` end to end: every output file, and its figures against the libraries and
 //! plans it wrote; an existing or unwritable output folder.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

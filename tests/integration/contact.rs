@@ -2,7 +2,7 @@
 //! tip stands on the rivet's tail at a hole, and the final validation of a motion (continuous,
 //! by conservative advancement) finds what the planner's sampled check lets through.
 
-mod common;
+use crate::common;
 
 use common::{hole, on_target, world};
 use nalgebra::Vector3;

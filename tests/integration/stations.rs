@@ -239,7 +239,7 @@ fn bad_stations_are_refused_naming_the_field() {
     }
 }
 
-mod common;
+use crate::common;
 
 #[test]
 fn optimize_plan_and_check_a_task_with_stations_from_the_command_line() {

@@ -1,7 +1,7 @@
 //! Task files, scenes and hole lists: the defaults, every documented field, relative paths,
 //! and the errors that name the file, line and field.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -1,7 +1,7 @@
 //! Sharded optimisation: shards of a task merged in any order give the one run's library bit for
 //! bit; bad ranges, mismatched or overlapping shards and truncated files are refused by name.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

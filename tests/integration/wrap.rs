@@ -3,7 +3,7 @@
 //! nearest the configuration before it. On a UR5e-like arm with a bar before a wall
 //! (`tests/data/robots/ur5e_bar.urdf`, `tests/data/wall11.json`).
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 use std::path::Path;

@@ -1,7 +1,7 @@
 //! The vibration model against a slow twin written from the formula with nalgebra's own complex
 //! LU (no code shared with the fast path beyond J and M), and its invariants.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 

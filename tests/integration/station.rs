@@ -2,8 +2,6 @@
 //! planned from where the robot is and holds up under a check of its own, the kept segments
 //! change no result, and the saved progress reads back whole.
 
-mod common;
-
 use std::sync::atomic::AtomicBool;
 
 use rivet::pipeline::{OptimizeRequest, SegmentStatus};

@@ -1,6 +1,6 @@
 //! Exact derivatives against central finite differences, and the invariants of M.
 
-mod common;
+use crate::common;
 
 use common::{assert_close, central_difference, libfranka_six_rows, random_configurations};
 use rivet::dynamics::{mass_matrix, mass_matrix_derivatives};

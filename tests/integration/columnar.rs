@@ -2,7 +2,7 @@
 //! is the JSON library bit for bit, the commands take it wherever they take a library, and a
 //! truncated or foreign file is refused by name.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

@@ -1,7 +1,7 @@
 //! Timed trajectories: closed-form optimal times, limits checked at 1 kHz by an independent
 //! differentiation, blends within their deviation, rest at both ends, the approach on the axis.
 
-mod common;
+use crate::common;
 
 use rivet::timing::{parametrize, Limits, TimingOptions};
 

@@ -1,9 +1,9 @@
 //! The outputs of the commands on a small cell, compared with those recorded in
 //! `tests/data/golden/expected/` (timing fields aside): a change of the code's layout must not
-//! change a number. `RIVET_BLESS=1 cargo test --release --test outputs_stable` records them
+//! change a number. `RIVET_BLESS=1 cargo test --release --test integration outputs_stable::` records them
 //! anew, for a change that means to change them.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -1,8 +1,7 @@
 //! Ctrl-C during `rivet optimize`: the library holds the finished holes, no half-written file is
 //! left, and `--resume` completes it to the library of an uninterrupted run.
-#![cfg(unix)]
 
-mod common;
+use crate::common;
 
 use std::time::Duration;
 

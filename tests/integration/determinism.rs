@@ -1,7 +1,7 @@
 //! Same task and seed, same outputs: the library and the plan written with 1 and with 2 worker
 //! threads are byte-identical once the timing fields (kept in their own fields) are blanked.
 
-mod common;
+use crate::common;
 
 use common::{panel_holes_csv, rivet, scratch, without_timings};
 use serde_json::Value;

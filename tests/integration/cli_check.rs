@@ -1,6 +1,6 @@
 //! `rivet check` end to end.
 
-mod common;
+use crate::common;
 
 
 use common::{rivet, scratch};

@@ -4,7 +4,7 @@
 //! what is wrong. Files are written into a folder per case; `{dir}` in arguments and contents
 //! stands for it.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::sync::OnceLock;

@@ -10,7 +10,7 @@ use serde_json::Value;
 const TOLERANCE: f64 = 1e-9;
 
 fn fixture() -> Value {
-    serde_json::from_str(include_str!("data/panda_reference.json")).unwrap()
+    serde_json::from_str(include_str!("../data/panda_reference.json")).unwrap()
 }
 
 fn floats(v: &Value) -> Vec<f64> {

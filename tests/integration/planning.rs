@@ -1,7 +1,7 @@
 //! Selection against brute force and a Dijkstra twin, the TSP against brute force, RRT-Connect
 //! and shortcutting on the panel, and `rivet plan` / `rivet replan` end to end.
 
-mod common;
+use crate::common;
 
 use std::collections::BinaryHeap;
 

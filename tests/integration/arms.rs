@@ -2,7 +2,7 @@
 //! a KUKA iiwa 7-like arm (seven axes) before the default panel and a UR5e-like arm (six axes,
 //! joints that wrap) before a wall (`tests/data/robots/`, sources in `tests/data/README.md`).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;

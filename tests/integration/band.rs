@@ -2,7 +2,7 @@
 //! the model (nalgebra's complex LU, nothing shared with the fast path beyond J and M), and its
 //! gradient against finite differences.
 
-mod common;
+use crate::common;
 
 use common::{libfranka_six_rows, random_configurations, twin_phasors, twin_x};
 use rivet::model::panda;

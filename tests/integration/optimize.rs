@@ -1,7 +1,7 @@
 //! `rivet optimize` on small problems: constraints, monotonicity, distinctness, determinism
 //! across thread counts, unreachable holes, faithful mode, resume and Table I.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

@@ -2,7 +2,7 @@
 //! planner's hub, the embedded Panda's own SRDF against the pairs of `robots/README.md`, and a
 //! Panda read from files giving the embedded one's library and plan bit for bit.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

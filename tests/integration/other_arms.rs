@@ -1,6 +1,6 @@
 //! The loader and the algorithms on arms other than the Panda, against closed forms.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::FRAC_PI_2;
 use std::path::Path;

@@ -1,6 +1,6 @@
 //! `rivet show`: four views of the cell, every hole marked with its id and normal in each.
 
-mod common;
+use crate::common;
 
 use common::{rivet, scratch};
 

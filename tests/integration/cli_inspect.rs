@@ -1,7 +1,7 @@
 //! `rivet inspect` end to end: its JSON against the library, and every bad input it must refuse
 //! with a message naming the offending file, element or flag.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::Output;

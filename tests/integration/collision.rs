@@ -1,7 +1,7 @@
 //! Collision checking on the default panel: configurations through a shelf or the rib, free
 //! configurations against an independent mesh distance, the margin, motions.
 
-mod common;
+use crate::common;
 
 use common::{hole, on_target, random_configurations, world};
 use parry3d_f64::math::Vector as Vec3;

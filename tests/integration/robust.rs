@@ -1,7 +1,7 @@
 //! Libraries made with the band metric, the λ sweep against brute force, soft poses, and the
 //! refusals of bad settings.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 
