@@ -429,7 +429,14 @@ impl Cell {
         let ids = self.visit_order(library, &request.order, request.start.as_deref());
         let (visit, skipped) = ordered(&library.holes, &ids, request.omega)?;
         let finish = self.finish(request.start.as_deref());
-        let record = PlanSettingsRecord {
+        let record = self.record(request, request.start.clone(), finish);
+        let tour = self.tour(&record, visit, None, request.start.as_deref(), cache, stop);
+        Ok((Plan::from_tour(&tour, &record, &skipped), tour))
+    }
+
+    /// The settings `request` plans with in this cell, from `start` to `finish`.
+    fn record(&self, request: &PlanRequest, start: Option<Vec<f64>>, finish: Option<Vec<f64>>) -> PlanSettingsRecord {
+        PlanSettingsRecord {
             selector: request.selector,
             edge_cost: request.edge_cost,
             lambda: request.lambda,
@@ -437,11 +444,9 @@ impl Cell {
             seed: request.seed,
             standoff: self.task.cell.standoff,
             task: self.task.source.clone(),
-            start: request.start.clone(),
+            start,
             finish,
-        };
-        let tour = self.tour(&record, visit, None, request.start.as_deref(), cache, stop);
-        Ok((Plan::from_tour(&tour, &record, &skipped), tour))
+        }
     }
 
     /// [`Cell::plan_with_tour`] of a task with stations: station by station in the task's
@@ -472,17 +477,7 @@ impl Cell {
             }
         }
         let in_library: std::collections::HashSet<&str> = library.holes.iter().map(|h| h.id.as_str()).collect();
-        let record = PlanSettingsRecord {
-            selector: request.selector,
-            edge_cost: request.edge_cost,
-            lambda: request.lambda,
-            omega: request.omega,
-            seed: request.seed,
-            standoff: self.task.cell.standoff,
-            task: self.task.source.clone(),
-            start: Some(start.clone()),
-            finish: Some(start.clone()),
-        };
+        let record = self.record(request, Some(start.clone()), Some(start.clone()));
         let mut parts = Vec::with_capacity(self.stations.len());
         let mut skipped = Vec::new();
         for (k, cell) in self.stations.iter().enumerate() {
