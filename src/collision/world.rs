@@ -357,10 +357,13 @@ impl CollisionWorld {
     /// points included). Intermediate points are visited coarse to fine, so that a collision is
     /// found early.
     pub fn motion_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
+        self.is_valid(robot, q0) && self.is_valid(robot, q1) && self.steps_valid(robot, q0, q1)
+    }
+
+    /// [`CollisionWorld::motion_valid`] of a segment whose end points are known to be valid:
+    /// only the configurations strictly between them are checked, coarse to fine.
+    pub fn steps_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
         let steps = self.motion_steps(q0, q1);
-        if !self.is_valid(robot, q0) || !self.is_valid(robot, q1) {
-            return false;
-        }
         // Van der Corput order over 1 … steps−1.
         let mut stride = steps.next_power_of_two();
         let mut visited = vec![false; steps + 1];

@@ -179,8 +179,11 @@ pub fn after_set(
         };
         for direction in directions {
             let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
-            if let Ok(qn) = hp.accept(&trial)
-                && !generated.any_within(&qn) {
+            // Near a point already generated, a neighbour is dropped whether it collides or
+            // not: the collision check comes last.
+            if let Ok(qn) = hp.project(&trial)
+                && !generated.any_within(&qn)
+                && hp.is_free(&qn) {
                     let dn = hp.d(&qn, omega);
                     generated.insert(&qn);
                     if dn.is_finite() {

@@ -182,13 +182,24 @@ impl HoleProblem<'_, '_> {
     /// Projects a start onto the hole and checks it: a valid configuration (canonical on
     /// wrapping joints) or why not.
     pub fn accept(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
+        let q = self.project(q0)?;
+        if self.is_free(&q) { Ok(q) } else { Err(Rejection::Collision) }
+    }
+
+    /// [`HoleProblem::accept`] without the collision check: the start projected onto the hole,
+    /// canonical, within the limits.
+    pub fn project(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
         let p = self.problem;
         match project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project).map(|q| p.wrap.canonical(q)) {
             None => Err(Rejection::NotConverged),
             Some(q) if !p.robot.within_limits(&q) => Err(Rejection::JointLimits),
-            Some(q) if !p.world.is_valid(p.robot, &q) => Err(Rejection::Collision),
             Some(q) => Ok(q),
         }
+    }
+
+    /// The collision check of [`HoleProblem::accept`].
+    pub fn is_free(&self, q: &[f64]) -> bool {
+        self.problem.world.is_valid(self.problem.robot, q)
     }
 
     /// `(position error m, axis error rad)`.

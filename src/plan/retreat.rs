@@ -35,7 +35,8 @@ pub fn retreat(robot: &Robot, world: &CollisionWorld, q: &[f64], settings: &Retr
         let target = Hole { id: String::new(), position: tip - axis * (settings.step * k as f64), normal: -axis, group: String::new(), cluster: String::new() };
         let last = out.last().map(Vec::as_slice).unwrap_or(q);
         match project_to_hole(robot, world.world_from_base(), &target, last, &projection) {
-            Some(next) if world.motion_valid(robot, last, &next) => out.push(next),
+            // After the first step, `last` is known to be valid.
+            Some(next) if if out.is_empty() { world.motion_valid(robot, last, &next) } else { world.is_valid(robot, &next) && world.steps_valid(robot, last, &next) } => out.push(next),
             _ => break,
         }
     }

@@ -129,7 +129,8 @@ fn steer(from: &[f64], to: &[f64], step: f64) -> (Vec<f64>, bool) {
 fn extend(tree: &mut Tree, target: &[f64], robot: &Robot, world: &CollisionWorld, step: f64) -> Extend {
     let near = tree.nearest(target);
     let (q, reached) = steer(&tree.nodes[near], target, step);
-    if !robot.within_limits(&q) || !world.motion_valid(robot, &tree.nodes[near], &q) {
+    // Every node of a tree is valid.
+    if !world.is_valid(robot, &q) || !world.steps_valid(robot, &tree.nodes[near], &q) {
         return Extend::Trapped;
     }
     tree.nodes.push(q);
@@ -152,6 +153,9 @@ pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64
             return SegmentOutcome::Failed { failure, planning_s: 0.0 };
         }
     }
+    // From here on every end of a motion checked is valid (the start, the goal, the retreats'
+    // points, the hubs kept, the trees' nodes, the path's waypoints): only the steps between
+    // are checked.
     let search = Search { robot, world, step: settings.step, started, budget: settings.time_budget };
     let finish = |path: Vec<Vec<f64>>, rng: &mut ChaCha8Rng| {
         let planning_s = started.elapsed().as_secs_f64();
@@ -160,7 +164,7 @@ pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64
         SegmentOutcome::Solved { path, planning_s, shortcut_s: shortcut_started.elapsed().as_secs_f64() }
     };
     let (short, quarter) = ((settings.iterations / 20).max(1), (settings.iterations / 4).max(1));
-    if world.motion_valid(robot, q0, q1) {
+    if world.steps_valid(robot, q0, q1) {
         return finish(vec![q0.to_vec(), q1.to_vec()], rng);
     }
     let out0 = retreat(robot, world, q0, &RetreatSettings::default());
@@ -177,7 +181,7 @@ pub fn plan_segment(robot: &Robot, world: &CollisionWorld, q0: &[f64], q1: &[f64
         path
     };
     let retreated = !out0.is_empty() || !out1.is_empty();
-    if retreated && world.motion_valid(robot, end0, end1) {
+    if retreated && world.steps_valid(robot, end0, end1) {
         return finish(through(vec![end0.to_vec(), end1.to_vec()]), rng);
     }
     if retreated && let Ok(middle) = search.connect(end0, end1, short, rng) {
@@ -218,7 +222,7 @@ impl Search<'_> {
     /// The straight motion if valid, else RRT-Connect for at most `iterations`.
     fn connect(&self, q0: &[f64], q1: &[f64], iterations: usize, rng: &mut ChaCha8Rng) -> Result<Vec<Vec<f64>>, SegmentFailure> {
         let (robot, world) = (self.robot, self.world);
-        if world.motion_valid(robot, q0, q1) {
+        if world.steps_valid(robot, q0, q1) {
             return Ok(vec![q0.to_vec(), q1.to_vec()]);
         }
         let mut a = Tree { nodes: vec![q0.to_vec()], parent: vec![0] };
@@ -269,7 +273,8 @@ const STALE_ROUNDS: usize = 40;
 /// its edges, not only at waypoints); when the straight motion between them is valid it
 /// replaces what lies between (a draw that would save less than 0.1 % of the length is not
 /// checked and counts as a failure); then the greedy pass again. By the triangle inequality the
-/// path never gets longer.
+/// path never gets longer. `path`'s waypoints must be valid, as a planner's are: of a motion
+/// between two of them only the steps between are checked.
 pub fn shortcut(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>, rounds: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
     let mut path = greedy(robot, world, path);
     let mut failed_in_a_row = 0;
@@ -297,7 +302,11 @@ pub fn shortcut(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>, roun
             continue;
         }
         // The pieces of the two cut edges are motions of their own: checked like the new one.
-        let valid = world.motion_valid(robot, &pa, &pb) && world.motion_valid(robot, &path[i], &pa) && world.motion_valid(robot, &pb, &path[j + 1]);
+        let valid = world.is_valid(robot, &pa)
+            && world.is_valid(robot, &pb)
+            && world.steps_valid(robot, &pa, &pb)
+            && world.steps_valid(robot, &path[i], &pa)
+            && world.steps_valid(robot, &pb, &path[j + 1]);
         if !valid {
             failed_in_a_row += 1;
         } else {
@@ -329,7 +338,7 @@ fn greedy(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>) -> Vec<Vec
     let mut i = 0;
     while i < path.len() - 1 {
         let mut j = path.len() - 1;
-        while j > i + 1 && !world.motion_valid(robot, &path[i], &path[j]) {
+        while j > i + 1 && !world.steps_valid(robot, &path[i], &path[j]) {
             j -= 1;
         }
         out.push(path[j].clone());

@@ -157,6 +157,31 @@ fn a_motion_through_the_rib_between_free_ends_is_rejected() {
     assert!(w.motion_valid(&task.robot, &READY, &near));
 }
 
+/// The planner's check of a motion between valid ends (the steps between only, coarse to fine)
+/// against the scan of every step, ends included: the same answer on motions that collide and
+/// on motions that do not.
+#[test]
+fn the_steps_between_valid_ends_answer_as_the_scan_of_the_whole_motion() {
+    let task = default_task();
+    let w = world(&task);
+    let robot = &task.robot;
+    let (a, b) = (hole(&task, "R-M01").clone(), hole(&task, "L-T03").clone());
+    let mut ends: Vec<Vec<f64>> = Vec::new();
+    for (h, seed) in [(&a, 51), (&b, 52)] {
+        ends.extend(on_target(&task, h, 200, seed).into_iter().filter(|q| w.is_valid(robot, q)).take(4));
+    }
+    ends.extend(random_configurations(robot, 400, 53).into_iter().filter(|q| w.is_valid(robot, q)).take(8));
+    let (mut valid, mut invalid) = (0, 0);
+    for (i, x) in ends.iter().enumerate() {
+        for y in &ends[i + 1..] {
+            let scan = w.first_motion_collision(robot, x, y).is_none();
+            assert_eq!(w.steps_valid(robot, x, y), scan);
+            if scan { valid += 1 } else { invalid += 1 }
+        }
+    }
+    assert!(valid > 0 && invalid > 0, "{valid} valid and {invalid} invalid motions");
+}
+
 #[test]
 fn motion_steps_move_no_vertex_more_than_the_resolution() {
     let task = default_task();
