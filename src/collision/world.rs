@@ -16,6 +16,10 @@ use crate::math::Pose;
 use crate::model::{JointKind, Robot};
 use crate::task::{ObstacleShape, Scene};
 
+/// Steps next to each end of a motion checked before the rest (see
+/// [`CollisionWorld::steps_valid`]).
+const END_STEPS: usize = 2;
+
 /// A pair of names: `[robot link, obstacle]` or `[link, link]`.
 pub type Pair = [String; 2];
 
@@ -289,8 +293,13 @@ impl CollisionWorld {
             let bound = (placed[a].center - placed[b].center).norm() - self.shapes[a].radius - self.shapes[b].radius;
             candidates.push((bound, a, Err(b)));
         }
-        let signed = |p1: &ParryPose, s1: &SharedShape, p2: &ParryPose, s2: &SharedShape| -> f64 {
-            let d = query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance).unwrap_or(0.0);
+        // A robot hull answers GJK's support queries by hill climbing (the same support points
+        // as a scan of its vertices).
+        let signed = |p1: &ParryPose, s1: &SharedShape, c1: Option<&ClimbingHull>, p2: &ParryPose, s2: &SharedShape, c2: Option<&ClimbingHull>| -> f64 {
+            let d = match (c1.is_some() || c2.is_some(), support(s1, c1), support(s2, c2)) {
+                (true, Some(g1), Some(g2)) => query::details::distance_support_map_support_map(&p1.inv_mul(p2), g1, g2),
+                _ => query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance).unwrap_or(0.0),
+            };
             if d > 0.0 {
                 return d;
             }
@@ -302,8 +311,8 @@ impl CollisionWorld {
         let exact = |i: usize, other: Result<usize, usize>| -> f64 {
             let (s, p) = (&self.shapes[i], &placed[i]);
             match other {
-                Ok(o) => signed(&p.pose(), &s.shape, &self.obstacles[o].pose, &self.obstacles[o].shape),
-                Err(b) => signed(&p.pose(), &s.shape, &placed[b].pose(), &self.shapes[b].shape),
+                Ok(o) => signed(&p.pose(), &s.shape, self.climbing[i].as_ref(), &self.obstacles[o].pose, &self.obstacles[o].shape, None),
+                Err(b) => signed(&p.pose(), &s.shape, self.climbing[i].as_ref(), &placed[b].pose(), &self.shapes[b].shape, self.climbing[b].as_ref()),
             }
         };
         let pair = |i: usize, other: Result<usize, usize>| -> [String; 2] {
@@ -364,11 +373,21 @@ impl CollisionWorld {
     /// only the configurations strictly between them are checked, coarse to fine.
     pub fn steps_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
         let steps = self.motion_steps(q0, q1);
-        // Van der Corput order over 1 … steps−1.
-        let mut stride = steps.next_power_of_two();
         let mut visited = vec![false; steps + 1];
         visited[0] = true;
         visited[steps] = true;
+        // First the steps next to each end: a motion out of contact (the bar at a hole, a
+        // few millimetres off the skin) that turns into the structure collides there.
+        for k in (1..=END_STEPS).flat_map(|k| [k, steps.saturating_sub(k)]) {
+            if k > 0 && k < steps && !visited[k] {
+                visited[k] = true;
+                if !self.is_valid(robot, &Self::interpolate(q0, q1, k as f64 / steps as f64)) {
+                    return false;
+                }
+            }
+        }
+        // Then van der Corput order over the rest of 1 … steps−1.
+        let mut stride = steps.next_power_of_two();
         while stride >= 1 {
             let mut k = stride;
             while k < steps {
