@@ -134,20 +134,16 @@ pub fn run(args: InspectArgs) -> Result<(), Failure> {
     let model = settings.resolve(robot.dof()).map_err(|e| Failure::Usage(anyhow!("--{}", e.to_string().replace('_', "-"))))?;
     // The force direction is given in world axes; `d` is evaluated in the robot's base frame,
     // as the optimiser evaluates it: from the station's base, else the scene's.
-    let mut evaluated = model.clone();
-    if let Some(t) = &task {
-        let base = match &args.station {
-            Some(name) => match t.cell.stations.iter().find(|s| &s.name == name) {
-                Some(s) => s.world_from_base,
-                None => {
-                    let names: Vec<&str> = t.cell.stations.iter().map(|s| s.name.as_str()).collect();
-                    return Err(Failure::Usage(anyhow!("--station: no station named `{name}` in {} (its stations: {})", t.source, if names.is_empty() { "none".to_string() } else { names.join(", ") })));
-                }
-            },
-            None => t.scene.world_from_base,
-        };
-        evaluated.force_direction = model.force_direction.map(|u| base.rotation.transpose() * u);
-    }
+    let evaluated = match &task {
+        Some(t) => {
+            let base = match &args.station {
+                Some(name) => t.cell.stations[t.station_index(name).map_err(|m| Failure::Usage(anyhow!("--station: {m} ({})", t.source)))?].world_from_base,
+                None => t.scene.world_from_base,
+            };
+            model.in_base(&base)
+        }
+        None => model.clone(),
+    };
     if let Some(&w) = omegas.iter().find(|w| **w <= 0.0) {
         return Err(Failure::Usage(anyhow!("--omega: expected positive frequencies in rad/s, found {w}")));
     }

@@ -54,8 +54,7 @@ pub struct HoleProblem<'a, 'p> {
 
 impl<'a> Problem<'a> {
     pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric, band: f64, rivet_tail: f64) -> Problem<'a> {
-        let mut model = model.clone();
-        model.force_direction = model.force_direction.map(|u| world_from_base.rotation.transpose() * u);
+        let model = model.in_base(&world_from_base);
         Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), robust_radius: 0.0, project: ProjectSettings::default(), rivet_tail, wrap: Wrap::of(robot) }
     }
 }

@@ -181,9 +181,7 @@ impl Cell {
     /// The vibration model with its force direction in the robot's base frame (as the
     /// optimisation evaluates `d`).
     pub fn model_in_base(&self) -> VibrationModel {
-        let mut model = self.model.clone();
-        model.force_direction = model.force_direction.map(|u| self.task.scene.world_from_base.rotation.transpose() * u);
-        model
+        self.model.in_base(&self.task.scene.world_from_base)
     }
 
     /// The library's settings for an optimisation of this cell.
@@ -261,14 +259,8 @@ impl Cell {
 
     /// The cell of the station named `name` (`Error::Invalid` on `station` naming the others).
     pub fn station(&self, name: &str) -> Result<&Cell, Error> {
-        match self.task.cell.stations.iter().position(|s| s.name == name) {
-            Some(k) => Ok(&self.stations[k]),
-            None => {
-                let names: Vec<String> = self.task.cell.stations.iter().map(|s| format!("`{}`", s.name)).collect();
-                let known = if names.is_empty() { "the task has no stations".to_string() } else { format!("the task's stations are {}", names.join(", ")) };
-                Err(Error::invalid("station", format!("no station named `{name}`: {known}")))
-            }
-        }
+        let k = self.task.station_index(name).map_err(|m| Error::invalid("station", m))?;
+        Ok(&self.stations[k])
     }
 
     /// The reachability pre-check of every hole from where it is worked (its station's base), in

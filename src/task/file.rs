@@ -91,6 +91,15 @@ impl Task {
         of
     }
 
+    /// The index of the station named `name`, else a message naming the task's stations.
+    pub fn station_index(&self, name: &str) -> Result<usize, String> {
+        self.cell.stations.iter().position(|s| s.name == name).ok_or_else(|| {
+            let names: Vec<String> = self.cell.stations.iter().map(|s| format!("`{}`", s.name)).collect();
+            let known = if names.is_empty() { "the task has no stations".to_string() } else { format!("the task's stations are {}", names.join(", ")) };
+            format!("no station named `{name}`: {known}")
+        })
+    }
+
     /// Where the robot's base stands for hole `index`: its station's base, else the scene's.
     pub fn base_of_hole(&self, index: usize) -> Pose {
         match self.cell.stations.iter().find(|s| s.holes.contains(&index)) {

@@ -112,6 +112,16 @@ pub struct VibrationModel {
     pub settings: VibrationSettings,
 }
 
+impl VibrationModel {
+    /// The model with its force direction (world axes) turned into the frame of a robot base
+    /// placed at `world_from_base`: the frame `d` is evaluated in.
+    pub fn in_base(&self, world_from_base: &crate::math::Pose) -> VibrationModel {
+        let mut model = self.clone();
+        model.force_direction = self.force_direction.map(|u| world_from_base.rotation.transpose() * u);
+        model
+    }
+}
+
 impl VibrationSettings {
     pub fn resolve(&self, dof: usize) -> Result<VibrationModel, SettingsError> {
         let stiffness = self.stiffness.resolve("stiffness", dof)?;
