@@ -118,6 +118,15 @@ fn support<'a>(shape: &'a SharedShape, climbing: Option<&'a ClimbingHull>) -> Op
     }
 }
 
+/// Both shapes' support maps when at least one is a hill-climbing hull (else parry's own
+/// dispatch of the pair is kept).
+fn climbing_pair<'a>(s1: &'a SharedShape, c1: Option<&'a ClimbingHull>, s2: &'a SharedShape, c2: Option<&'a ClimbingHull>) -> Option<(&'a dyn SupportMap, &'a dyn SupportMap)> {
+    if c1.is_none() && c2.is_none() {
+        return None;
+    }
+    Some((support(s1, c1)?, support(s2, c2)?))
+}
+
 impl CollisionWorld {
     pub fn new(robot: &Robot, scene: &Scene, settings: &CollisionSettings) -> Result<CollisionWorld, CollisionError> {
         let shapes = robot_shapes(robot)?;
@@ -201,15 +210,13 @@ impl CollisionWorld {
     /// Whether two placed shapes touch (or come within the margin); robot hulls answer GJK's
     /// support queries by hill climbing.
     fn touching(&self, p1: &ParryPose, s1: &SharedShape, c1: Option<&ClimbingHull>, p2: &ParryPose, s2: &SharedShape, c2: Option<&ClimbingHull>) -> bool {
-        if c1.is_some() || c2.is_some() {
-            if let (Some(g1), Some(g2)) = (support(s1, c1), support(s2, c2)) {
-                let pos12 = p1.inv_mul(p2);
-                return if self.margin == 0.0 {
-                    query::details::intersection_test_support_map_support_map(&pos12, g1, g2)
-                } else {
-                    query::details::distance_support_map_support_map(&pos12, g1, g2) < self.margin
-                };
-            }
+        if let Some((g1, g2)) = climbing_pair(s1, c1, s2, c2) {
+            let pos12 = p1.inv_mul(p2);
+            return if self.margin == 0.0 {
+                query::details::intersection_test_support_map_support_map(&pos12, g1, g2)
+            } else {
+                query::details::distance_support_map_support_map(&pos12, g1, g2) < self.margin
+            };
         }
         if self.margin == 0.0 {
             query::intersection_test(p1, &**s1, p2, &**s2).map(|r| r.intersecting).unwrap_or(true)
@@ -296,9 +303,9 @@ impl CollisionWorld {
         // A robot hull answers GJK's support queries by hill climbing (the same support points
         // as a scan of its vertices).
         let signed = |p1: &ParryPose, s1: &SharedShape, c1: Option<&ClimbingHull>, p2: &ParryPose, s2: &SharedShape, c2: Option<&ClimbingHull>| -> f64 {
-            let d = match (c1.is_some() || c2.is_some(), support(s1, c1), support(s2, c2)) {
-                (true, Some(g1), Some(g2)) => query::details::distance_support_map_support_map(&p1.inv_mul(p2), g1, g2),
-                _ => query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance).unwrap_or(0.0),
+            let d = match climbing_pair(s1, c1, s2, c2) {
+                Some((g1, g2)) => query::details::distance_support_map_support_map(&p1.inv_mul(p2), g1, g2),
+                None => query::distance(p1, &**s1, p2, &**s2).map(|d| d.distance).unwrap_or(0.0),
             };
             if d > 0.0 {
                 return d;
@@ -363,8 +370,8 @@ impl CollisionWorld {
     }
 
     /// Whether every configuration of the segment, at the motion resolution, is valid (the end
-    /// points included). Intermediate points are visited coarse to fine, so that a collision is
-    /// found early.
+    /// points included). The ends first, then as [`CollisionWorld::steps_valid`] visits the steps
+    /// between, so that a collision is found early.
     pub fn motion_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
         self.is_valid(robot, q0) && self.is_valid(robot, q1) && self.steps_valid(robot, q0, q1)
     }
@@ -376,28 +383,24 @@ impl CollisionWorld {
         let mut visited = vec![false; steps + 1];
         visited[0] = true;
         visited[steps] = true;
+        // Whether step k collides; each step is checked once.
+        let mut collides = |k: usize| -> bool {
+            if visited[k] {
+                return false;
+            }
+            visited[k] = true;
+            !self.is_valid(robot, &Self::interpolate(q0, q1, k as f64 / steps as f64))
+        };
         // First the steps next to each end: a motion out of contact (the bar at a hole, a
         // few millimetres off the skin) that turns into the structure collides there.
-        for k in (1..=END_STEPS).flat_map(|k| [k, steps.saturating_sub(k)]) {
-            if k > 0 && k < steps && !visited[k] {
-                visited[k] = true;
-                if !self.is_valid(robot, &Self::interpolate(q0, q1, k as f64 / steps as f64)) {
-                    return false;
-                }
-            }
+        if (1..=END_STEPS.min(steps - 1)).flat_map(|k| [k, steps - k]).any(&mut collides) {
+            return false;
         }
         // Then van der Corput order over the rest of 1 … steps−1.
         let mut stride = steps.next_power_of_two();
         while stride >= 1 {
-            let mut k = stride;
-            while k < steps {
-                if !visited[k] {
-                    visited[k] = true;
-                    if !self.is_valid(robot, &Self::interpolate(q0, q1, k as f64 / steps as f64)) {
-                        return false;
-                    }
-                }
-                k += stride;
+            if (stride..steps).step_by(stride).any(&mut collides) {
+                return false;
             }
             stride /= 2;
         }

@@ -31,12 +31,15 @@ pub fn retreat(robot: &Robot, world: &CollisionWorld, q: &[f64], settings: &Retr
     let projection = ProjectSettings { max_iterations: 30, max_step: 0.2, ..Default::default() };
     let steps = (settings.distance / settings.step).round().max(1.0) as usize;
     let mut out: Vec<Vec<f64>> = Vec::with_capacity(steps);
+    if !world.is_valid(robot, q) {
+        return out;
+    }
     for k in 1..=steps {
         let target = Hole { id: String::new(), position: tip - axis * (settings.step * k as f64), normal: -axis, group: String::new(), cluster: String::new() };
         let last = out.last().map(Vec::as_slice).unwrap_or(q);
         match project_to_hole(robot, world.world_from_base(), &target, last, &projection) {
-            // After the first step, `last` is known to be valid.
-            Some(next) if if out.is_empty() { world.motion_valid(robot, last, &next) } else { world.is_valid(robot, &next) && world.steps_valid(robot, last, &next) } => out.push(next),
+            // `last` is valid: `q`, or a point already taken.
+            Some(next) if world.is_valid(robot, &next) && world.steps_valid(robot, last, &next) => out.push(next),
             _ => break,
         }
     }
