@@ -57,6 +57,22 @@ fn benches(c: &mut Criterion) {
     c.bench_function("vibration/impact_and_gradient_64_configurations", |b| {
         b.iter(|| random.iter().map(|q| displacement_gradient(&robot, &model, black_box(q), 70.0, Metric::Impact).unwrap().value).sum::<f64>())
     });
+    // The fixed-size kernel: one configuration, and 64 in SIMD lanes (per configuration: / 64).
+    let kernel = rivet::vibration::ImpactKernel::new(&robot, &model).unwrap();
+    c.bench_function("vibration/kernel_impact_and_gradient_from_q", |b| b.iter(|| kernel.evaluate(black_box(&Q), 70.0).unwrap()));
+    c.bench_function("vibration/kernel_impact_and_gradient_64_configurations", |b| {
+        b.iter(|| random.iter().map(|q| kernel.evaluate(black_box(q), 70.0).unwrap().value).sum::<f64>())
+    });
+    let flat: Vec<f64> = random.concat();
+    let mut out = Vec::with_capacity(64);
+    for simd in [rivet::vibration::Simd::Baseline, rivet::vibration::Simd::Avx2, rivet::vibration::Simd::Avx512] {
+        c.bench_function(&format!("vibration/kernel_batch_{}_lanes_64_configurations", simd.lanes()), |b| {
+            b.iter(|| {
+                kernel.evaluate_batch_with(simd, black_box(&flat), 70.0, &mut out);
+                out.len()
+            })
+        });
+    }
     c.bench_function("vibration/response_impact_and_peak", |b| {
         b.iter(|| displacement(&model, &kin, &jac, black_box(&mass), 70.0).unwrap())
     });

@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::linalg::C64;
 use super::response::{force_direction, impact_vector, peak, solve_harmonics, Basis};
-use super::{Metric, VibrationError, VibrationModel};
+use super::{ImpactKernel, Metric, VibrationError, VibrationModel};
 use crate::dynamics::{composite_inertias, mass_matrix_derivative_contraction_from, mass_matrix_from_composites};
 use crate::kinematics::{forward_kinematics, tip_jacobian, tip_jacobian_contraction};
 use crate::model::Robot;
@@ -32,7 +32,27 @@ pub struct Gradient {
 }
 
 /// `d(q, ω)` under `metric` and `∂d/∂q`. At `d = 0` the gradient is zero.
+///
+/// The `impact` metric of a 6- or 7-joint arm goes through the fixed-size [`ImpactKernel`]
+/// (the same bits); everything else, and what the kernel hands back, through
+/// [`displacement_gradient_general`].
 pub fn displacement_gradient(
+    robot: &Robot,
+    model: &VibrationModel,
+    q: &[f64],
+    omega: f64,
+    metric: Metric,
+) -> Result<Gradient, VibrationError> {
+    if metric == Metric::Impact {
+        if let Some(e) = ImpactKernel::new(robot, model).and_then(|k| k.evaluate(q, omega)) {
+            return Ok(e.into_gradient(robot.dof(), model.rows));
+        }
+    }
+    displacement_gradient_general(robot, model, q, omega, metric)
+}
+
+/// [`displacement_gradient`] by the general path: dynamic sizes, any model and metric.
+pub fn displacement_gradient_general(
     robot: &Robot,
     model: &VibrationModel,
     q: &[f64],

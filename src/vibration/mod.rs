@@ -8,13 +8,16 @@
 
 mod band;
 mod gradient;
+mod kernel;
+mod lanes;
 mod linalg;
 mod modes;
 mod response;
 mod settings;
 
 pub use band::{band_gradient, band_limits, band_value, band_value_at, response_curve, response_frequencies, BandValue};
-pub use gradient::{displacement_gradient, Gradient};
+pub use gradient::{displacement_gradient, displacement_gradient_general, Gradient};
+pub use kernel::{Evaluation, ImpactKernel, Simd, MAX_HARMONICS};
 pub use modes::{natural_frequencies, resonance_margin};
 pub use response::{displacement, impact, Response};
 pub use settings::{check_band, Gains, Metric, SettingsError, VibrationModel, VibrationSettings};

@@ -57,7 +57,7 @@ pub(super) fn force_direction(model: &VibrationModel, kin: &Kinematics) -> Vecto
 }
 
 /// The common ratio `c = C_i / K_i` when damping is proportional to stiffness.
-fn proportional_damping(model: &VibrationModel) -> Option<f64> {
+pub(super) fn proportional_damping(model: &VibrationModel) -> Option<f64> {
     let c = model.damping[0] / model.stiffness[0];
     let same = model.damping.iter().zip(model.stiffness.iter()).all(|(d, k)| ((d / k) - c).abs() <= 1e-15 * c);
     same.then_some(c)

@@ -15,6 +15,7 @@ mod derivatives;
 mod determinism;
 #[cfg(unix)]
 mod interrupt;
+mod kernel;
 mod newcomer;
 mod optimize;
 mod other_arms;

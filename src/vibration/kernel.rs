@@ -1,0 +1,883 @@
+//! `d` and its exact gradient for arms of 6 and 7 joints, sized at compile time: no heap
+//! allocation per evaluation, and a batch form that evaluates several configurations at once in
+//! SIMD lanes (struct of arrays; 8 lanes with AVX-512, 4 with AVX2, chosen at run time).
+//!
+//! The kernel covers the default model: the `impact` metric, damping proportional to stiffness
+//! (the tridiagonal reduction of [`super::response`]), up to [`MAX_HARMONICS`] harmonics, 3 or 6
+//! response rows, a fixed force direction or the tool axis. It performs the operations of
+//! [`super::displacement_gradient`]'s general path one for one, in the same order, so that its
+//! results equal that path's to the bit; a lane of the batch equals the scalar kernel to the bit
+//! (see [`super::lanes`]). A configuration the kernel cannot finish alike (a singular system, a
+//! zero displacement, a column the reduction skips in some lanes only) is handed to the general
+//! path, which decides it.
+
+use super::lanes::{Cx, Lane, Lanes};
+use super::VibrationModel;
+use crate::math::Pose;
+use crate::model::{JointKind, Robot};
+
+/// The most harmonics the kernel holds; more go to the general path.
+pub const MAX_HARMONICS: usize = 16;
+
+type V3<T> = [T; 3];
+type M3<T> = [[T; 3]; 3];
+
+#[inline(always)]
+fn v3<T: Lane>(v: &nalgebra::Vector3<f64>) -> V3<T> {
+    [T::splat(v.x), T::splat(v.y), T::splat(v.z)]
+}
+
+#[inline(always)]
+fn m3<T: Lane>(m: &nalgebra::Matrix3<f64>) -> M3<T> {
+    std::array::from_fn(|i| std::array::from_fn(|j| T::splat(m[(i, j)])))
+}
+
+#[inline(always)]
+fn add3<T: Lane>(a: V3<T>, b: V3<T>) -> V3<T> {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+#[inline(always)]
+fn scale3<T: Lane>(a: V3<T>, s: T) -> V3<T> {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+/// nalgebra's `Vector3::dot`: `a + b + c`.
+#[inline(always)]
+fn dot3<T: Lane>(a: V3<T>, b: V3<T>) -> T {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline(always)]
+fn cross<T: Lane>(a: V3<T>, b: V3<T>) -> V3<T> {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// nalgebra's product of 3×3 by 3-vector: the columns accumulated in order.
+#[inline(always)]
+fn mat_vec<T: Lane>(m: &M3<T>, v: V3<T>) -> V3<T> {
+    std::array::from_fn(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+}
+
+#[inline(always)]
+fn mat_mul<T: Lane>(a: &M3<T>, b: &M3<T>) -> M3<T> {
+    std::array::from_fn(|i| std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]))
+}
+
+/// `a bᵀ`.
+#[inline(always)]
+fn mat_mul_transposed<T: Lane>(a: &M3<T>, b: &M3<T>) -> M3<T> {
+    std::array::from_fn(|i| std::array::from_fn(|j| a[i][0] * b[j][0] + a[i][1] * b[j][1] + a[i][2] * b[j][2]))
+}
+
+#[derive(Clone, Copy)]
+struct Pose3<T> {
+    r: M3<T>,
+    t: V3<T>,
+}
+
+#[inline(always)]
+fn compose<T: Lane>(a: &Pose3<T>, b: &Pose3<T>) -> Pose3<T> {
+    Pose3 { r: mat_mul(&a.r, &b.r), t: add3(mat_vec(&a.r, b.t), a.t) }
+}
+
+/// A twist `[angular; linear]` (see [`crate::math::Motion`]).
+#[derive(Clone, Copy)]
+struct Twist<T> {
+    w: V3<T>,
+    v: V3<T>,
+}
+
+/// A wrench `[moment; force]` (see [`crate::math::Force`]).
+#[derive(Clone, Copy)]
+struct Wrench<T> {
+    n: V3<T>,
+    f: V3<T>,
+}
+
+#[inline(always)]
+fn twist_cross<T: Lane>(a: &Twist<T>, b: &Twist<T>) -> Twist<T> {
+    Twist { w: cross(a.w, b.w), v: add3(cross(a.w, b.v), cross(a.v, b.w)) }
+}
+
+#[inline(always)]
+fn power<T: Lane>(a: &Twist<T>, f: &Wrench<T>) -> T {
+    dot3(a.w, f.n) + dot3(a.v, f.f)
+}
+
+#[derive(Clone, Copy)]
+struct Inertia<T> {
+    mass: T,
+    h: V3<T>,
+    i: M3<T>,
+}
+
+impl<T: Lane> Inertia<T> {
+    #[inline(always)]
+    fn zero() -> Inertia<T> {
+        let z = T::splat(0.0);
+        Inertia { mass: z, h: [z; 3], i: [[z; 3]; 3] }
+    }
+
+    #[inline(always)]
+    fn add(&self, o: &Inertia<T>) -> Inertia<T> {
+        Inertia {
+            mass: self.mass + o.mass,
+            h: add3(self.h, o.h),
+            i: std::array::from_fn(|r| std::array::from_fn(|c| self.i[r][c] + o.i[r][c])),
+        }
+    }
+
+    #[inline(always)]
+    fn apply(&self, s: &Twist<T>) -> Wrench<T> {
+        Wrench { n: add3(mat_vec(&self.i, s.w), cross(self.h, s.v)), f: add3(scale3(s.v, self.mass), cross(s.w, self.h)) }
+    }
+}
+
+/// What a joint's motion does to its placement, fixed by the robot.
+#[derive(Clone, Copy, Debug)]
+enum Turn {
+    Prismatic,
+    /// About ±x, ±y or ±z: `(k, positive)`.
+    Aligned(usize, bool),
+    General,
+}
+
+#[derive(Clone, Debug)]
+struct JointData {
+    parent_from_joint: Pose,
+    axis: nalgebra::Vector3<f64>,
+    turn: Turn,
+}
+
+/// The robot and model constants a kernel of `N` joints reads.
+#[derive(Clone, Debug)]
+struct Plan<const N: usize> {
+    joints: [JointData; N],
+    /// Bodies 1 … N (the root's inertia never enters `M`); `None` for a massless body.
+    bodies: [Option<crate::model::BodyInertia>; N],
+    body_from_tip: Pose,
+    /// `1/√K_i`.
+    scale: [f64; N],
+    /// `c` of `C = c K`.
+    ratio: f64,
+    /// `h`.
+    harmonics: usize,
+    /// `a_k`, k = 1 … h.
+    coefficients: [f64; MAX_HARMONICS],
+    /// `a_k φ_k` at θ = 0.
+    weights: [(f64, f64); MAX_HARMONICS],
+    rows: usize,
+    force_direction: Option<nalgebra::Vector3<f64>>,
+}
+
+/// One configuration's `d` and `∂d/∂q`, sized for the largest arm the kernel takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evaluation {
+    /// `d`, m.
+    pub value: f64,
+    /// `∂d/∂q` in its first `dof` entries.
+    pub gradient: [f64; 7],
+    /// `x(0)` in its first `rows` entries.
+    pub impact_vector: [f64; 6],
+}
+
+impl Evaluation {
+    /// As the general path's [`super::Gradient`].
+    pub fn into_gradient(self, dof: usize, rows: usize) -> super::Gradient {
+        super::Gradient {
+            value: self.value,
+            gradient: nalgebra::DVector::from_column_slice(&self.gradient[..dof]),
+            impact_vector: nalgebra::DVector::from_column_slice(&self.impact_vector[..rows]),
+            peak_phase: None,
+        }
+    }
+}
+
+/// A kernel's answer for a batch's lanes before the exceptional ones are re-done.
+struct LaneOutput<T: Lane, const N: usize> {
+    value: T,
+    gradient: [T; N],
+    impact: [T; 6],
+    /// Lanes the general path must decide.
+    redo: T::Mask,
+}
+
+impl<const N: usize> Plan<N> {
+    fn new(robot: &Robot, model: &VibrationModel) -> Option<Plan<N>> {
+        if robot.dof() != N || model.coefficients.len() > MAX_HARMONICS {
+            return None;
+        }
+        let ratio = super::response::proportional_damping(model)?;
+        let joints = std::array::from_fn(|i| {
+            let joint = &robot.joints[i];
+            let axis = joint.axis;
+            let turn = match joint.kind {
+                JointKind::Prismatic => Turn::Prismatic,
+                JointKind::Revolute | JointKind::Continuous => {
+                    match (0..3).find(|&k| axis[k].abs() == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0) {
+                        Some(k) => Turn::Aligned(k, axis[k] > 0.0),
+                        None => Turn::General,
+                    }
+                }
+            };
+            JointData { parent_from_joint: joint.parent_from_joint, axis, turn }
+        });
+        let bodies = std::array::from_fn(|i| Some(robot.bodies[i + 1].clone()).filter(|b| b.mass != 0.0));
+        let h = model.coefficients.len();
+        let coefficients = std::array::from_fn(|k| if k < h { model.coefficients[k] } else { 0.0 });
+        let weights = coefficients.map(|a| {
+            let w = super::linalg::C64::from_polar(a, 0.0);
+            (w.re, w.im)
+        });
+        Some(Plan {
+            joints,
+            bodies,
+            body_from_tip: robot.body_from_tip,
+            scale: std::array::from_fn(|i| 1.0 / model.stiffness[i].sqrt()),
+            ratio,
+            harmonics: h,
+            coefficients,
+            weights,
+            rows: model.rows,
+            force_direction: model.force_direction,
+        })
+    }
+
+    /// The kernel over lanes `T`, `q[i]` joint `i` of every lane.
+    #[inline(always)]
+    fn evaluate<T: Lane>(&self, q: &[T; N], omega: f64) -> LaneOutput<T, N> {
+        let zero = T::splat(0.0);
+        let one = T::splat(1.0);
+        let mut redo = T::none();
+
+        // Forward kinematics (`kinematics::forward_kinematics` from the identity).
+        let identity: M3<T> = std::array::from_fn(|i| std::array::from_fn(|j| if i == j { one } else { zero }));
+        let mut current = Pose3 { r: identity, t: [zero; 3] };
+        let mut motion = [Twist { w: [zero; 3], v: [zero; 3] }; N];
+        let mut placed = [current; N];
+        for (i, joint) in self.joints.iter().enumerate() {
+            let parent = Pose3 { r: m3(&joint.parent_from_joint.rotation), t: v3(&joint.parent_from_joint.translation) };
+            let at = compose(&current, &parent);
+            let axis_local: V3<T> = v3(&joint.axis);
+            let axis = mat_vec(&at.r, axis_local);
+            let child = match joint.turn {
+                Turn::Prismatic => {
+                    motion[i] = Twist { w: [zero; 3], v: axis };
+                    compose(&at, &Pose3 { r: identity, t: scale3(axis_local, q[i]) })
+                }
+                Turn::Aligned(k, positive) => {
+                    motion[i] = Twist { w: axis, v: cross(at.t, axis) };
+                    let (s, c) = q[i].sin_cos();
+                    let (u, v) = ((k + 1) % 3, (k + 2) % 3);
+                    let s = if positive { s } else { -s };
+                    let mut r = [[zero; 3]; 3];
+                    for row in 0..3 {
+                        let w = &at.r[row];
+                        r[row][u] = w[u] * c + w[v] * s;
+                        r[row][v] = w[u] * -s + w[v] * c;
+                        r[row][k] = w[k] * ((one - c) + c);
+                    }
+                    Pose3 { r, t: at.t }
+                }
+                Turn::General => {
+                    motion[i] = Twist { w: axis, v: cross(at.t, axis) };
+                    let (s, c) = q[i].sin_cos();
+                    let t = one - c;
+                    let [x, y, z] = axis_local;
+                    let turn = [
+                        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+                        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+                        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+                    ];
+                    Pose3 { r: mat_mul(&at.r, &turn), t: at.t }
+                }
+            };
+            placed[i] = child;
+            current = child;
+        }
+        let tip = compose(&current, &Pose3 { r: m3(&self.body_from_tip.rotation), t: v3(&self.body_from_tip.translation) });
+        let p = tip.t;
+
+        // The Jacobian, rows 0–2 linear and 3–5 angular.
+        let mut jac = [[zero; N]; 6];
+        for (j, s) in motion.iter().enumerate() {
+            let v = add3(s.v, cross(s.w, p));
+            for r in 0..3 {
+                jac[r][j] = v[r];
+                jac[r + 3][j] = s.w[r];
+            }
+        }
+
+        // Composite inertias and the mass matrix (`dynamics::crba`).
+        let mut composite = [Inertia::zero(); N];
+        let mut acc = Inertia::zero();
+        for j in (0..N).rev() {
+            let body = match &self.bodies[j] {
+                None => Inertia::zero(),
+                Some(b) => {
+                    let pose = &placed[j];
+                    let com = add3(mat_vec(&pose.r, v3(&b.com)), pose.t);
+                    let i_com = mat_mul_transposed(&mat_mul(&pose.r, &m3(&b.inertia_com)), &pose.r);
+                    let n2 = com[0] * com[0] + com[1] * com[1] + com[2] * com[2];
+                    let mass = T::splat(b.mass);
+                    let shift: M3<T> = std::array::from_fn(|r| std::array::from_fn(|c| identity[r][c] * n2 - com[r] * com[c]));
+                    Inertia {
+                        mass,
+                        h: scale3(com, mass),
+                        i: std::array::from_fn(|r| std::array::from_fn(|c| i_com[r][c] + shift[r][c] * mass)),
+                    }
+                }
+            };
+            acc = acc.add(&body);
+            composite[j] = acc;
+        }
+        let momentum: [Wrench<T>; N] = std::array::from_fn(|j| composite[j].apply(&motion[j]));
+        let mut mass = [[zero; N]; N];
+        for j in 0..N {
+            for i in 0..=j {
+                let v = power(&motion[i], &momentum[j]);
+                mass[i][j] = v;
+                mass[j][i] = v;
+            }
+        }
+
+        let u: V3<T> = match &self.force_direction {
+            Some(u) => v3(u),
+            None => [tip.r[0][2], tip.r[1][2], tip.r[2][2]],
+        };
+        let g: [T; N] = std::array::from_fn(|j| jac[0][j] * u[0] + jac[1][j] * u[1] + jac[2][j] * u[2]);
+
+        // The reduction S M S = Q T Qᵀ (`linalg::tridiagonalize`), `a[r][c] = (s_c M_cr) s_r`.
+        let scale: [T; N] = self.scale.map(T::splat);
+        let mut a = [[zero; N]; N];
+        for r in 0..N {
+            for c in 0..N {
+                a[r][c] = scale[c] * mass[c][r] * scale[r];
+            }
+        }
+        let mut qm = identity_n::<T, N>();
+        let (mut v, mut w) = ([zero; N], [zero; N]);
+        for k in 0..N.saturating_sub(2) {
+            let mut norm = T::splat(-0.0);
+            for c in k + 1..N {
+                norm = norm + a[k][c] * a[k][c];
+            }
+            let norm = norm.sqrt();
+            let skip = norm.eq(zero);
+            if T::all(skip) {
+                continue;
+            }
+            redo = T::or(redo, skip);
+            let alpha = T::select(a[k][k + 1].gt(zero), -norm, norm);
+            v[k + 1..N].copy_from_slice(&a[k][k + 1..N]);
+            v[k + 1] = v[k + 1] - alpha;
+            let mut vnorm = T::splat(-0.0);
+            for c in k + 1..N {
+                vnorm = vnorm + v[c] * v[c];
+            }
+            let vnorm = vnorm.sqrt();
+            for x in &mut v[k + 1..N] {
+                *x = *x / vnorm;
+            }
+            v[k] = zero;
+            for i in k..N {
+                let mut s = T::splat(-0.0);
+                for c in k + 1..N {
+                    s = s + a[i][c] * v[c];
+                }
+                w[i] = s;
+            }
+            let mut cdot = T::splat(-0.0);
+            for c in k + 1..N {
+                cdot = cdot + v[c] * w[c];
+            }
+            for i in k..N {
+                w[i] = T::splat(2.0) * (w[i] - cdot * v[i]);
+            }
+            for i in k..N {
+                let (vi, wi) = (v[i], w[i]);
+                for c in k..N {
+                    a[i][c] = a[i][c] - (vi * w[c] + wi * v[c]);
+                }
+            }
+            for row in qm.iter_mut() {
+                let mut dot = T::splat(-0.0);
+                for c in k + 1..N {
+                    dot = dot + row[c] * v[c];
+                }
+                for c in k + 1..N {
+                    row[c] = row[c] - T::splat(2.0) * dot * v[c];
+                }
+            }
+        }
+        // P = S Q.
+        let pm: [[T; N]; N] = std::array::from_fn(|i| std::array::from_fn(|j| scale[i] * qm[i][j]));
+        let gamma: [T; N] = std::array::from_fn(|i| {
+            let mut s = T::splat(-0.0);
+            for j in 0..N {
+                s = s + pm[j][i] * g[j];
+            }
+            s
+        });
+
+        // T_k = (1 + j kω c) I − (kω)² T, factorised together (`linalg::TridiagonalFamily`).
+        let h = self.harmonics;
+        let mut family = Family::<T, N>::new();
+        for m in 0..h {
+            let wk = (m + 1) as f64 * omega;
+            for i in 0..N - 1 {
+                let off = Cx::real(T::splat(-wk * wk) * a[i + 1][i]);
+                family.lower[i][m] = off;
+                family.upper[i][m] = off;
+            }
+            for i in 0..N {
+                family.diagonal[i][m] = Cx::new(one - T::splat(wk * wk) * a[i][i], T::splat(wk * self.ratio));
+            }
+        }
+        redo = T::or(redo, family.factorise(h));
+        let mut y_hat = [[Cx::zero(); N]; MAX_HARMONICS];
+        family.solve_shared(h, &gamma.map(Cx::real), &mut y_hat);
+
+        // Tip phasors c_k = a_k B ŷ_k, B = J_r P.
+        let rows = self.rows;
+        let mut b = [[zero; N]; 6];
+        for r in 0..rows {
+            for i in 0..N {
+                let mut s = T::splat(-0.0);
+                for j in 0..N {
+                    s = s + jac[r][j] * pm[j][i];
+                }
+                b[r][i] = s;
+            }
+        }
+        let mut impact = [zero; 6];
+        for (m, yk) in y_hat[..h].iter().enumerate() {
+            let a_k = T::splat(self.coefficients[m]);
+            for r in 0..rows {
+                let mut s = Cx::zero();
+                for i in 0..N {
+                    s = s.add(yk[i].scale(b[r][i]));
+                }
+                impact[r] = impact[r] + s.scale(a_k).re;
+            }
+        }
+        let mut norm_squared = zero;
+        for x in &impact[..rows] {
+            norm_squared = norm_squared + *x * *x;
+        }
+        let value = norm_squared.sqrt();
+
+        // The adjoint pass (`gradient::displacement_gradient`).
+        let z = self.weighted_p_sum(&pm, &y_hat[..h]);
+        let mut x = [zero; 6];
+        for r in 0..rows {
+            let mut s = T::splat(-0.0);
+            for j in 0..N {
+                s = s + jac[r][j] * z[j];
+            }
+            x[r] = s;
+        }
+        let mut xx = T::splat(-0.0);
+        for xr in &x[..rows] {
+            xx = xx + *xr * *xr;
+        }
+        let norm = xx.sqrt();
+        redo = T::or(redo, norm.eq(zero));
+        let rv: [T; 6] = std::array::from_fn(|r| if r < rows { x[r] / norm } else { zero });
+        let s: [T; N] = std::array::from_fn(|j| {
+            let mut t = T::splat(-0.0);
+            for i in 0..rows {
+                t = t + jac[i][j] * rv[i];
+            }
+            t
+        });
+        let sigma: [Cx<T>; N] = std::array::from_fn(|i| {
+            let mut t = T::splat(-0.0);
+            for j in 0..N {
+                t = t + pm[j][i] * s[j];
+            }
+            Cx::real(t)
+        });
+        let mut lambda = [[Cx::zero(); N]; MAX_HARMONICS];
+        family.solve_shared(h, &sigma, &mut lambda);
+        // Ŵ = Σ_k (kω)² Re(w_k λ̂_k ŷ_kᵀ), column-major as `w[column][row]`.
+        let mut w_hat = [[zero; N]; N];
+        for m in 0..h {
+            let (wr, wi) = self.weights[m];
+            let square = ((m + 1) as f64 * omega).powi(2);
+            let scale = Cx::splat((wr * square, wi * square));
+            let mu: [Cx<T>; N] = std::array::from_fn(|i| lambda[m][i].mul(scale));
+            for (column, yj) in w_hat.iter_mut().zip(&y_hat[m]) {
+                for (x, mi) in column.iter_mut().zip(&mu) {
+                    *x = *x + (mi.re * yj.re - mi.im * yj.im);
+                }
+            }
+        }
+        let rho = self.weighted_p_sum(&pm, &lambda[..h]);
+        // W = P Ŵ Pᵀ (`gradient::congruence`), entries `[row][column]`.
+        let mut t = [[zero; N]; N];
+        for j in 0..N {
+            for k in 0..N {
+                let pjk = pm[j][k];
+                for i in 0..N {
+                    t[i][j] = t[i][j] + w_hat[k][i] * pjk;
+                }
+            }
+        }
+        let mut wm = [[zero; N]; N];
+        for j in 0..N {
+            for k in 0..N {
+                let tkj = t[k][j];
+                for i in 0..N {
+                    wm[i][j] = wm[i][j] + pm[i][k] * tkj;
+                }
+            }
+        }
+
+        // r·(∂J_r/∂q) z + ρ·(∂J_vᵀ/∂q) u (`kinematics::tip_jacobian_contraction`).
+        let r_v = [rv[0], rv[1], rv[2]];
+        let r_w = if rows == 6 { [rv[3], rv[4], rv[5]] } else { [zero; 3] };
+        let av: [V3<T>; N] = std::array::from_fn(|j| add3(scale3(r_v, z[j]), scale3(u, rho[j])));
+        let bv: [V3<T>; N] = std::array::from_fn(|j| scale3(r_w, z[j]));
+        let forces: [Wrench<T>; N] = std::array::from_fn(|j| Wrench { n: add3(cross(p, av[j]), bv[j]), f: av[j] });
+        let mut spin = [zero; 3];
+        for j in 0..N {
+            spin = add3(spin, cross(av[j], motion[j].w));
+        }
+        let jacobian_part: [T; N] = std::array::from_fn(|m| {
+            let mut carried = T::splat(-0.0);
+            for j in m + 1..N {
+                carried = carried + power(&twist_cross(&motion[m], &motion[j]), &forces[j]);
+            }
+            carried + dot3(add3(motion[m].v, cross(motion[m].w, p)), spin)
+        });
+
+        // ⟨∂M/∂q_m, W⟩ (`dynamics::mass_matrix_derivative_contraction_from`).
+        let wt = |i: usize, j: usize| wm[i][j] + wm[j][i];
+        let mut gs: [Wrench<T>; N] = std::array::from_fn(|i| {
+            let mut acc = Wrench { n: [zero; 3], f: [zero; 3] };
+            for (j, f) in momentum.iter().enumerate() {
+                let c = wt(i, j);
+                acc = Wrench { n: add3(acc.n, scale3(f.n, c)), f: add3(acc.f, scale3(f.f, c)) };
+            }
+            acc
+        });
+        let mut ts = [Twist { w: [zero; 3], v: [zero; 3] }; N];
+        let mut mass_part = [zero; N];
+        for m in 0..N {
+            let mut total = zero;
+            for i in 0..m {
+                let y = twist_cross(&motion[m], &motion[i]);
+                let ct = composite[m].apply(&ts[i]);
+                total = total - power(&y, &Wrench { n: add3(gs[i].n, ct.n), f: add3(gs[i].f, ct.f) });
+            }
+            mass_part[m] = total;
+            for i in 0..N {
+                let c = wt(i, m);
+                for e in 0..3 {
+                    gs[i].n[e] = gs[i].n[e] - momentum[m].n[e] * c;
+                    gs[i].f[e] = gs[i].f[e] - momentum[m].f[e] * c;
+                    ts[i].w[e] = ts[i].w[e] + motion[m].w[e] * c;
+                    ts[i].v[e] = ts[i].v[e] + motion[m].v[e] * c;
+                }
+            }
+        }
+
+        // ∂u/∂q_m = ω_m × u when u is the tool axis.
+        let mut jv_rho = [zero; 3];
+        for j in 0..N {
+            jv_rho = add3(jv_rho, scale3([jac[0][j], jac[1][j], jac[2][j]], rho[j]));
+        }
+        let gradient = std::array::from_fn(|m| {
+            let turning =
+                if self.force_direction.is_none() { dot3(jv_rho, cross([jac[3][m], jac[4][m], jac[5][m]], u)) } else { zero };
+            jacobian_part[m] + mass_part[m] + turning
+        });
+        LaneOutput { value, gradient, impact, redo }
+    }
+
+    /// `P Re Σ_k w_k v_k` over harmonic-major `v` (`gradient::weighted_sum`).
+    #[inline(always)]
+    fn weighted_p_sum<T: Lane>(&self, pm: &[[T; N]; N], v: &[[Cx<T>; N]]) -> [T; N] {
+        let zero = T::splat(0.0);
+        let mut sum = [zero; N];
+        for (vk, &(wr, wi)) in v.iter().zip(&self.weights[..self.harmonics]) {
+            let wk = Cx::splat((wr, wi));
+            for (s, x) in sum.iter_mut().zip(vk) {
+                *s = *s + x.mul(wk).re;
+            }
+        }
+        let mut out = [zero; N];
+        for (j, &vj) in sum.iter().enumerate() {
+            for (o, row) in out.iter_mut().zip(pm) {
+                *o = *o + row[j] * vj;
+            }
+        }
+        out
+    }
+}
+
+#[inline(always)]
+fn identity_n<T: Lane, const N: usize>() -> [[T; N]; N] {
+    std::array::from_fn(|i| std::array::from_fn(|j| T::splat(if i == j { 1.0 } else { 0.0 })))
+}
+
+/// The tridiagonal family of [`super::linalg::TridiagonalFamily`], element-major
+/// (`[row][member]`), with the pivoting decided lane by lane.
+struct Family<T: Lane, const N: usize> {
+    lower: [[Cx<T>; MAX_HARMONICS]; N],
+    diagonal: [[Cx<T>; MAX_HARMONICS]; N],
+    upper: [[Cx<T>; MAX_HARMONICS]; N],
+    upper2: [[Cx<T>; MAX_HARMONICS]; N],
+    swapped: [[T::Mask; MAX_HARMONICS]; N],
+}
+
+impl<T: Lane, const N: usize> Family<T, N> {
+    #[inline(always)]
+    fn new() -> Family<T, N> {
+        let z = Cx::zero();
+        Family {
+            lower: [[z; MAX_HARMONICS]; N],
+            diagonal: [[z; MAX_HARMONICS]; N],
+            upper: [[z; MAX_HARMONICS]; N],
+            upper2: [[z; MAX_HARMONICS]; N],
+            swapped: [[T::none(); MAX_HARMONICS]; N],
+        }
+    }
+
+    /// `zgttrf` on members `0..h`; the diagonal is replaced by its reciprocals. Returns the
+    /// lanes where a member is singular.
+    #[inline(always)]
+    fn factorise(&mut self, h: usize) -> T::Mask {
+        let zero = T::splat(0.0);
+        for i in 0..N - 1 {
+            for m in 0..h {
+                let (d, l, up) = (self.diagonal[i][m], self.lower[i][m], self.upper[i][m]);
+                let d_next = self.diagonal[i + 1][m];
+                let keep = d.abs1().ge(l.abs1());
+                let nonzero = T::not(T::and(d.re.eq(zero), d.im.eq(zero)));
+                // No interchange.
+                let fact = l.mul(d.recip());
+                let eliminate = T::and(keep, nonzero);
+                let kept_lower = Cx::select(eliminate, fact, l);
+                let kept_next = Cx::select(eliminate, d_next.sub(fact.mul(up)), d_next);
+                // Rows i and i + 1 interchanged.
+                let fact_s = d.mul(l.recip());
+                let swapped_next = up.sub(fact_s.mul(d_next));
+                self.lower[i][m] = Cx::select(keep, kept_lower, fact_s);
+                self.diagonal[i][m] = Cx::select(keep, d, l);
+                self.upper[i][m] = Cx::select(keep, up, d_next);
+                self.diagonal[i + 1][m] = Cx::select(keep, kept_next, swapped_next);
+                if i + 2 < N {
+                    let up_next = self.upper[i + 1][m];
+                    self.upper2[i][m] = Cx::select(keep, self.upper2[i][m], up_next);
+                    self.upper[i + 1][m] = Cx::select(keep, up_next, fact_s.neg().mul(up_next));
+                }
+                self.swapped[i][m] = T::not(keep);
+            }
+        }
+        let mut singular = T::none();
+        for row in self.diagonal.iter_mut() {
+            for d in &mut row[..h] {
+                let zero_entry = T::and(d.re.eq(zero), d.im.eq(zero));
+                singular = T::or(singular, T::or(zero_entry, T::or(d.re.not_finite(), d.im.not_finite())));
+                *d = d.recip();
+            }
+        }
+        singular
+    }
+
+    /// `zgttrs` of every member against the shared `rhs`; the solutions member-major in `out`.
+    #[inline(always)]
+    fn solve_shared(&self, h: usize, rhs: &[Cx<T>; N], out: &mut [[Cx<T>; N]; MAX_HARMONICS]) {
+        let mut b = [[Cx::zero(); MAX_HARMONICS]; N];
+        for (row, &v) in b.iter_mut().zip(rhs) {
+            row[..h].fill(v);
+        }
+        for i in 0..N - 1 {
+            for m in 0..h {
+                let (x, y, l) = (b[i][m], b[i + 1][m], self.lower[i][m]);
+                let s = self.swapped[i][m];
+                b[i][m] = Cx::select(s, y, x);
+                b[i + 1][m] = Cx::select(s, x.sub(l.mul(y)), y.sub(l.mul(x)));
+            }
+        }
+        for i in (0..N).rev() {
+            for m in 0..h {
+                let inv = self.diagonal[i][m];
+                b[i][m] = if i + 2 < N {
+                    b[i][m].sub(self.upper[i][m].mul(b[i + 1][m])).sub(self.upper2[i][m].mul(b[i + 2][m])).mul(inv)
+                } else if i + 1 < N {
+                    b[i][m].sub(self.upper[i][m].mul(b[i + 1][m])).mul(inv)
+                } else {
+                    b[i][m].mul(inv)
+                };
+            }
+        }
+        for (i, row) in b.iter().enumerate() {
+            for m in 0..h {
+                out[m][i] = row[m];
+            }
+        }
+    }
+}
+
+/// The fixed-size kernel of one robot and vibration model: `d` under the `impact` metric and its
+/// exact gradient, for one configuration or a batch.
+#[derive(Clone, Debug)]
+pub struct ImpactKernel {
+    plan: Dof,
+}
+
+#[derive(Clone, Debug)]
+enum Dof {
+    Six(Box<Plan<6>>),
+    Seven(Box<Plan<7>>),
+}
+
+/// The widest lanes this processor runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Simd {
+    /// 8 lanes of f64 in AVX-512 registers.
+    Avx512,
+    /// 4 lanes in AVX2 registers.
+    Avx2,
+    /// 2 lanes (SSE2, or no vector unit at all).
+    Baseline,
+}
+
+impl Simd {
+    /// What this processor offers, detected once.
+    pub fn detected() -> Simd {
+        static LEVEL: std::sync::OnceLock<Simd> = std::sync::OnceLock::new();
+        *LEVEL.get_or_init(|| {
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    return Simd::Avx512;
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    return Simd::Avx2;
+                }
+            }
+            Simd::Baseline
+        })
+    }
+
+    /// Configurations evaluated together.
+    pub fn lanes(self) -> usize {
+        match self {
+            Simd::Avx512 => 8,
+            Simd::Avx2 => 4,
+            Simd::Baseline => 2,
+        }
+    }
+}
+
+impl ImpactKernel {
+    /// The kernel of the `impact` metric (whatever `model.metric` says) for `robot` under
+    /// `model`, or `None` when the model is outside what it covers: a dof other than 6 or 7,
+    /// damping not proportional to stiffness, or more than [`MAX_HARMONICS`] harmonics.
+    pub fn new(robot: &Robot, model: &VibrationModel) -> Option<ImpactKernel> {
+        let plan = match robot.dof() {
+            6 => Dof::Six(Box::new(Plan::new(robot, model)?)),
+            7 => Dof::Seven(Box::new(Plan::new(robot, model)?)),
+            _ => return None,
+        };
+        Some(ImpactKernel { plan })
+    }
+
+    pub fn dof(&self) -> usize {
+        match &self.plan {
+            Dof::Six(_) => 6,
+            Dof::Seven(_) => 7,
+        }
+    }
+
+    /// `d` and `∂d/∂q` at `q` (length [`ImpactKernel::dof`]) and fundamental ω, or `None` when
+    /// the general path must decide (a singular system, `d` = 0, a degenerate reduction).
+    pub fn evaluate(&self, q: &[f64], omega: f64) -> Option<Evaluation> {
+        match &self.plan {
+            Dof::Six(plan) => scalar(plan, q, omega),
+            Dof::Seven(plan) => scalar(plan, q, omega),
+        }
+    }
+
+    /// [`ImpactKernel::evaluate`] for the configurations `qs` (flat, [`ImpactKernel::dof`]
+    /// values each), [`Simd::detected`]'s lanes at a time; one entry each in `out` (cleared
+    /// first). Equal to [`ImpactKernel::evaluate`] of each, to the bit.
+    pub fn evaluate_batch(&self, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+        self.evaluate_batch_with(Simd::detected(), qs, omega, out)
+    }
+
+    /// [`ImpactKernel::evaluate_batch`] with the lanes of `simd` (at most what the processor
+    /// offers; more falls back to what it has).
+    pub fn evaluate_batch_with(&self, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+        out.clear();
+        let simd = match (simd, Simd::detected()) {
+            (Simd::Avx512, Simd::Avx512) => Simd::Avx512,
+            (Simd::Avx512 | Simd::Avx2, Simd::Avx512 | Simd::Avx2) => Simd::Avx2,
+            _ => Simd::Baseline,
+        };
+        match &self.plan {
+            Dof::Six(plan) => batch(plan, simd, qs, omega, out),
+            Dof::Seven(plan) => batch(plan, simd, qs, omega, out),
+        }
+    }
+}
+
+fn scalar<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evaluation> {
+    let q: &[f64; N] = q.try_into().expect("the configuration's length must equal the kernel's dof");
+    let r = plan.evaluate::<f64>(q, omega);
+    if r.redo {
+        return None;
+    }
+    let mut gradient = [0.0; 7];
+    gradient[..N].copy_from_slice(&r.gradient);
+    Some(Evaluation { value: r.value, gradient, impact_vector: r.impact })
+}
+
+fn batch<const N: usize>(plan: &Plan<N>, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+    assert_eq!(qs.len() % N, 0, "the configurations' length must be a multiple of the kernel's dof");
+    out.reserve(qs.len() / N);
+    match simd {
+        // SAFETY: the features were detected on this processor (`Simd::detected`).
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 => unsafe { batch_avx512(plan, qs, omega, out) },
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => unsafe { batch_avx2(plan, qs, omega, out) },
+        _ => batch_lanes::<2, N>(plan, qs, omega, out),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn batch_avx512<const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+    batch_lanes::<8, N>(plan, qs, omega, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn batch_avx2<const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+    batch_lanes::<4, N>(plan, qs, omega, out)
+}
+
+#[inline(always)]
+fn batch_lanes<const L: usize, const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+    for chunk in qs.chunks(L * N) {
+        let count = chunk.len() / N;
+        // A short last chunk repeats its last configuration in the spare lanes.
+        let q: [Lanes<L>; N] = std::array::from_fn(|j| Lanes(std::array::from_fn(|l| chunk[l.min(count - 1) * N + j])));
+        let r = plan.evaluate::<Lanes<L>>(&q, omega);
+        for l in 0..count {
+            out.push((!r.redo[l]).then(|| {
+                let mut gradient = [0.0; 7];
+                for (g, x) in gradient.iter_mut().zip(&r.gradient) {
+                    *g = x.0[l];
+                }
+                Evaluation { value: r.value.0[l], gradient, impact_vector: r.impact.map(|x| x.0[l]) }
+            }));
+        }
+    }
+}
