@@ -11,13 +11,25 @@
 //! zero displacement, a column the reduction skips in some lanes only) is handed to the general
 //! path, which decides it.
 
-use super::lanes::{Cx, Lane, Lanes};
+use super::lanes::{Cx, Lane, Wide};
 use super::VibrationModel;
 use crate::math::Pose;
 use crate::model::{JointKind, Robot};
 
 /// The most harmonics the kernel holds; more go to the general path.
 pub const MAX_HARMONICS: usize = 16;
+
+/// `[f(0), f(1), …]` written out as a loop (no closure: everything stays inlined into the
+/// entry point compiled for the lanes' instruction set).
+macro_rules! build {
+    ($len:expr, $init:expr, |$i:ident| $body:expr) => {{
+        let mut out = [$init; $len];
+        for $i in 0..$len {
+            out[$i] = $body;
+        }
+        out
+    }};
+}
 
 type V3<T> = [T; 3];
 type M3<T> = [[T; 3]; 3];
@@ -29,7 +41,8 @@ fn v3<T: Lane>(v: &nalgebra::Vector3<f64>) -> V3<T> {
 
 #[inline(always)]
 fn m3<T: Lane>(m: &nalgebra::Matrix3<f64>) -> M3<T> {
-    std::array::from_fn(|i| std::array::from_fn(|j| T::splat(m[(i, j)])))
+    let z = T::splat(0.0);
+    build!(3, [z; 3], |i| build!(3, z, |j| T::splat(m[(i, j)])))
 }
 
 #[inline(always)]
@@ -56,18 +69,18 @@ fn cross<T: Lane>(a: V3<T>, b: V3<T>) -> V3<T> {
 /// nalgebra's product of 3×3 by 3-vector: the columns accumulated in order.
 #[inline(always)]
 fn mat_vec<T: Lane>(m: &M3<T>, v: V3<T>) -> V3<T> {
-    std::array::from_fn(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+    build!(3, v[0], |i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
 }
 
 #[inline(always)]
 fn mat_mul<T: Lane>(a: &M3<T>, b: &M3<T>) -> M3<T> {
-    std::array::from_fn(|i| std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]))
+    build!(3, a[0], |i| build!(3, a[0][0], |j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]))
 }
 
 /// `a bᵀ`.
 #[inline(always)]
 fn mat_mul_transposed<T: Lane>(a: &M3<T>, b: &M3<T>) -> M3<T> {
-    std::array::from_fn(|i| std::array::from_fn(|j| a[i][0] * b[j][0] + a[i][1] * b[j][1] + a[i][2] * b[j][2]))
+    build!(3, a[0], |i| build!(3, a[0][0], |j| a[i][0] * b[j][0] + a[i][1] * b[j][1] + a[i][2] * b[j][2]))
 }
 
 #[derive(Clone, Copy)]
@@ -124,7 +137,7 @@ impl<T: Lane> Inertia<T> {
         Inertia {
             mass: self.mass + o.mass,
             h: add3(self.h, o.h),
-            i: std::array::from_fn(|r| std::array::from_fn(|c| self.i[r][c] + o.i[r][c])),
+            i: build!(3, self.i[0], |r| build!(3, self.mass, |c| self.i[r][c] + o.i[r][c])),
         }
     }
 
@@ -246,13 +259,13 @@ impl<const N: usize> Plan<N> {
 
     /// The kernel over lanes `T`, `q[i]` joint `i` of every lane.
     #[inline(always)]
-    fn evaluate<T: Lane>(&self, q: &[T; N], omega: f64) -> LaneOutput<T, N> {
+    fn evaluate<T: Lane>(&self, q: &[T; N], omega: f64, work: &mut Workspace<T, N>) -> LaneOutput<T, N> {
         let zero = T::splat(0.0);
         let one = T::splat(1.0);
         let mut redo = T::none();
 
         // Forward kinematics (`kinematics::forward_kinematics` from the identity).
-        let identity: M3<T> = std::array::from_fn(|i| std::array::from_fn(|j| if i == j { one } else { zero }));
+        let identity: M3<T> = build!(3, [zero; 3], |i| build!(3, zero, |j| if i == j { one } else { zero }));
         let mut current = Pose3 { r: identity, t: [zero; 3] };
         let mut motion = [Twist { w: [zero; 3], v: [zero; 3] }; N];
         let mut placed = [current; N];
@@ -321,18 +334,19 @@ impl<const N: usize> Plan<N> {
                     let i_com = mat_mul_transposed(&mat_mul(&pose.r, &m3(&b.inertia_com)), &pose.r);
                     let n2 = com[0] * com[0] + com[1] * com[1] + com[2] * com[2];
                     let mass = T::splat(b.mass);
-                    let shift: M3<T> = std::array::from_fn(|r| std::array::from_fn(|c| identity[r][c] * n2 - com[r] * com[c]));
+                    let shift: M3<T> = build!(3, [zero; 3], |r| build!(3, zero, |c| identity[r][c] * n2 - com[r] * com[c]));
                     Inertia {
                         mass,
                         h: scale3(com, mass),
-                        i: std::array::from_fn(|r| std::array::from_fn(|c| i_com[r][c] + shift[r][c] * mass)),
+                        i: build!(3, [zero; 3], |r| build!(3, zero, |c| i_com[r][c] + shift[r][c] * mass)),
                     }
                 }
             };
             acc = acc.add(&body);
             composite[j] = acc;
         }
-        let momentum: [Wrench<T>; N] = std::array::from_fn(|j| composite[j].apply(&motion[j]));
+        let no_wrench = Wrench { n: [zero; 3], f: [zero; 3] };
+        let momentum: [Wrench<T>; N] = build!(N, no_wrench, |j| composite[j].apply(&motion[j]));
         let mut mass = [[zero; N]; N];
         for j in 0..N {
             for i in 0..=j {
@@ -346,10 +360,10 @@ impl<const N: usize> Plan<N> {
             Some(u) => v3(u),
             None => [tip.r[0][2], tip.r[1][2], tip.r[2][2]],
         };
-        let g: [T; N] = std::array::from_fn(|j| jac[0][j] * u[0] + jac[1][j] * u[1] + jac[2][j] * u[2]);
+        let g: [T; N] = build!(N, zero, |j| jac[0][j] * u[0] + jac[1][j] * u[1] + jac[2][j] * u[2]);
 
         // The reduction S M S = Q T Qᵀ (`linalg::tridiagonalize`), `a[r][c] = (s_c M_cr) s_r`.
-        let scale: [T; N] = self.scale.map(T::splat);
+        let scale: [T; N] = build!(N, zero, |i| T::splat(self.scale[i]));
         let mut a = [[zero; N]; N];
         for r in 0..N {
             for c in 0..N {
@@ -412,18 +426,18 @@ impl<const N: usize> Plan<N> {
             }
         }
         // P = S Q.
-        let pm: [[T; N]; N] = std::array::from_fn(|i| std::array::from_fn(|j| scale[i] * qm[i][j]));
-        let gamma: [T; N] = std::array::from_fn(|i| {
+        let pm: [[T; N]; N] = build!(N, [zero; N], |i| build!(N, zero, |j| scale[i] * qm[i][j]));
+        let gamma: [Cx<T>; N] = build!(N, Cx::zero(), |i| {
             let mut s = T::splat(-0.0);
             for j in 0..N {
                 s = s + pm[j][i] * g[j];
             }
-            s
+            Cx::real(s)
         });
 
         // T_k = (1 + j kω c) I − (kω)² T, factorised together (`linalg::TridiagonalFamily`).
         let h = self.harmonics;
-        let mut family = Family::<T, N>::new();
+        let Workspace { family, y_hat, lambda, buffer } = work;
         for m in 0..h {
             let wk = (m + 1) as f64 * omega;
             for i in 0..N - 1 {
@@ -436,8 +450,7 @@ impl<const N: usize> Plan<N> {
             }
         }
         redo = T::or(redo, family.factorise(h));
-        let mut y_hat = [[Cx::zero(); N]; MAX_HARMONICS];
-        family.solve_shared(h, &gamma.map(Cx::real), &mut y_hat);
+        family.solve_shared(h, &gamma, buffer, y_hat);
 
         // Tip phasors c_k = a_k B ŷ_k, B = J_r P.
         let rows = self.rows;
@@ -484,30 +497,29 @@ impl<const N: usize> Plan<N> {
         }
         let norm = xx.sqrt();
         redo = T::or(redo, norm.eq(zero));
-        let rv: [T; 6] = std::array::from_fn(|r| if r < rows { x[r] / norm } else { zero });
-        let s: [T; N] = std::array::from_fn(|j| {
+        let rv: [T; 6] = build!(6, zero, |r| if r < rows { x[r] / norm } else { zero });
+        let s: [T; N] = build!(N, zero, |j| {
             let mut t = T::splat(-0.0);
             for i in 0..rows {
                 t = t + jac[i][j] * rv[i];
             }
             t
         });
-        let sigma: [Cx<T>; N] = std::array::from_fn(|i| {
+        let sigma: [Cx<T>; N] = build!(N, Cx::zero(), |i| {
             let mut t = T::splat(-0.0);
             for j in 0..N {
                 t = t + pm[j][i] * s[j];
             }
             Cx::real(t)
         });
-        let mut lambda = [[Cx::zero(); N]; MAX_HARMONICS];
-        family.solve_shared(h, &sigma, &mut lambda);
+        family.solve_shared(h, &sigma, buffer, lambda);
         // Ŵ = Σ_k (kω)² Re(w_k λ̂_k ŷ_kᵀ), column-major as `w[column][row]`.
         let mut w_hat = [[zero; N]; N];
         for m in 0..h {
             let (wr, wi) = self.weights[m];
             let square = ((m + 1) as f64 * omega).powi(2);
             let scale = Cx::splat((wr * square, wi * square));
-            let mu: [Cx<T>; N] = std::array::from_fn(|i| lambda[m][i].mul(scale));
+            let mu: [Cx<T>; N] = build!(N, Cx::zero(), |i| lambda[m][i].mul(scale));
             for (column, yj) in w_hat.iter_mut().zip(&y_hat[m]) {
                 for (x, mi) in column.iter_mut().zip(&mu) {
                     *x = *x + (mi.re * yj.re - mi.im * yj.im);
@@ -538,14 +550,14 @@ impl<const N: usize> Plan<N> {
         // r·(∂J_r/∂q) z + ρ·(∂J_vᵀ/∂q) u (`kinematics::tip_jacobian_contraction`).
         let r_v = [rv[0], rv[1], rv[2]];
         let r_w = if rows == 6 { [rv[3], rv[4], rv[5]] } else { [zero; 3] };
-        let av: [V3<T>; N] = std::array::from_fn(|j| add3(scale3(r_v, z[j]), scale3(u, rho[j])));
-        let bv: [V3<T>; N] = std::array::from_fn(|j| scale3(r_w, z[j]));
-        let forces: [Wrench<T>; N] = std::array::from_fn(|j| Wrench { n: add3(cross(p, av[j]), bv[j]), f: av[j] });
+        let av: [V3<T>; N] = build!(N, [zero; 3], |j| add3(scale3(r_v, z[j]), scale3(u, rho[j])));
+        let bv: [V3<T>; N] = build!(N, [zero; 3], |j| scale3(r_w, z[j]));
+        let forces: [Wrench<T>; N] = build!(N, no_wrench, |j| Wrench { n: add3(cross(p, av[j]), bv[j]), f: av[j] });
         let mut spin = [zero; 3];
         for j in 0..N {
             spin = add3(spin, cross(av[j], motion[j].w));
         }
-        let jacobian_part: [T; N] = std::array::from_fn(|m| {
+        let jacobian_part: [T; N] = build!(N, zero, |m| {
             let mut carried = T::splat(-0.0);
             for j in m + 1..N {
                 carried = carried + power(&twist_cross(&motion[m], &motion[j]), &forces[j]);
@@ -554,11 +566,10 @@ impl<const N: usize> Plan<N> {
         });
 
         // ⟨∂M/∂q_m, W⟩ (`dynamics::mass_matrix_derivative_contraction_from`).
-        let wt = |i: usize, j: usize| wm[i][j] + wm[j][i];
-        let mut gs: [Wrench<T>; N] = std::array::from_fn(|i| {
+        let mut gs: [Wrench<T>; N] = build!(N, no_wrench, |i| {
             let mut acc = Wrench { n: [zero; 3], f: [zero; 3] };
             for (j, f) in momentum.iter().enumerate() {
-                let c = wt(i, j);
+                let c = wm[i][j] + wm[j][i];
                 acc = Wrench { n: add3(acc.n, scale3(f.n, c)), f: add3(acc.f, scale3(f.f, c)) };
             }
             acc
@@ -574,7 +585,7 @@ impl<const N: usize> Plan<N> {
             }
             mass_part[m] = total;
             for i in 0..N {
-                let c = wt(i, m);
+                let c = wm[i][m] + wm[m][i];
                 for e in 0..3 {
                     gs[i].n[e] = gs[i].n[e] - momentum[m].n[e] * c;
                     gs[i].f[e] = gs[i].f[e] - momentum[m].f[e] * c;
@@ -589,7 +600,7 @@ impl<const N: usize> Plan<N> {
         for j in 0..N {
             jv_rho = add3(jv_rho, scale3([jac[0][j], jac[1][j], jac[2][j]], rho[j]));
         }
-        let gradient = std::array::from_fn(|m| {
+        let gradient = build!(N, zero, |m| {
             let turning =
                 if self.force_direction.is_none() { dot3(jv_rho, cross([jac[3][m], jac[4][m], jac[5][m]], u)) } else { zero };
             jacobian_part[m] + mass_part[m] + turning
@@ -620,7 +631,25 @@ impl<const N: usize> Plan<N> {
 
 #[inline(always)]
 fn identity_n<T: Lane, const N: usize>() -> [[T; N]; N] {
-    std::array::from_fn(|i| std::array::from_fn(|j| T::splat(if i == j { 1.0 } else { 0.0 })))
+    let z = T::splat(0.0);
+    build!(N, [z; N], |i| build!(N, z, |j| T::splat(if i == j { 1.0 } else { 0.0 })))
+}
+
+/// The harmonics' storage, set up once and reused by every evaluation that shares it: each
+/// entry an evaluation reads, it has written before.
+struct Workspace<T: Lane, const N: usize> {
+    family: Family<T, N>,
+    y_hat: [[Cx<T>; N]; MAX_HARMONICS],
+    lambda: [[Cx<T>; N]; MAX_HARMONICS],
+    buffer: [[Cx<T>; MAX_HARMONICS]; N],
+}
+
+impl<T: Lane, const N: usize> Workspace<T, N> {
+    #[inline(always)]
+    fn new() -> Workspace<T, N> {
+        let z = Cx::zero();
+        Workspace { family: Family::new(), y_hat: [[z; N]; MAX_HARMONICS], lambda: [[z; N]; MAX_HARMONICS], buffer: [[z; MAX_HARMONICS]; N] }
+    }
 }
 
 /// The tridiagonal family of [`super::linalg::TridiagonalFamily`], element-major
@@ -651,6 +680,9 @@ impl<T: Lane, const N: usize> Family<T, N> {
     #[inline(always)]
     fn factorise(&mut self, h: usize) -> T::Mask {
         let zero = T::splat(0.0);
+        for row in self.upper2.iter_mut() {
+            row[..h].fill(Cx::zero());
+        }
         for i in 0..N - 1 {
             for m in 0..h {
                 let (d, l, up) = (self.diagonal[i][m], self.lower[i][m], self.upper[i][m]);
@@ -690,8 +722,7 @@ impl<T: Lane, const N: usize> Family<T, N> {
 
     /// `zgttrs` of every member against the shared `rhs`; the solutions member-major in `out`.
     #[inline(always)]
-    fn solve_shared(&self, h: usize, rhs: &[Cx<T>; N], out: &mut [[Cx<T>; N]; MAX_HARMONICS]) {
-        let mut b = [[Cx::zero(); MAX_HARMONICS]; N];
+    fn solve_shared(&self, h: usize, rhs: &[Cx<T>; N], b: &mut [[Cx<T>; MAX_HARMONICS]; N], out: &mut [[Cx<T>; N]; MAX_HARMONICS]) {
         for (row, &v) in b.iter_mut().zip(rhs) {
             row[..h].fill(v);
         }
@@ -829,7 +860,7 @@ impl ImpactKernel {
 
 fn scalar<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evaluation> {
     let q: &[f64; N] = q.try_into().expect("the configuration's length must equal the kernel's dof");
-    let r = plan.evaluate::<f64>(q, omega);
+    let r = plan.evaluate::<f64>(q, omega, &mut Workspace::new());
     if r.redo {
         return None;
     }
@@ -841,42 +872,72 @@ fn scalar<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evalu
 fn batch<const N: usize>(plan: &Plan<N>, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
     assert_eq!(qs.len() % N, 0, "the configurations' length must be a multiple of the kernel's dof");
     out.reserve(qs.len() / N);
+    #[cfg(target_arch = "x86_64")]
     match simd {
         // SAFETY: the features were detected on this processor (`Simd::detected`).
-        #[cfg(target_arch = "x86_64")]
         Simd::Avx512 => unsafe { batch_avx512(plan, qs, omega, out) },
-        #[cfg(target_arch = "x86_64")]
         Simd::Avx2 => unsafe { batch_avx2(plan, qs, omega, out) },
-        _ => batch_lanes::<2, N>(plan, qs, omega, out),
+        // SSE2 is part of x86-64.
+        Simd::Baseline => batch_wide::<super::lanes::F64x2, N>(plan, qs, omega, out),
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = simd;
+        out.extend(qs.chunks_exact(N).map(|q| scalar(plan, q, omega)));
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn batch_avx512<const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
-    batch_lanes::<8, N>(plan, qs, omega, out)
+    batch_wide::<super::lanes::F64x8, N>(plan, qs, omega, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn batch_avx2<const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
-    batch_lanes::<4, N>(plan, qs, omega, out)
+    batch_wide::<super::lanes::F64x4, N>(plan, qs, omega, out)
 }
 
 #[inline(always)]
-fn batch_lanes<const L: usize, const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
-    for chunk in qs.chunks(L * N) {
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+fn batch_wide<T: Wide, const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+    let lanes = T::LANES;
+    let mut buffer = [0.0; 8];
+    let mut work = Workspace::new();
+    for chunk in qs.chunks(lanes * N) {
         let count = chunk.len() / N;
         // A short last chunk repeats its last configuration in the spare lanes.
-        let q: [Lanes<L>; N] = std::array::from_fn(|j| Lanes(std::array::from_fn(|l| chunk[l.min(count - 1) * N + j])));
-        let r = plan.evaluate::<Lanes<L>>(&q, omega);
+        let mut q = [T::splat(0.0); N];
+        for (j, qj) in q.iter_mut().enumerate() {
+            for (l, b) in buffer[..lanes].iter_mut().enumerate() {
+                *b = chunk[l.min(count - 1) * N + j];
+            }
+            *qj = T::load(&buffer);
+        }
+        let r = plan.evaluate::<T>(&q, omega, &mut work);
+        let redo = T::bits(r.redo);
+        let mut value = [0.0; 8];
+        r.value.store(&mut value);
+        let mut gradient = [[0.0; 8]; N];
+        for (g, x) in gradient.iter_mut().zip(r.gradient) {
+            x.store(g);
+        }
+        let mut impact = [[0.0; 8]; 6];
+        for (v, x) in impact.iter_mut().zip(r.impact) {
+            x.store(v);
+        }
         for l in 0..count {
-            out.push((!r.redo[l]).then(|| {
-                let mut gradient = [0.0; 7];
-                for (g, x) in gradient.iter_mut().zip(&r.gradient) {
-                    *g = x.0[l];
+            out.push((redo >> l & 1 == 0).then(|| {
+                let mut g = [0.0; 7];
+                for (gm, column) in g.iter_mut().zip(&gradient) {
+                    *gm = column[l];
                 }
-                Evaluation { value: r.value.0[l], gradient, impact_vector: r.impact.map(|x| x.0[l]) }
+                let mut x = [0.0; 6];
+                for (xr, v) in x.iter_mut().zip(&impact) {
+                    *xr = v[l];
+                }
+                Evaluation { value: value[l], gradient: g, impact_vector: x }
             }));
         }
     }

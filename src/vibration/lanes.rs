@@ -1,7 +1,7 @@
-//! The number types of the fixed-size kernels: `f64` for one configuration, [`Lanes`] for several
-//! evaluated side by side (struct of arrays, one lane per configuration).
+//! The number types of the fixed-size kernels: `f64` for one configuration, vector registers of
+//! several (`F64x2`, `F64x4`, `F64x8`: struct of arrays, one lane per configuration).
 //!
-//! Every operation of [`Lanes`] is the `f64` operation applied lane by lane: addition,
+//! Every operation of a lane type is the `f64` operation applied lane by lane: addition,
 //! subtraction, multiplication, division and square root are correctly rounded in IEEE 754
 //! whatever the instruction width, and nothing is fused, so a lane's bits are those of the
 //! scalar path. Branches that depend on the data become [`Lane::select`] of both results.
@@ -91,111 +91,6 @@ impl Lane for f64 {
     }
 }
 
-/// `L` values of `f64` side by side, aligned for the widest vector registers.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(64))]
-pub struct Lanes<const L: usize>(pub [f64; L]);
-
-macro_rules! lanewise {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl<const L: usize> $trait for Lanes<L> {
-            type Output = Lanes<L>;
-            #[inline(always)]
-            fn $method(self, other: Lanes<L>) -> Lanes<L> {
-                let mut out = self.0;
-                for (o, b) in out.iter_mut().zip(other.0) {
-                    *o = *o $op b;
-                }
-                Lanes(out)
-            }
-        }
-    };
-}
-
-lanewise!(Add, add, +);
-lanewise!(Sub, sub, -);
-lanewise!(Mul, mul, *);
-lanewise!(Div, div, /);
-
-impl<const L: usize> Neg for Lanes<L> {
-    type Output = Lanes<L>;
-    #[inline(always)]
-    fn neg(self) -> Lanes<L> {
-        Lanes(self.0.map(|x| -x))
-    }
-}
-
-impl<const L: usize> Lanes<L> {
-    #[inline(always)]
-    fn compare(self, other: Lanes<L>, test: impl Fn(f64, f64) -> bool) -> [bool; L] {
-        std::array::from_fn(|i| test(self.0[i], other.0[i]))
-    }
-}
-
-impl<const L: usize> Lane for Lanes<L> {
-    type Mask = [bool; L];
-    #[inline(always)]
-    fn splat(x: f64) -> Lanes<L> {
-        Lanes([x; L])
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Lanes<L> {
-        Lanes(self.0.map(f64::sqrt))
-    }
-    #[inline(always)]
-    fn abs(self) -> Lanes<L> {
-        Lanes(self.0.map(f64::abs))
-    }
-    #[inline(always)]
-    fn sin_cos(self) -> (Lanes<L>, Lanes<L>) {
-        let (mut s, mut c) = ([0.0; L], [0.0; L]);
-        for i in 0..L {
-            (s[i], c[i]) = self.0[i].sin_cos();
-        }
-        (Lanes(s), Lanes(c))
-    }
-    #[inline(always)]
-    fn ge(self, other: Lanes<L>) -> [bool; L] {
-        self.compare(other, |a, b| a >= b)
-    }
-    #[inline(always)]
-    fn gt(self, other: Lanes<L>) -> [bool; L] {
-        self.compare(other, |a, b| a > b)
-    }
-    #[inline(always)]
-    fn eq(self, other: Lanes<L>) -> [bool; L] {
-        self.compare(other, |a, b| a == b)
-    }
-    #[inline(always)]
-    fn not_finite(self) -> [bool; L] {
-        self.0.map(|x| !x.is_finite())
-    }
-    #[inline(always)]
-    fn select(mask: [bool; L], a: Lanes<L>, b: Lanes<L>) -> Lanes<L> {
-        Lanes(std::array::from_fn(|i| if mask[i] { a.0[i] } else { b.0[i] }))
-    }
-    #[inline(always)]
-    fn or(a: [bool; L], b: [bool; L]) -> [bool; L] {
-        std::array::from_fn(|i| a[i] | b[i])
-    }
-    #[inline(always)]
-    fn and(a: [bool; L], b: [bool; L]) -> [bool; L] {
-        std::array::from_fn(|i| a[i] & b[i])
-    }
-    #[inline(always)]
-    fn not(a: [bool; L]) -> [bool; L] {
-        a.map(|x| !x)
-    }
-    #[inline(always)]
-    fn none() -> [bool; L] {
-        [false; L]
-    }
-    #[inline(always)]
-    fn all(mask: [bool; L]) -> bool {
-        mask.iter().all(|&m| m)
-    }
-}
-
 /// A complex number over a [`Lane`] type, with `num_complex`'s formulas (so that a lane's bits
 /// are those of [`super::linalg::C64`]).
 #[derive(Clone, Copy, Debug)]
@@ -256,4 +151,304 @@ impl<T: Lane> Cx<T> {
     pub fn select(mask: T::Mask, a: Cx<T>, b: Cx<T>) -> Cx<T> {
         Cx { re: T::select(mask, a.re, b.re), im: T::select(mask, a.im, b.im) }
     }
+}
+
+/// A lane type held in one vector register (or two), loaded from and stored to `f64` arrays.
+pub trait Wide: Lane {
+    const LANES: usize;
+    /// Lanes `0..LANES` of `x`.
+    fn load(x: &[f64]) -> Self;
+    fn store(self, out: &mut [f64]);
+    /// Bit `l` set where lane `l` of the mask is.
+    fn bits(mask: Self::Mask) -> u32;
+}
+
+#[cfg(target_arch = "x86_64")]
+pub use x86::{F64x2, F64x4, F64x8};
+
+/// Lane types over `core::arch` vectors, so that every lane operation is one instruction on all
+/// lanes. Built only by the kernel's batch entry points for the features detected at run time.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{Lane, Wide};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Div, Mul, Neg, Sub};
+
+    macro_rules! wide {
+        ($name:ident, $vector:ty, $lanes:literal, $mask:ty,
+         set1: $set1:ident, add: $add:ident, sub: $sub:ident, mul: $mul:ident, div: $div:ident, sqrt: $sqrt:ident,
+         load: $load:ident, store: $store:ident) => {
+            /// `f64` lanes in one vector register.
+            #[derive(Clone, Copy, Debug)]
+            pub struct $name(pub $vector);
+
+            impl Add for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn add(self, o: $name) -> $name {
+                    $name(unsafe { $add(self.0, o.0) })
+                }
+            }
+            impl Sub for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn sub(self, o: $name) -> $name {
+                    $name(unsafe { $sub(self.0, o.0) })
+                }
+            }
+            impl Mul for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn mul(self, o: $name) -> $name {
+                    $name(unsafe { $mul(self.0, o.0) })
+                }
+            }
+            impl Div for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn div(self, o: $name) -> $name {
+                    $name(unsafe { $div(self.0, o.0) })
+                }
+            }
+            impl Neg for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn neg(self) -> $name {
+                    self.flip_sign()
+                }
+            }
+            impl $name {
+                #[inline(always)]
+                fn to_array(self) -> [f64; $lanes] {
+                    let mut out = [0.0; $lanes];
+                    unsafe { $store(out.as_mut_ptr(), self.0) };
+                    out
+                }
+                #[inline(always)]
+                fn from_array(x: &[f64; $lanes]) -> $name {
+                    $name(unsafe { $load(x.as_ptr()) })
+                }
+            }
+            impl Wide for $name {
+                const LANES: usize = $lanes;
+                #[inline(always)]
+                fn load(x: &[f64]) -> $name {
+                    let x: &[f64; $lanes] = x[..$lanes].try_into().unwrap();
+                    $name::from_array(x)
+                }
+                #[inline(always)]
+                fn store(self, out: &mut [f64]) {
+                    out[..$lanes].copy_from_slice(&self.to_array());
+                }
+                #[inline(always)]
+                fn bits(mask: $mask) -> u32 {
+                    $name::mask_bits(mask)
+                }
+            }
+            impl $name {
+                #[inline(always)]
+                fn splat_value(x: f64) -> $name {
+                    $name(unsafe { $set1(x) })
+                }
+                #[inline(always)]
+                fn sqrt_value(self) -> $name {
+                    $name(unsafe { $sqrt(self.0) })
+                }
+                #[inline(always)]
+                fn sin_cos_value(self) -> ($name, $name) {
+                    let x = self.to_array();
+                    let (mut s, mut c) = ([0.0; $lanes], [0.0; $lanes]);
+                    for i in 0..$lanes {
+                        (s[i], c[i]) = x[i].sin_cos();
+                    }
+                    ($name::from_array(&s), $name::from_array(&c))
+                }
+            }
+        };
+    }
+
+    wide!(F64x8, __m512d, 8, u8, set1: _mm512_set1_pd, add: _mm512_add_pd, sub: _mm512_sub_pd, mul: _mm512_mul_pd,
+        div: _mm512_div_pd, sqrt: _mm512_sqrt_pd, load: _mm512_loadu_pd, store: _mm512_storeu_pd);
+    wide!(F64x4, __m256d, 4, F64x4, set1: _mm256_set1_pd, add: _mm256_add_pd, sub: _mm256_sub_pd, mul: _mm256_mul_pd,
+        div: _mm256_div_pd, sqrt: _mm256_sqrt_pd, load: _mm256_loadu_pd, store: _mm256_storeu_pd);
+    wide!(F64x2, __m128d, 2, F64x2, set1: _mm_set1_pd, add: _mm_add_pd, sub: _mm_sub_pd, mul: _mm_mul_pd,
+        div: _mm_div_pd, sqrt: _mm_sqrt_pd, load: _mm_loadu_pd, store: _mm_storeu_pd);
+
+    impl F64x8 {
+        #[inline(always)]
+        fn flip_sign(self) -> F64x8 {
+            F64x8(unsafe { _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(self.0), _mm512_set1_epi64(i64::MIN))) })
+        }
+        #[inline(always)]
+        fn mask_bits(mask: u8) -> u32 {
+            mask as u32
+        }
+    }
+
+    impl Lane for F64x8 {
+        type Mask = u8;
+        #[inline(always)]
+        fn splat(x: f64) -> F64x8 {
+            F64x8::splat_value(x)
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F64x8 {
+            self.sqrt_value()
+        }
+        #[inline(always)]
+        fn abs(self) -> F64x8 {
+            F64x8(unsafe { _mm512_castsi512_pd(_mm512_and_si512(_mm512_castpd_si512(self.0), _mm512_set1_epi64(i64::MAX))) })
+        }
+        #[inline(always)]
+        fn sin_cos(self) -> (F64x8, F64x8) {
+            self.sin_cos_value()
+        }
+        #[inline(always)]
+        fn ge(self, o: F64x8) -> u8 {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_GE_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn gt(self, o: F64x8) -> u8 {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn eq(self, o: F64x8) -> u8 {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn not_finite(self) -> u8 {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(self.abs().0, _mm512_set1_pd(f64::INFINITY)) }
+        }
+        #[inline(always)]
+        fn select(mask: u8, a: F64x8, b: F64x8) -> F64x8 {
+            F64x8(unsafe { _mm512_mask_blend_pd(mask, b.0, a.0) })
+        }
+        #[inline(always)]
+        fn or(a: u8, b: u8) -> u8 {
+            a | b
+        }
+        #[inline(always)]
+        fn and(a: u8, b: u8) -> u8 {
+            a & b
+        }
+        #[inline(always)]
+        fn not(a: u8) -> u8 {
+            !a
+        }
+        #[inline(always)]
+        fn none() -> u8 {
+            0
+        }
+        #[inline(always)]
+        fn all(mask: u8) -> bool {
+            mask == u8::MAX
+        }
+    }
+
+    /// AVX2 and SSE2 masks are vectors of all-ones or all-zero lanes.
+    macro_rules! vector_mask {
+        ($name:ident, $lanes:literal, cmp: $cmp:ident, and: $and:ident, or: $or:ident, xor: $xor:ident, andnot: $andnot:ident,
+         movemask: $movemask:ident, set1: $set1:ident, blend: $blend:expr) => {
+            impl $name {
+                #[inline(always)]
+                fn flip_sign(self) -> $name {
+                    $name(unsafe { $xor(self.0, $set1(-0.0)) })
+                }
+                #[inline(always)]
+                fn mask_bits(mask: $name) -> u32 {
+                    unsafe { $movemask(mask.0) as u32 }
+                }
+            }
+            impl Lane for $name {
+                type Mask = $name;
+                #[inline(always)]
+                fn splat(x: f64) -> $name {
+                    $name::splat_value(x)
+                }
+                #[inline(always)]
+                fn sqrt(self) -> $name {
+                    self.sqrt_value()
+                }
+                #[inline(always)]
+                fn abs(self) -> $name {
+                    $name(unsafe { $andnot($set1(-0.0), self.0) })
+                }
+                #[inline(always)]
+                fn sin_cos(self) -> ($name, $name) {
+                    self.sin_cos_value()
+                }
+                #[inline(always)]
+                fn ge(self, o: $name) -> $name {
+                    $cmp!(GE, self, o)
+                }
+                #[inline(always)]
+                fn gt(self, o: $name) -> $name {
+                    $cmp!(GT, self, o)
+                }
+                #[inline(always)]
+                fn eq(self, o: $name) -> $name {
+                    $cmp!(EQ, self, o)
+                }
+                #[inline(always)]
+                fn not_finite(self) -> $name {
+                    let infinity = $name::splat_value(f64::INFINITY);
+                    $cmp!(NLT, self.abs(), infinity)
+                }
+                #[inline(always)]
+                fn select(mask: $name, a: $name, b: $name) -> $name {
+                    $name(unsafe { $blend(mask.0, a.0, b.0) })
+                }
+                #[inline(always)]
+                fn or(a: $name, b: $name) -> $name {
+                    $name(unsafe { $or(a.0, b.0) })
+                }
+                #[inline(always)]
+                fn and(a: $name, b: $name) -> $name {
+                    $name(unsafe { $and(a.0, b.0) })
+                }
+                #[inline(always)]
+                fn not(a: $name) -> $name {
+                    // All ones: zero equals zero.
+                    let zero = $name(unsafe { $set1(0.0) });
+                    let ones = $cmp!(EQ, zero, zero);
+                    $name(unsafe { $xor(a.0, ones.0) })
+                }
+                #[inline(always)]
+                fn none() -> $name {
+                    $name(unsafe { $set1(0.0) })
+                }
+                #[inline(always)]
+                fn all(mask: $name) -> bool {
+                    $name::mask_bits(mask) == (1u32 << $lanes) - 1
+                }
+            }
+        };
+    }
+
+    macro_rules! cmp256 {
+        (GE, $a:expr, $b:expr) => { F64x4(unsafe { _mm256_cmp_pd::<_CMP_GE_OQ>($a.0, $b.0) }) };
+        (GT, $a:expr, $b:expr) => { F64x4(unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>($a.0, $b.0) }) };
+        (EQ, $a:expr, $b:expr) => { F64x4(unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>($a.0, $b.0) }) };
+        (NLT, $a:expr, $b:expr) => { F64x4(unsafe { _mm256_cmp_pd::<_CMP_NLT_UQ>($a.0, $b.0) }) };
+    }
+    macro_rules! cmp128 {
+        (GE, $a:expr, $b:expr) => { F64x2(unsafe { _mm_cmpge_pd($a.0, $b.0) }) };
+        (GT, $a:expr, $b:expr) => { F64x2(unsafe { _mm_cmpgt_pd($a.0, $b.0) }) };
+        (EQ, $a:expr, $b:expr) => { F64x2(unsafe { _mm_cmpeq_pd($a.0, $b.0) }) };
+        (NLT, $a:expr, $b:expr) => { F64x2(unsafe { _mm_cmpnlt_pd($a.0, $b.0) }) };
+    }
+
+    #[inline(always)]
+    unsafe fn blend256(mask: __m256d, a: __m256d, b: __m256d) -> __m256d {
+        unsafe { _mm256_blendv_pd(b, a, mask) }
+    }
+    #[inline(always)]
+    unsafe fn blend128(mask: __m128d, a: __m128d, b: __m128d) -> __m128d {
+        unsafe { _mm_or_pd(_mm_and_pd(mask, a), _mm_andnot_pd(mask, b)) }
+    }
+
+    vector_mask!(F64x4, 4, cmp: cmp256, and: _mm256_and_pd, or: _mm256_or_pd, xor: _mm256_xor_pd, andnot: _mm256_andnot_pd,
+        movemask: _mm256_movemask_pd, set1: _mm256_set1_pd, blend: blend256);
+    vector_mask!(F64x2, 2, cmp: cmp128, and: _mm_and_pd, or: _mm_or_pd, xor: _mm_xor_pd, andnot: _mm_andnot_pd,
+        movemask: _mm_movemask_pd, set1: _mm_set1_pd, blend: blend128);
 }
