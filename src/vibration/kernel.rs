@@ -688,25 +688,49 @@ impl<T: Lane, const N: usize> Family<T, N> {
                 let (d, l, up) = (self.diagonal[i][m], self.lower[i][m], self.upper[i][m]);
                 let d_next = self.diagonal[i + 1][m];
                 let keep = d.abs1().ge(l.abs1());
+                let swap = T::not(keep);
                 let nonzero = T::not(T::and(d.re.eq(zero), d.im.eq(zero)));
-                // No interchange.
-                let fact = l.mul(d.recip());
-                let eliminate = T::and(keep, nonzero);
-                let kept_lower = Cx::select(eliminate, fact, l);
-                let kept_next = Cx::select(eliminate, d_next.sub(fact.mul(up)), d_next);
-                // Rows i and i + 1 interchanged.
-                let fact_s = d.mul(l.recip());
-                let swapped_next = up.sub(fact_s.mul(d_next));
-                self.lower[i][m] = Cx::select(keep, kept_lower, fact_s);
-                self.diagonal[i][m] = Cx::select(keep, d, l);
-                self.upper[i][m] = Cx::select(keep, up, d_next);
-                self.diagonal[i + 1][m] = Cx::select(keep, kept_next, swapped_next);
-                if i + 2 < N {
-                    let up_next = self.upper[i + 1][m];
-                    self.upper2[i][m] = Cx::select(keep, self.upper2[i][m], up_next);
-                    self.upper[i + 1][m] = Cx::select(keep, up_next, fact_s.neg().mul(up_next));
+                if T::BRANCHES && T::all(keep) {
+                    // No interchange in any lane.
+                    let fact = l.mul(d.recip());
+                    if T::all(nonzero) {
+                        self.lower[i][m] = fact;
+                        self.diagonal[i + 1][m] = d_next.sub(fact.mul(up));
+                    } else {
+                        self.lower[i][m] = Cx::select(nonzero, fact, l);
+                        self.diagonal[i + 1][m] = Cx::select(nonzero, d_next.sub(fact.mul(up)), d_next);
+                    }
+                } else if T::BRANCHES && T::all(swap) {
+                    // Rows i and i + 1 interchanged in every lane.
+                    let fact = d.mul(l.recip());
+                    self.lower[i][m] = fact;
+                    self.diagonal[i][m] = l;
+                    self.upper[i][m] = d_next;
+                    self.diagonal[i + 1][m] = up.sub(fact.mul(d_next));
+                    if i + 2 < N {
+                        let up_next = self.upper[i + 1][m];
+                        self.upper2[i][m] = up_next;
+                        self.upper[i + 1][m] = fact.neg().mul(up_next);
+                    }
+                } else {
+                    // Both, chosen lane by lane.
+                    let fact = l.mul(d.recip());
+                    let eliminate = T::and(keep, nonzero);
+                    let kept_lower = Cx::select(eliminate, fact, l);
+                    let kept_next = Cx::select(eliminate, d_next.sub(fact.mul(up)), d_next);
+                    let fact_s = d.mul(l.recip());
+                    let swapped_next = up.sub(fact_s.mul(d_next));
+                    self.lower[i][m] = Cx::select(keep, kept_lower, fact_s);
+                    self.diagonal[i][m] = Cx::select(keep, d, l);
+                    self.upper[i][m] = Cx::select(keep, up, d_next);
+                    self.diagonal[i + 1][m] = Cx::select(keep, kept_next, swapped_next);
+                    if i + 2 < N {
+                        let up_next = self.upper[i + 1][m];
+                        self.upper2[i][m] = Cx::select(keep, self.upper2[i][m], up_next);
+                        self.upper[i + 1][m] = Cx::select(keep, up_next, fact_s.neg().mul(up_next));
+                    }
                 }
-                self.swapped[i][m] = T::not(keep);
+                self.swapped[i][m] = swap;
             }
         }
         let mut singular = T::none();
@@ -730,8 +754,15 @@ impl<T: Lane, const N: usize> Family<T, N> {
             for m in 0..h {
                 let (x, y, l) = (b[i][m], b[i + 1][m], self.lower[i][m]);
                 let s = self.swapped[i][m];
-                b[i][m] = Cx::select(s, y, x);
-                b[i + 1][m] = Cx::select(s, x.sub(l.mul(y)), y.sub(l.mul(x)));
+                if T::BRANCHES && T::all(T::not(s)) {
+                    b[i + 1][m] = y.sub(l.mul(x));
+                } else if T::BRANCHES && T::all(s) {
+                    b[i][m] = y;
+                    b[i + 1][m] = x.sub(l.mul(y));
+                } else {
+                    b[i][m] = Cx::select(s, y, x);
+                    b[i + 1][m] = Cx::select(s, x.sub(l.mul(y)), y.sub(l.mul(x)));
+                }
             }
         }
         for i in (0..N).rev() {

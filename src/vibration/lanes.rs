@@ -12,6 +12,9 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
     /// One flag per lane.
     type Mask: Copy;
+    /// Whether a branch taken alike by every lane is worth testing for (rather than computing
+    /// both sides and selecting).
+    const BRANCHES: bool;
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
@@ -33,6 +36,7 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
 
 impl Lane for f64 {
     type Mask = bool;
+    const BRANCHES: bool = true;
     #[inline(always)]
     fn splat(x: f64) -> f64 {
         x
@@ -287,6 +291,7 @@ mod x86 {
 
     impl Lane for F64x8 {
         type Mask = u8;
+        const BRANCHES: bool = false;
         #[inline(always)]
         fn splat(x: f64) -> F64x8 {
             F64x8::splat_value(x)
@@ -361,6 +366,7 @@ mod x86 {
             }
             impl Lane for $name {
                 type Mask = $name;
+                const BRANCHES: bool = false;
                 #[inline(always)]
                 fn splat(x: f64) -> $name {
                     $name::splat_value(x)
