@@ -16,42 +16,95 @@ const BETA_END: f64 = 1e6;
 
 /// `c(q)` and `∂c/∂q`: `c_pos = 1e4 ‖p − p_hole‖²`, `c_orn = 1e2 ‖z + n‖²`, `c_disp = d²`.
 pub fn cost_gradient(hp: &HoleProblem, q: &[f64], omega: f64, beta: f64) -> Option<(f64, DVector<f64>)> {
+    let (d, grad_d) = hp.d_gradient(q, omega)?;
+    Some(cost_gradient_with(hp, q, beta, d, grad_d))
+}
+
+/// [`cost_gradient`] with `d` and `∂d/∂q` at `q` given.
+fn cost_gradient_with(hp: &HoleProblem, q: &[f64], beta: f64, d: f64, grad_d: DVector<f64>) -> (f64, DVector<f64>) {
     let p = hp.problem;
     let kin = forward_kinematics_from(p.robot, q, &p.world_from_base);
     let jac = tip_jacobian(&kin);
     let dp = kin.tip_position() - hp.hole.position;
     let z = kin.tool_axis();
     let dz = z + hp.hole.normal;
-    let (d, grad_d) = hp.d_gradient(q, omega)?;
     let cost = 1e4 * dp.norm_squared() + 1e2 * dz.norm_squared() + beta * d * d;
     // ∂c_orn/∂q_j = 2e2 (z + n)·(ω_j × z) = 2e2 ω_j·(z × n).
     let zxn = z.cross(&hp.hole.normal);
     let gradient = jac.fixed_rows::<3>(0).transpose() * (dp * 2e4) + jac.fixed_rows::<3>(3).transpose() * (zxn * 2e2) + grad_d * (2.0 * beta * d);
-    Some((cost, gradient))
+    (cost, gradient)
 }
 
 /// The authors' After from `q_before`, squashed into the limits (a continuous joint is left
 /// unsquashed). Returns the final configuration before projection.
 pub fn adam_after(hp: &HoleProblem, q_before: &[f64], omega: f64) -> Vec<f64> {
+    adam_after_all(hp, &[q_before], omega).pop().expect("one start, one result")
+}
+
+/// One start's Adam run in the squashed variable.
+struct Run {
+    x: Vec<f64>,
+    adam: Adam,
+    /// Stopped when `d` could not be evaluated.
+    running: bool,
+}
+
+/// [`adam_after`] of every start in `befores`, advanced together: at each iteration the `d`
+/// gradients of all running starts come from one batch of the fixed-size kernel (SIMD lanes),
+/// where the problem's `d` is one the kernel covers ([`super::Problem::point_kernel`]). Each
+/// start's result is the one [`adam_after`] gives alone, to the bit (the kernel's lanes equal
+/// its scalar path).
+pub fn adam_after_all(hp: &HoleProblem, befores: &[&[f64]], omega: f64) -> Vec<Vec<f64>> {
     let joints = &hp.problem.robot.joints;
     let squashed: Vec<bool> = joints.iter().map(|j| j.lower.is_finite() && j.upper.is_finite()).collect();
-    let mut x: Vec<f64> = q_before.iter().zip(joints).zip(&squashed).map(|((&q, j), &s)| if s { logit(q, j.lower, j.upper) } else { q }).collect();
     let to_q = |x: &[f64]| -> Vec<f64> {
         x.iter().zip(joints).zip(&squashed).map(|((&xi, j), &s)| if s { sigmoid(xi) * (j.upper - j.lower) + j.lower } else { xi }).collect()
     };
-    let mut adam = Adam::new(x.len(), LEARNING_RATE);
+    let mut runs: Vec<Run> = befores
+        .iter()
+        .map(|q_before| {
+            let x: Vec<f64> = q_before.iter().zip(joints).zip(&squashed).map(|((&q, j), &s)| if s { logit(q, j.lower, j.upper) } else { q }).collect();
+            Run { adam: Adam::new(x.len(), LEARNING_RATE), x, running: true }
+        })
+        .collect();
+    let kernel = hp.problem.point_kernel();
+    let (mut flat, mut batch) = (Vec::new(), Vec::new());
     for t in 0..ITERATIONS {
         let beta = BETA_START * (BETA_END / BETA_START).powf(t as f64 / (ITERATIONS - 1) as f64);
-        let q = to_q(&x);
-        let Some((_, g)) = cost_gradient(hp, &q, omega, beta) else { break };
-        let gx: Vec<f64> = g
-            .iter()
-            .zip(&x)
-            .zip(joints)
-            .zip(&squashed)
-            .map(|(((gi, &xi), j), &s)| if s { gi * sigmoid(xi) * (1.0 - sigmoid(xi)) * (j.upper - j.lower) } else { *gi })
-            .collect();
-        adam.step(&mut x, &gx);
+        let active: Vec<usize> = (0..runs.len()).filter(|&k| runs[k].running).collect();
+        if active.is_empty() {
+            break;
+        }
+        let qs: Vec<Vec<f64>> = active.iter().map(|&k| to_q(&runs[k].x)).collect();
+        batch.clear();
+        if let Some(kernel) = kernel {
+            flat.clear();
+            qs.iter().for_each(|q| flat.extend_from_slice(q));
+            kernel.evaluate_batch(&flat, omega, &mut batch);
+        }
+        for (i, (&k, q)) in active.iter().zip(&qs).enumerate() {
+            let d = match batch.get(i).copied().flatten() {
+                Some(e) => {
+                    hp.evaluations.set(hp.evaluations.get() + 1);
+                    Some((e.value, DVector::from_column_slice(&e.gradient[..q.len()])))
+                }
+                None => hp.d_gradient(q, omega),
+            };
+            let Some((d, grad_d)) = d else {
+                runs[k].running = false;
+                continue;
+            };
+            let (_, g) = cost_gradient_with(hp, q, beta, d, grad_d);
+            let run = &mut runs[k];
+            let gx: Vec<f64> = g
+                .iter()
+                .zip(&run.x)
+                .zip(joints)
+                .zip(&squashed)
+                .map(|(((gi, &xi), j), &s)| if s { gi * sigmoid(xi) * (1.0 - sigmoid(xi)) * (j.upper - j.lower) } else { *gi })
+                .collect();
+            run.adam.step(&mut run.x, &gx);
+        }
     }
-    to_q(&x)
+    runs.iter().map(|r| to_q(&r.x)).collect()
 }

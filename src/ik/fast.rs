@@ -131,8 +131,7 @@ pub fn after_set(
     let wrap = &hp.problem.wrap;
     let origin = |kind, index, d| Origin { kind, index, d, chain: 0 };
     let mut pool: Vec<Point> = before.iter().enumerate().map(|(i, (q, d))| (q.clone(), *d, origin(OriginKind::Before, i, *d))).collect();
-    for (j, q) in cover.iter().enumerate() {
-        let d = hp.d(q, omega);
+    for (j, (q, d)) in cover.iter().zip(hp.d_all(cover, omega)).enumerate() {
         if d.is_finite() {
             pool.push((q.clone(), d, origin(OriginKind::Cover, j, d)));
         } else {
@@ -177,6 +176,7 @@ pub fn after_set(
         } else {
             basis.iter().flat_map(|b| [b.clone(), -b]).collect()
         };
+        let mut fresh: Vec<Vec<f64>> = Vec::with_capacity(directions.len());
         for direction in directions {
             let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
             // Near a point already generated, a neighbour is dropped whether it collides or
@@ -184,14 +184,18 @@ pub fn after_set(
             if let Ok(qn) = hp.project(&trial)
                 && !generated.any_within(&qn)
                 && hp.is_free(&qn) {
-                    let dn = hp.d(&qn, omega);
                     generated.insert(&qn);
-                    if dn.is_finite() {
-                        queue.push(Candidate { d: dn, q: qn, origin: Origin { chain: origin.chain + 1, ..origin } });
-                    } else {
-                        dropped.no_displacement += 1;
-                    }
+                    fresh.push(qn);
                 }
+        }
+        // The new neighbours' d together (the kernel's lanes), queued in the order found.
+        let values = hp.d_all(&fresh, omega);
+        for (qn, dn) in fresh.into_iter().zip(values) {
+            if dn.is_finite() {
+                queue.push(Candidate { d: dn, q: qn, origin: Origin { chain: origin.chain + 1, ..origin } });
+            } else {
+                dropped.no_displacement += 1;
+            }
         }
         chosen_near.insert(&q);
         chosen.push((q, d, origin));

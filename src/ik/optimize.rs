@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::faithful::adam_after;
+use super::faithful::adam_after_all;
 use super::fast::after_set;
 use super::library::{After, Dropped, HoleResult, HoleStatus, OmegaSolutions, Origin, OriginKind, Solution};
 use super::problem::{HoleProblem, Problem, Rejection};
@@ -161,7 +161,7 @@ fn after_for(problem: &Problem, hole: &Hole, run: &RunSettings, before_q: &[Vec<
     let m = run.configs_per_hole;
     for &omega in &run.omegas {
         // A configuration whose d cannot be computed is dropped (JSON has no infinity).
-        let before: Vec<(Vec<f64>, f64)> = before_q.iter().map(|q| (q.clone(), hp.d(q, omega))).filter(|(_, d)| d.is_finite()).collect();
+        let before: Vec<(Vec<f64>, f64)> = before_q.iter().cloned().zip(hp.d_all(before_q, omega)).filter(|(_, d)| d.is_finite()).collect();
         result.dropped.no_displacement += before_q.len() - before.len();
         let after: Vec<(Vec<f64>, f64, Origin)> = match run.mode {
             Mode::Fast => after_set(&hp, &before, cover, omega, m, run.distinct, &mut result.dropped),
@@ -203,9 +203,11 @@ fn after_for(problem: &Problem, hole: &Hole, run: &RunSettings, before_q: &[Vec<
 /// Adam from each Before, projected, kept when valid and no worse; otherwise the Before itself.
 /// As the authors ran it, near-duplicates are kept (their number is counted in `dropped`).
 fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, distinct: f64, dropped: &mut Dropped) -> Vec<(Vec<f64>, f64, Origin)> {
+    let starts: Vec<&[f64]> = before.iter().map(|(q, _)| q.as_slice()).collect();
+    let ends = adam_after_all(hp, &starts, omega);
     let mut out: Vec<(Vec<f64>, f64, Origin)> = Vec::with_capacity(before.len());
-    for (i, (qb, db)) in before.iter().enumerate() {
-        let candidate = hp.accept(&adam_after(hp, qb, omega)).ok().map(|q| {
+    for (i, ((qb, db), end)) in before.iter().zip(ends).enumerate() {
+        let candidate = hp.accept(&end).ok().map(|q| {
             let d = hp.d(&q, omega);
             (q, d)
         });
@@ -224,11 +226,13 @@ fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, dist
 /// Adam from each Before, kept as it ends (no projection, no check): the authors' After with
 /// its pose error. A result whose `d` cannot be computed keeps the Before.
 fn soft_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64) -> Vec<(Vec<f64>, f64, Origin)> {
+    let starts: Vec<&[f64]> = before.iter().map(|(q, _)| q.as_slice()).collect();
+    let ends = adam_after_all(hp, &starts, omega);
     before
         .iter()
+        .zip(ends)
         .enumerate()
-        .map(|(i, (qb, db))| {
-            let q = adam_after(hp, qb, omega);
+        .map(|(i, ((qb, db), q))| {
             let d = hp.d(&q, omega);
             let origin = |chain| Origin { kind: OriginKind::Before, index: i, d: *db, chain };
             if d.is_finite() { (q, d, origin(super::faithful::ITERATIONS)) } else { (qb.clone(), *db, origin(0)) }

@@ -12,7 +12,7 @@ use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobia
 use crate::math::Pose;
 use crate::model::{Robot, Wrap};
 use crate::task::Hole;
-use crate::vibration::{band_gradient, band_value, band_value_at, displacement, displacement_gradient, impact, natural_frequencies, resonance_margin, Metric, VibrationModel};
+use crate::vibration::{band_gradient, band_value, band_value_at, displacement, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, VibrationModel};
 
 /// Everything shared by the holes of a run.
 pub struct Problem<'a> {
@@ -34,6 +34,9 @@ pub struct Problem<'a> {
     /// The robot's joints that wrap: configurations are kept canonical, distances taken modulo
     /// whole turns.
     pub wrap: Wrap,
+    /// The fixed-size kernel of `model` (built by [`Problem::new`]; `None` where it does not
+    /// cover the model).
+    kernel: Option<ImpactKernel>,
 }
 
 /// Why a start gave no configuration.
@@ -55,7 +58,14 @@ pub struct HoleProblem<'a, 'p> {
 impl<'a> Problem<'a> {
     pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric, band: f64, rivet_tail: f64) -> Problem<'a> {
         let model = model.in_base(&world_from_base);
-        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), robust_radius: 0.0, project: ProjectSettings::default(), rivet_tail, wrap: Wrap::of(robot) }
+        let kernel = ImpactKernel::new(robot, &model);
+        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), robust_radius: 0.0, project: ProjectSettings::default(), rivet_tail, wrap: Wrap::of(robot), kernel }
+    }
+
+    /// The fixed-size kernel when `d` and its gradient are the plain `impact` metric at a point
+    /// (no band, no robust radius) and the kernel covers the model.
+    pub fn point_kernel(&self) -> Option<&ImpactKernel> {
+        self.kernel.as_ref().filter(|_| self.band == 0.0 && self.robust_radius == 0.0 && self.metric == Metric::Impact)
     }
 }
 
@@ -99,6 +109,25 @@ impl HoleProblem<'_, '_> {
             return centre;
         }
         self.neighbours(q).iter().map(|x| self.point_d(x, omega)).fold(centre, f64::max)
+    }
+
+    /// [`HoleProblem::d`] at each of `qs`, to the bit: in the kernel's SIMD lanes where
+    /// [`Problem::point_kernel`] applies.
+    pub fn d_all(&self, qs: &[Vec<f64>], omega: f64) -> Vec<f64> {
+        let Some(kernel) = self.problem.point_kernel() else { return qs.iter().map(|q| self.d(q, omega)).collect() };
+        let flat: Vec<f64> = qs.concat();
+        let mut values = Vec::with_capacity(qs.len());
+        kernel.value_batch(&flat, omega, &mut values);
+        qs.iter()
+            .zip(values)
+            .map(|(q, v)| match v {
+                Some(d) => {
+                    self.evaluations.set(self.evaluations.get() + 1);
+                    d
+                }
+                None => self.d(q, omega),
+            })
+            .collect()
     }
 
     /// `d` and `∂d/∂q`: with the robust radius, those at the worst of the neighbours (the
@@ -158,6 +187,11 @@ impl HoleProblem<'_, '_> {
         if p.band > 0.0 {
             return band_value(p.robot, &p.model, q, omega, p.band, p.metric).map_or(f64::INFINITY, |b| b.value);
         }
+        if p.metric == Metric::Impact
+            && let Some(d) = p.kernel.as_ref().and_then(|k| k.value(q, omega))
+        {
+            return d;
+        }
         let kin = forward_kinematics(p.robot, q);
         let jac = tip_jacobian(&kin);
         let mass = mass_matrix(p.robot, &kin);
@@ -169,11 +203,16 @@ impl HoleProblem<'_, '_> {
     }
 
     /// `d` and `∂d/∂q` at the configuration itself.
-    fn point_gradient(&self, q: &[f64], omega: f64) -> Option<(f64, DVector<f64>)> {
+    pub(super) fn point_gradient(&self, q: &[f64], omega: f64) -> Option<(f64, DVector<f64>)> {
         self.evaluations.set(self.evaluations.get() + 1);
         let p = self.problem;
         if p.band > 0.0 {
             return band_gradient(p.robot, &p.model, q, omega, p.band, p.metric).ok().map(|(g, _)| (g.value, g.gradient));
+        }
+        if p.metric == Metric::Impact
+            && let Some(e) = p.kernel.as_ref().and_then(|k| k.evaluate(q, omega))
+        {
+            return Some((e.value, DVector::from_column_slice(&e.gradient[..q.len()])));
         }
         displacement_gradient(p.robot, &p.model, q, omega, p.metric).ok().map(|g| (g.value, g.gradient))
     }

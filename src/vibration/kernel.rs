@@ -259,7 +259,7 @@ impl<const N: usize> Plan<N> {
 
     /// The kernel over lanes `T`, `q[i]` joint `i` of every lane.
     #[inline(always)]
-    fn evaluate<T: Lane>(&self, q: &[T; N], omega: f64, work: &mut Workspace<T, N>) -> LaneOutput<T, N> {
+    fn evaluate<T: Lane, const GRADIENT: bool>(&self, q: &[T; N], omega: f64, work: &mut Workspace<T, N>) -> LaneOutput<T, N> {
         let zero = T::splat(0.0);
         let one = T::splat(1.0);
         let mut redo = T::none();
@@ -480,6 +480,9 @@ impl<const N: usize> Plan<N> {
             norm_squared = norm_squared + *x * *x;
         }
         let value = norm_squared.sqrt();
+        if !GRADIENT {
+            return LaneOutput { value, gradient: [zero; N], impact, redo };
+        }
 
         // The adjoint pass (`gradient::displacement_gradient`).
         let z = self.weighted_p_sum(&pm, &y_hat[..h]);
@@ -861,8 +864,8 @@ impl ImpactKernel {
     /// the general path must decide (a singular system, `d` = 0, a degenerate reduction).
     pub fn evaluate(&self, q: &[f64], omega: f64) -> Option<Evaluation> {
         match &self.plan {
-            Dof::Six(plan) => scalar(plan, q, omega),
-            Dof::Seven(plan) => scalar(plan, q, omega),
+            Dof::Six(plan) => scalar::<6, true>(plan, q, omega),
+            Dof::Seven(plan) => scalar::<7, true>(plan, q, omega),
         }
     }
 
@@ -876,6 +879,34 @@ impl ImpactKernel {
     /// [`ImpactKernel::evaluate_batch`] with the lanes of `simd` (at most what the processor
     /// offers; more falls back to what it has).
     pub fn evaluate_batch_with(&self, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+        self.batch::<true>(simd, qs, omega, out)
+    }
+
+    /// `d` alone at `q` (the value of [`ImpactKernel::evaluate`], with no adjoint pass), or
+    /// `None` when the general path must decide.
+    pub fn value(&self, q: &[f64], omega: f64) -> Option<f64> {
+        let e = match &self.plan {
+            Dof::Six(plan) => scalar::<6, false>(plan, q, omega),
+            Dof::Seven(plan) => scalar::<7, false>(plan, q, omega),
+        };
+        e.map(|e| e.value)
+    }
+
+    /// [`ImpactKernel::value`] for the configurations `qs` (flat), in [`Simd::detected`]'s
+    /// lanes; one entry each in `out` (cleared first), to the bit those of `value`.
+    pub fn value_batch(&self, qs: &[f64], omega: f64, out: &mut Vec<Option<f64>>) {
+        self.value_batch_with(Simd::detected(), qs, omega, out)
+    }
+
+    /// [`ImpactKernel::value_batch`] with the lanes of `simd`.
+    pub fn value_batch_with(&self, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<f64>>) {
+        let mut full = Vec::with_capacity(qs.len() / self.dof());
+        self.batch::<false>(simd, qs, omega, &mut full);
+        out.clear();
+        out.extend(full.iter().map(|e| e.map(|e| e.value)));
+    }
+
+    fn batch<const GRADIENT: bool>(&self, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
         out.clear();
         let simd = match (simd, Simd::detected()) {
             (Simd::Avx512, Simd::Avx512) => Simd::Avx512,
@@ -883,15 +914,15 @@ impl ImpactKernel {
             _ => Simd::Baseline,
         };
         match &self.plan {
-            Dof::Six(plan) => batch(plan, simd, qs, omega, out),
-            Dof::Seven(plan) => batch(plan, simd, qs, omega, out),
+            Dof::Six(plan) => batch::<6, GRADIENT>(plan, simd, qs, omega, out),
+            Dof::Seven(plan) => batch::<7, GRADIENT>(plan, simd, qs, omega, out),
         }
     }
 }
 
-fn scalar<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evaluation> {
+fn scalar<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evaluation> {
     let q: &[f64; N] = q.try_into().expect("the configuration's length must equal the kernel's dof");
-    let r = plan.evaluate::<f64>(q, omega, &mut Workspace::new());
+    let r = plan.evaluate::<f64, GRADIENT>(q, omega, &mut Workspace::new());
     if r.redo {
         return None;
     }
@@ -900,39 +931,39 @@ fn scalar<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evalu
     Some(Evaluation { value: r.value, gradient, impact_vector: r.impact })
 }
 
-fn batch<const N: usize>(plan: &Plan<N>, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+fn batch<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
     assert_eq!(qs.len() % N, 0, "the configurations' length must be a multiple of the kernel's dof");
     out.reserve(qs.len() / N);
     #[cfg(target_arch = "x86_64")]
     match simd {
         // SAFETY: the features were detected on this processor (`Simd::detected`).
-        Simd::Avx512 => unsafe { batch_avx512(plan, qs, omega, out) },
-        Simd::Avx2 => unsafe { batch_avx2(plan, qs, omega, out) },
+        Simd::Avx512 => unsafe { batch_avx512::<N, GRADIENT>(plan, qs, omega, out) },
+        Simd::Avx2 => unsafe { batch_avx2::<N, GRADIENT>(plan, qs, omega, out) },
         // SSE2 is part of x86-64.
-        Simd::Baseline => batch_wide::<super::lanes::F64x2, N>(plan, qs, omega, out),
+        Simd::Baseline => batch_wide::<super::lanes::F64x2, N, GRADIENT>(plan, qs, omega, out),
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = simd;
-        out.extend(qs.chunks_exact(N).map(|q| scalar(plan, q, omega)));
+        out.extend(qs.chunks_exact(N).map(|q| scalar::<N, GRADIENT>(plan, q, omega)));
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn batch_avx512<const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
-    batch_wide::<super::lanes::F64x8, N>(plan, qs, omega, out)
+unsafe fn batch_avx512<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+    batch_wide::<super::lanes::F64x8, N, GRADIENT>(plan, qs, omega, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn batch_avx2<const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
-    batch_wide::<super::lanes::F64x4, N>(plan, qs, omega, out)
+unsafe fn batch_avx2<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+    batch_wide::<super::lanes::F64x4, N, GRADIENT>(plan, qs, omega, out)
 }
 
 #[inline(always)]
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-fn batch_wide<T: Wide, const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
+fn batch_wide<T: Wide, const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
     let lanes = T::LANES;
     let mut buffer = [0.0; 8];
     let mut work = Workspace::new();
@@ -946,7 +977,7 @@ fn batch_wide<T: Wide, const N: usize>(plan: &Plan<N>, qs: &[f64], omega: f64, o
             }
             *qj = T::load(&buffer);
         }
-        let r = plan.evaluate::<T>(&q, omega, &mut work);
+        let r = plan.evaluate::<T, GRADIENT>(&q, omega, &mut work);
         let redo = T::bits(r.redo);
         let mut value = [0.0; 8];
         r.value.store(&mut value);

@@ -221,3 +221,25 @@ fn bad_optimize_inputs_are_refused() {
     let bad = scratch("badlib.json", "{\"holes\": [{\"id\": 3}]}");
     refused(&["table", bad.to_str().unwrap()], 1, "holes[0].id");
 }
+
+#[test]
+fn faithful_adam_advances_all_starts_together_as_each_would_alone() {
+    let task = default_task();
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    let model = task.vibration.resolve(7).unwrap();
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
+    assert!(problem.point_kernel().is_some(), "the default model is the kernel's");
+    let hole = task.scene.holes.iter().find(|h| h.id == "R-T05").unwrap().contact(task.collision.rivet_tail);
+    let hp = rivet::ik::HoleProblem { problem: &problem, hole, evaluations: std::cell::Cell::new(0) };
+    // 11 starts: one batch of 8 lanes and a short one.
+    let starts = common::random_configurations(&task.robot, 11, 3);
+    let refs: Vec<&[f64]> = starts.iter().map(Vec::as_slice).collect();
+    let together = rivet::ik::adam_after_all(&hp, &refs, 70.0);
+    let counted = hp.evaluations.get();
+    assert_eq!(counted, 11 * 1000, "one evaluation per start and iteration");
+    for (start, end) in starts.iter().zip(&together) {
+        assert_ne!(start, end, "Adam moved");
+        assert_eq!(&rivet::ik::adam_after(&hp, start, 70.0), end, "from {start:?}");
+    }
+    assert_eq!(hp.evaluations.get(), 2 * counted);
+}
