@@ -35,6 +35,9 @@ fn benches(c: &mut Criterion) {
     c.bench_function("vibration/impact_and_gradient_from_q", |b| {
         b.iter(|| displacement_gradient(&robot, &model, black_box(&Q), 70.0, Metric::Impact).unwrap())
     });
+    c.bench_function("vibration/general_impact_and_gradient_from_q", |b| {
+        b.iter(|| rivet::vibration::displacement_gradient_general(&robot, &model, black_box(&Q), 70.0, Metric::Impact).unwrap())
+    });
     c.bench_function("vibration/peak_and_gradient_from_q", |b| {
         b.iter(|| displacement_gradient(&robot, &model, black_box(&Q), 70.0, Metric::Peak).unwrap())
     });
@@ -65,6 +68,7 @@ fn benches(c: &mut Criterion) {
     });
     let flat: Vec<f64> = random.concat();
     let mut out = Vec::with_capacity(64);
+    let mut values = Vec::with_capacity(64);
     for simd in [rivet::vibration::Simd::Baseline, rivet::vibration::Simd::Avx2, rivet::vibration::Simd::Avx512] {
         c.bench_function(&format!("vibration/kernel_batch_{}_lanes_64_configurations", simd.lanes()), |b| {
             b.iter(|| {
@@ -72,7 +76,16 @@ fn benches(c: &mut Criterion) {
                 out.len()
             })
         });
+        c.bench_function(&format!("vibration/kernel_value_batch_{}_lanes_64_configurations", simd.lanes()), |b| {
+            b.iter(|| {
+                kernel.value_batch_with(simd, black_box(&flat), 70.0, &mut values);
+                values.len()
+            })
+        });
     }
+    c.bench_function("vibration/general_impact_value_64_configurations", |b| {
+        b.iter(|| random.iter().map(|q| displacement_gradient_free_impact(&robot, &model, black_box(q))).sum::<f64>())
+    });
     c.bench_function("vibration/response_impact_and_peak", |b| {
         b.iter(|| displacement(&model, &kin, &jac, black_box(&mass), 70.0).unwrap())
     });

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use rivet::dynamics::{composite_inertias, mass_matrix_from_composites};
 use rivet::kinematics::{forward_kinematics, tip_jacobian};
 use rivet::pipeline::{HoleRange, HoleSelection, OptimizeRequest, PlanRequest};
-use rivet::vibration::{displacement, displacement_gradient, impact, natural_frequencies, Gains, Metric, VibrationSettings};
+use rivet::vibration::{displacement, displacement_gradient, impact, natural_frequencies, Gains, ImpactKernel, Metric, VibrationSettings};
 
 /// mimalloc, as in the binary: the model's hot paths make many small short-lived allocations.
 #[global_allocator]
@@ -131,6 +131,56 @@ fn per_row(py: Python<'_>, q: &Configurations, n: usize, width: usize, f: impl F
             Ok(flat)
         }
         Err((i, e)) => Err(error(py, "ModelError", if q.single { e } else { format!("q[{i}]: {e}") })),
+    }
+}
+
+/// [`per_row`] for the impact metric through `kernel`'s batch: `width` values per row (`d`, then
+/// `∂d/∂q` when `gradient`), each equal to the bit to what `general` gives for that row, which
+/// decides the rows the kernel hands back.
+#[allow(clippy::too_many_arguments)]
+fn kernel_rows(
+    py: Python<'_>,
+    q: &Configurations,
+    n: usize,
+    width: usize,
+    kernel: &ImpactKernel,
+    omega: f64,
+    gradient: bool,
+    general: impl Fn(&[f64]) -> Result<Vec<f64>, String> + Sync + Send,
+) -> PyResult<Vec<f64>> {
+    const CHUNK: usize = 64;
+    let out: Result<Vec<Vec<f64>>, (usize, String)> = py.detach(|| {
+        q.values
+            .par_chunks(CHUNK * n)
+            .enumerate()
+            .map(|(c, rows)| {
+                let mut flat = Vec::with_capacity(rows.len() / n * width);
+                let (mut full, mut values) = (Vec::new(), Vec::new());
+                if gradient {
+                    kernel.evaluate_batch(rows, omega, &mut full);
+                } else {
+                    kernel.value_batch(rows, omega, &mut values);
+                }
+                for (i, row) in rows.chunks_exact(n).enumerate() {
+                    let done = if gradient {
+                        full[i].map(|e| {
+                            flat.push(e.value);
+                            flat.extend_from_slice(&e.gradient[..n]);
+                        })
+                    } else {
+                        values[i].map(|d| flat.push(d))
+                    };
+                    if done.is_none() {
+                        flat.extend(general(row).map_err(|m| (c * CHUNK + i, m))?);
+                    }
+                }
+                Ok(flat)
+            })
+            .collect()
+    });
+    match out {
+        Ok(chunks) => Ok(chunks.concat()),
+        Err((i, e)) => Err(error(py, "ModelError", format!("q[{i}]: {e}"))),
     }
 }
 
@@ -348,6 +398,8 @@ fn gains(py: Python<'_>, name: &str, value: Option<&Bound<'_, PyAny>>, default: 
 struct VibrationModel {
     robot: rivet::model::Robot,
     model: rivet::vibration::VibrationModel,
+    /// The fixed-size kernel of the `impact` metric, where it covers the model.
+    kernel: Option<ImpactKernel>,
 }
 
 #[pymethods]
@@ -379,7 +431,8 @@ impl VibrationModel {
             omega_band: 0.0,
         };
         let model = settings.resolve(robot.robot.dof()).map_err(|e| invalid(py, e.to_string()))?;
-        Ok(VibrationModel { robot: robot.robot.clone(), model })
+        let kernel = ImpactKernel::new(&robot.robot, &model);
+        Ok(VibrationModel { robot: robot.robot.clone(), model, kernel })
     }
 
     /// The tip displacement `d` (m) under the hammer at fundamental ω (rad/s), `metric`
@@ -394,14 +447,26 @@ impl VibrationModel {
         let n = self.robot.dof();
         let q = configurations(py, "q", q, n)?;
         let width = if gradient { 1 + n } else { 1 };
-        let values = per_row(py, &q, n, width, |q| {
+        // A batch of the impact metric goes through the kernel's SIMD lanes, 64 rows per task;
+        // a row the kernel hands back, by the general path as a single row would.
+        let kernel = self.kernel.as_ref().filter(|_| metric == Metric::Impact && q.rows > 1);
+        let values = if let Some(kernel) = kernel {
+            kernel_rows(py, &q, n, width, kernel, omega, gradient, |q| {
+                if gradient {
+                    let g = displacement_gradient(&self.robot, &self.model, q, omega, metric).map_err(|e| e.to_string())?;
+                    Ok(std::iter::once(g.value).chain(g.gradient.iter().copied()).collect())
+                } else {
+                    value(&self.robot, &self.model, q, omega, metric).map(|d| vec![d])
+                }
+            })?
+        } else { per_row(py, &q, n, width, |q| {
             if gradient {
                 let g = displacement_gradient(&self.robot, &self.model, q, omega, metric).map_err(|e| e.to_string())?;
                 Ok(std::iter::once(g.value).chain(g.gradient.iter().copied()).collect())
             } else {
                 value(&self.robot, &self.model, q, omega, metric).map(|d| vec![d])
             }
-        })?;
+        })? };
         if !gradient {
             if q.single {
                 return Ok(values[0].into_pyobject(py)?.into_any());

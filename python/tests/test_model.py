@@ -91,7 +91,8 @@ def test_natural_frequencies_are_those_of_pinocchios_mass_matrix():
 
 def test_batches_equal_single_calls_bit_for_bit(tmp_path):
     for robot, _, _ in arms(tmp_path):
-        qs = random_configurations(robot, 40, 11)
+        # 150 rows: more than one of the kernel's 64-row tasks, and a short last one.
+        qs = random_configurations(robot, 150, 11)
         vib = rivet.VibrationModel(robot)
         for method in (robot.forward_kinematics, robot.jacobian, robot.mass_matrix, robot.natural_frequencies, vib.natural_frequencies):
             batch = method(qs)
