@@ -11,7 +11,7 @@
 //! zero displacement, a column the reduction skips in some lanes only) is handed to the general
 //! path, which decides it.
 
-use super::lanes::{Cx, Lane, Wide};
+use super::lanes::{Cx, Lane, OperationCounts, Wide};
 use super::VibrationModel;
 use crate::math::Pose;
 use crate::model::{JointKind, Robot};
@@ -906,6 +906,16 @@ impl ImpactKernel {
         out.extend(full.iter().map(|e| e.map(|e| e.value)));
     }
 
+    /// The operations [`ImpactKernel::evaluate`] performs at `q` (the kernel has no branch on
+    /// the data but its pivoting and skips, so the count is nearly the same at every
+    /// configuration), with the evaluation the counting run gave (equal to `evaluate`'s).
+    pub fn operation_counts(&self, q: &[f64], omega: f64) -> (OperationCounts, Option<Evaluation>) {
+        match &self.plan {
+            Dof::Six(plan) => counted(plan, q, omega),
+            Dof::Seven(plan) => counted(plan, q, omega),
+        }
+    }
+
     fn batch<const GRADIENT: bool>(&self, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
         out.clear();
         let simd = match (simd, Simd::detected()) {
@@ -918,6 +928,28 @@ impl ImpactKernel {
             Dof::Seven(plan) => batch::<7, GRADIENT>(plan, simd, qs, omega, out),
         }
     }
+}
+
+/// The kernel run once at `q` on [`super::lanes::Counted`] numbers: its operations, and whether
+/// it gives the scalar kernel's answer (it must: the same operations on the same values).
+fn counted<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> (OperationCounts, Option<Evaluation>) {
+    use super::lanes::Counted;
+    let mut x = [Counted(0.0); N];
+    for (xi, &qi) in x.iter_mut().zip(q) {
+        *xi = Counted(qi);
+    }
+    Counted::take();
+    let r = plan.evaluate::<Counted, true>(&x, omega, &mut Workspace::new());
+    let counts = Counted::take();
+    let mut gradient = [0.0; 7];
+    for (g, x) in gradient.iter_mut().zip(&r.gradient) {
+        *g = x.0;
+    }
+    let mut impact = [0.0; 6];
+    for (v, x) in impact.iter_mut().zip(&r.impact) {
+        *v = x.0;
+    }
+    (counts, (!r.redo).then_some(Evaluation { value: r.value.0, gradient, impact_vector: impact }))
 }
 
 fn scalar<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evaluation> {

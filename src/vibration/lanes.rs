@@ -458,3 +458,122 @@ mod x86 {
     vector_mask!(F64x2, 2, cmp: cmp128, and: _mm_and_pd, or: _mm_or_pd, xor: _mm_xor_pd, andnot: _mm_andnot_pd,
         movemask: _mm_movemask_pd, set1: _mm_set1_pd, blend: blend128);
 }
+
+/// How many operations of each kind a kernel run performs, counted by [`Counted`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct OperationCounts {
+    /// Additions and subtractions.
+    pub add: u64,
+    pub mul: u64,
+    pub div: u64,
+    pub sqrt: u64,
+    /// `sin_cos` calls.
+    pub sin_cos: u64,
+    /// Comparisons, selections, absolute values and negations (no rounding).
+    pub other: u64,
+}
+
+thread_local! {
+    static COUNTS: std::cell::Cell<OperationCounts> = const { std::cell::Cell::new(OperationCounts { add: 0, mul: 0, div: 0, sqrt: 0, sin_cos: 0, other: 0 }) };
+}
+
+/// An `f64` that counts the operations done on it (per thread), for the kernel's operation
+/// bound; it computes exactly what `f64` does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Counted(pub f64);
+
+impl Counted {
+    fn count(f: impl FnOnce(&mut OperationCounts)) {
+        COUNTS.with(|c| {
+            let mut v = c.get();
+            f(&mut v);
+            c.set(v);
+        });
+    }
+
+    /// The counts since the last call, and a fresh start.
+    pub fn take() -> OperationCounts {
+        COUNTS.with(|c| c.replace(OperationCounts::default()))
+    }
+}
+
+macro_rules! counted {
+    ($trait:ident, $method:ident, $op:tt, $field:ident) => {
+        impl $trait for Counted {
+            type Output = Counted;
+            fn $method(self, o: Counted) -> Counted {
+                Counted::count(|c| c.$field += 1);
+                Counted(self.0 $op o.0)
+            }
+        }
+    };
+}
+
+counted!(Add, add, +, add);
+counted!(Sub, sub, -, add);
+counted!(Mul, mul, *, mul);
+counted!(Div, div, /, div);
+
+impl Neg for Counted {
+    type Output = Counted;
+    fn neg(self) -> Counted {
+        Counted::count(|c| c.other += 1);
+        Counted(-self.0)
+    }
+}
+
+impl Lane for Counted {
+    type Mask = bool;
+    const BRANCHES: bool = true;
+    fn splat(x: f64) -> Counted {
+        Counted(x)
+    }
+    fn sqrt(self) -> Counted {
+        Counted::count(|c| c.sqrt += 1);
+        Counted(self.0.sqrt())
+    }
+    fn abs(self) -> Counted {
+        Counted::count(|c| c.other += 1);
+        Counted(self.0.abs())
+    }
+    fn sin_cos(self) -> (Counted, Counted) {
+        Counted::count(|c| c.sin_cos += 1);
+        let (s, c) = self.0.sin_cos();
+        (Counted(s), Counted(c))
+    }
+    fn ge(self, o: Counted) -> bool {
+        Counted::count(|c| c.other += 1);
+        self.0 >= o.0
+    }
+    fn gt(self, o: Counted) -> bool {
+        Counted::count(|c| c.other += 1);
+        self.0 > o.0
+    }
+    fn eq(self, o: Counted) -> bool {
+        Counted::count(|c| c.other += 1);
+        self.0 == o.0
+    }
+    fn not_finite(self) -> bool {
+        Counted::count(|c| c.other += 1);
+        !self.0.is_finite()
+    }
+    fn select(mask: bool, a: Counted, b: Counted) -> Counted {
+        Counted::count(|c| c.other += 1);
+        if mask { a } else { b }
+    }
+    fn or(a: bool, b: bool) -> bool {
+        a || b
+    }
+    fn and(a: bool, b: bool) -> bool {
+        a && b
+    }
+    fn not(a: bool) -> bool {
+        !a
+    }
+    fn none() -> bool {
+        false
+    }
+    fn all(mask: bool) -> bool {
+        mask
+    }
+}

@@ -18,6 +18,7 @@ mod settings;
 pub use band::{band_gradient, band_limits, band_value, band_value_at, response_curve, response_frequencies, BandValue};
 pub use gradient::{displacement_gradient, displacement_gradient_general, Gradient};
 pub use kernel::{Evaluation, ImpactKernel, Simd, MAX_HARMONICS};
+pub use lanes::OperationCounts;
 pub use modes::{natural_frequencies, resonance_margin};
 pub use response::{displacement, impact, Response};
 pub use settings::{check_band, Gains, Metric, SettingsError, VibrationModel, VibrationSettings};
