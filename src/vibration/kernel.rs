@@ -655,6 +655,27 @@ impl<T: Lane, const N: usize> Workspace<T, N> {
     }
 }
 
+thread_local! {
+    /// Each thread's workspaces, one per lane type and size, kept between calls.
+    static KEPT: std::cell::RefCell<std::collections::HashMap<std::any::TypeId, Box<dyn std::any::Any>>> =
+        std::cell::RefCell::new(std::collections::HashMap::new());
+}
+
+impl<T: Lane, const N: usize> Workspace<T, N> {
+    /// The thread's workspace of this type, or a new one: a call does not set up the storage of
+    /// all [`MAX_HARMONICS`] harmonics again (tens of kilobytes with wide lanes, the cost of
+    /// several evaluations for a small batch).
+    fn take() -> Box<Workspace<T, N>> {
+        let kept = KEPT.with(|k| k.borrow_mut().remove(&std::any::TypeId::of::<Workspace<T, N>>()));
+        kept.and_then(|w| w.downcast().ok()).unwrap_or_else(|| Box::new(Workspace::new()))
+    }
+
+    /// Gives the workspace back to the thread.
+    fn put(self: Box<Workspace<T, N>>) {
+        KEPT.with(|k| k.borrow_mut().insert(std::any::TypeId::of::<Workspace<T, N>>(), self));
+    }
+}
+
 /// The tridiagonal family of [`super::linalg::TridiagonalFamily`], element-major
 /// (`[row][member]`), with the pivoting decided lane by lane.
 struct Family<T: Lane, const N: usize> {
@@ -954,7 +975,9 @@ fn counted<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> (OperationC
 
 fn scalar<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evaluation> {
     let q: &[f64; N] = q.try_into().expect("the configuration's length must equal the kernel's dof");
-    let r = plan.evaluate::<f64, GRADIENT>(q, omega, &mut Workspace::new());
+    let mut work = Workspace::<f64, N>::take();
+    let r = plan.evaluate::<f64, GRADIENT>(q, omega, &mut work);
+    work.put();
     if r.redo {
         return None;
     }
@@ -998,7 +1021,7 @@ unsafe fn batch_avx2<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs: &
 fn batch_wide<T: Wide, const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
     let lanes = T::LANES;
     let mut buffer = [0.0; 8];
-    let mut work = Workspace::new();
+    let mut work = Workspace::<T, N>::take();
     for chunk in qs.chunks(lanes * N) {
         let count = chunk.len() / N;
         // A short last chunk repeats its last configuration in the spare lanes.
@@ -1035,4 +1058,5 @@ fn batch_wide<T: Wide, const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs:
             }));
         }
     }
+    work.put();
 }

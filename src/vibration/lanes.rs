@@ -9,9 +9,9 @@
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A real number type of the kernels: one `f64`, or several in lanes.
-pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
+pub trait Lane: Copy + 'static + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
     /// One flag per lane.
-    type Mask: Copy;
+    type Mask: Copy + 'static;
     /// Whether a branch taken alike by every lane is worth testing for (rather than computing
     /// both sides and selecting).
     const BRANCHES: bool;
