@@ -178,6 +178,19 @@ mod x86 {
     use std::arch::x86_64::*;
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
+    /// A binary operator of a lane type as one instruction on all its lanes.
+    macro_rules! lane_op {
+        ($name:ident, $trait:ident, $method:ident, $intrinsic:ident) => {
+            impl $trait for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn $method(self, o: $name) -> $name {
+                    $name(unsafe { $intrinsic(self.0, o.0) })
+                }
+            }
+        };
+    }
+
     macro_rules! wide {
         ($name:ident, $vector:ty, $lanes:literal, $mask:ty,
          set1: $set1:ident, add: $add:ident, sub: $sub:ident, mul: $mul:ident, div: $div:ident, sqrt: $sqrt:ident,
@@ -186,34 +199,10 @@ mod x86 {
             #[derive(Clone, Copy, Debug)]
             pub struct $name(pub $vector);
 
-            impl Add for $name {
-                type Output = $name;
-                #[inline(always)]
-                fn add(self, o: $name) -> $name {
-                    $name(unsafe { $add(self.0, o.0) })
-                }
-            }
-            impl Sub for $name {
-                type Output = $name;
-                #[inline(always)]
-                fn sub(self, o: $name) -> $name {
-                    $name(unsafe { $sub(self.0, o.0) })
-                }
-            }
-            impl Mul for $name {
-                type Output = $name;
-                #[inline(always)]
-                fn mul(self, o: $name) -> $name {
-                    $name(unsafe { $mul(self.0, o.0) })
-                }
-            }
-            impl Div for $name {
-                type Output = $name;
-                #[inline(always)]
-                fn div(self, o: $name) -> $name {
-                    $name(unsafe { $div(self.0, o.0) })
-                }
-            }
+            lane_op!($name, Add, add, $add);
+            lane_op!($name, Sub, sub, $sub);
+            lane_op!($name, Mul, mul, $mul);
+            lane_op!($name, Div, div, $div);
             impl Neg for $name {
                 type Output = $name;
                 #[inline(always)]
