@@ -67,8 +67,6 @@ pub fn adam_after_all(hp: &HoleProblem, befores: &[&[f64]], omega: f64) -> Vec<V
             Run { adam: Adam::new(x.len(), LEARNING_RATE), x, running: true }
         })
         .collect();
-    let kernel = hp.problem.point_kernel();
-    let (mut flat, mut batch) = (Vec::new(), Vec::new());
     for t in 0..ITERATIONS {
         let beta = BETA_START * (BETA_END / BETA_START).powf(t as f64 / (ITERATIONS - 1) as f64);
         let active: Vec<usize> = (0..runs.len()).filter(|&k| runs[k].running).collect();
@@ -76,20 +74,8 @@ pub fn adam_after_all(hp: &HoleProblem, befores: &[&[f64]], omega: f64) -> Vec<V
             break;
         }
         let qs: Vec<Vec<f64>> = active.iter().map(|&k| to_q(&runs[k].x)).collect();
-        batch.clear();
-        if let Some(kernel) = kernel {
-            flat.clear();
-            qs.iter().for_each(|q| flat.extend_from_slice(q));
-            kernel.evaluate_batch(&flat, omega, &mut batch);
-        }
-        for (i, (&k, q)) in active.iter().zip(&qs).enumerate() {
-            let d = match batch.get(i).copied().flatten() {
-                Some(e) => {
-                    hp.evaluations.set(hp.evaluations.get() + 1);
-                    Some((e.value, DVector::from_column_slice(&e.gradient[..q.len()])))
-                }
-                None => hp.d_gradient(q, omega),
-            };
+        let gradients = hp.d_gradient_all(&qs, omega);
+        for ((&k, q), d) in active.iter().zip(&qs).zip(gradients) {
             let Some((d, grad_d)) = d else {
                 runs[k].running = false;
                 continue;

@@ -130,6 +130,25 @@ impl HoleProblem<'_, '_> {
             .collect()
     }
 
+    /// [`HoleProblem::d_gradient`] at each of `qs`, to the bit: in the kernel's SIMD lanes where
+    /// [`Problem::point_kernel`] applies.
+    pub fn d_gradient_all(&self, qs: &[Vec<f64>], omega: f64) -> Vec<Option<(f64, DVector<f64>)>> {
+        let Some(kernel) = self.problem.point_kernel() else { return qs.iter().map(|q| self.d_gradient(q, omega)).collect() };
+        let flat: Vec<f64> = qs.concat();
+        let mut batch = Vec::with_capacity(qs.len());
+        kernel.evaluate_batch(&flat, omega, &mut batch);
+        qs.iter()
+            .zip(batch)
+            .map(|(q, e)| match e {
+                Some(e) => {
+                    self.evaluations.set(self.evaluations.get() + 1);
+                    Some((e.value, DVector::from_column_slice(&e.gradient[..q.len()])))
+                }
+                None => self.d_gradient(q, omega),
+            })
+            .collect()
+    }
+
     /// `d` and `∂d/∂q`: with the robust radius, those at the worst of the neighbours (the
     /// gradient there, carried to `q` unchanged: the neighbours move with `q` along the
     /// manifold, to first order by the same step).
