@@ -18,15 +18,28 @@ struct Node {
 #[derive(Clone)]
 pub struct ObstacleTree {
     nodes: Vec<Node>,
+    /// Per obstacle, its leaf.
+    leaf: Vec<usize>,
 }
 
 fn bounds(a: &Aabb) -> (Vector3<f64>, Vector3<f64>) {
     (Vector3::new(a.mins.x, a.mins.y, a.mins.z), Vector3::new(a.maxs.x, a.maxs.y, a.maxs.z))
 }
 
+/// Whether the point `c` is farther than √`reach2` from the node's box.
+#[inline(always)]
+fn node_beyond(node: &Node, c: &Vector3<f64>, reach2: f64) -> bool {
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let e = (node.lo[k] - c[k]).max(c[k] - node.hi[k]).max(0.0);
+        d2 += e * e;
+    }
+    d2 > reach2
+}
+
 impl ObstacleTree {
     pub fn new(aabbs: &[Aabb]) -> ObstacleTree {
-        let mut tree = ObstacleTree { nodes: Vec::with_capacity(2 * aabbs.len()) };
+        let mut tree = ObstacleTree { nodes: Vec::with_capacity(2 * aabbs.len()), leaf: vec![0; aabbs.len()] };
         let mut items: Vec<usize> = (0..aabbs.len()).collect();
         if !items.is_empty() {
             tree.build(aabbs, &mut items);
@@ -45,6 +58,7 @@ impl ObstacleTree {
         self.nodes.push(Node { lo, hi, obstacle: usize::MAX, left: 0, right: 0 });
         if items.len() == 1 {
             self.nodes[index].obstacle = items[0];
+            self.leaf[items[0]] = index;
             return index;
         }
         let axis = (hi - lo).imax();
@@ -62,7 +76,9 @@ impl ObstacleTree {
     }
 
     /// Calls `visit(obstacle)` for every obstacle whose box is within `reach` of the point `c`,
-    /// until it returns `false`; returns whether it ran to the end.
+    /// until it returns `false`; returns whether it ran to the end. The obstacles come in the
+    /// tree's order: those of a larger reach from a point nearby, kept where
+    /// [`ObstacleTree::leaf_near`] holds, come in the same order.
     pub fn near(&self, c: &Vector3<f64>, reach: f64, visit: &mut dyn FnMut(usize) -> bool) -> bool {
         if self.nodes.is_empty() {
             return true;
@@ -73,12 +89,7 @@ impl ObstacleTree {
         while top > 0 {
             top -= 1;
             let node = &self.nodes[stack[top]];
-            let mut d2 = 0.0;
-            for k in 0..3 {
-                let e = (node.lo[k] - c[k]).max(c[k] - node.hi[k]).max(0.0);
-                d2 += e * e;
-            }
-            if d2 > reach2 {
+            if node_beyond(node, c, reach2) {
                 continue;
             }
             if node.obstacle != usize::MAX {
@@ -92,6 +103,13 @@ impl ObstacleTree {
             }
         }
         true
+    }
+
+    /// Whether [`ObstacleTree::near`] from `c` with `reach` visits `obstacle`: the test of its
+    /// leaf, the same operations (a node's box holds those below it, so a leaf that passes has
+    /// ancestors that pass).
+    pub fn leaf_near(&self, obstacle: usize, c: &Vector3<f64>, reach: f64) -> bool {
+        !node_beyond(&self.nodes[self.leaf[obstacle]], c, reach * reach)
     }
 
     /// Every obstacle whose box may lie within `*bound` of a sphere (centre `c`, radius `r`,

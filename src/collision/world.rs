@@ -20,6 +20,14 @@ use crate::task::{ObstacleShape, Scene};
 /// [`CollisionWorld::steps_valid`]).
 const END_STEPS: usize = 2;
 
+/// Consecutive steps of a motion that share, per robot shape, one list of the obstacles near
+/// (see [`CollisionWorld::steps_valid`]).
+const CHUNK_STEPS: usize = 8;
+
+/// Per robot shape, the obstacles (checked pairs only, in the obstacle tree's order) that its
+/// bounding sphere can reach at any step of one chunk of a motion.
+type Nearby = Vec<Vec<usize>>;
+
 /// A pair of names: `[robot link, obstacle]` or `[link, link]`.
 pub type Pair = [String; 2];
 
@@ -57,6 +65,8 @@ pub struct CollisionWorld {
     obstacles: Vec<WorldObstacle>,
     /// `checked[shape][obstacle]`: whether the pair is checked.
     checked: Vec<Vec<bool>>,
+    /// Per robot shape: whether any obstacle is checked against it (the root's are not).
+    meets_obstacles: Vec<bool>,
     tree: ObstacleTree,
     /// Pairs of robot shapes checked against each other.
     self_pairs: Vec<(usize, usize)>,
@@ -155,6 +165,7 @@ impl CollisionWorld {
             .iter()
             .map(|s| obstacles.iter().map(|o| s.body != 0 && !ignored(&link_names[s.link], &o.name)).collect())
             .collect();
+        let meets_obstacles = checked.iter().map(|row| row.iter().any(|&c| c)).collect();
         let tree = ObstacleTree::new(&obstacles.iter().map(|o| o.aabb).collect::<Vec<_>>());
         let mut self_pairs = Vec::new();
         for a in 0..shapes.len() {
@@ -181,6 +192,7 @@ impl CollisionWorld {
             link_names,
             obstacles,
             checked,
+            meets_obstacles,
             tree,
             self_pairs,
             world_from_base: scene.world_from_base,
@@ -226,11 +238,17 @@ impl CollisionWorld {
     }
 
     /// Calls `found` for every colliding (robot shape, obstacle or robot shape) pair until it
-    /// returns `false`.
-    fn for_each_collision(&self, placed: &[Placed], found: &mut dyn FnMut(Pair) -> bool) {
+    /// returns `false`. A shape meets the obstacles the tree finds near its bounding sphere, or
+    /// those of `nearby` that [`ObstacleTree::leaf_near`] keeps: the same ones in the same order
+    /// when `nearby` holds them.
+    fn for_each_collision(&self, placed: &[Placed], nearby: Option<&Nearby>, found: &mut dyn FnMut(Pair) -> bool) {
         for (i, s) in self.shapes.iter().enumerate() {
+            if !self.meets_obstacles[i] {
+                continue;
+            }
             let p = &placed[i];
-            let finished = self.tree.near(&p.center, s.radius + self.margin, &mut |o| {
+            let reach = s.radius + self.margin;
+            let mut visit = |o: usize| {
                 if !self.checked[i][o] {
                     return true;
                 }
@@ -240,7 +258,11 @@ impl CollisionWorld {
                 }
                 // Go on unless a collision was found and `found` asks to stop.
                 !self.touching(&p.pose(), &s.shape, self.climbing[i].as_ref(), &ob.pose, &ob.shape, None) || found([self.link_names[s.link].clone(), ob.name.clone()])
-            });
+            };
+            let finished = match nearby {
+                None => self.tree.near(&p.center, reach, &mut visit),
+                Some(lists) => lists[i].iter().all(|&o| !self.tree.leaf_near(o, &p.center, reach) || visit(o)),
+            };
             if !finished {
                 return;
             }
@@ -263,18 +285,42 @@ impl CollisionWorld {
         if !robot.within_limits(q) {
             return false;
         }
+        self.free(&self.placements(robot, q), None)
+    }
+
+    /// Whether no checked pair collides at these placements.
+    fn free(&self, placed: &[Placed], nearby: Option<&Nearby>) -> bool {
         let mut free = true;
-        self.for_each_collision(&self.placements(robot, q), &mut |_| {
+        self.for_each_collision(placed, nearby, &mut |_| {
             free = false;
             false
         });
         free
     }
 
+    /// Per robot shape, the obstacles within `widen[shape]` more than its reach of its bounding
+    /// sphere at these placements.
+    fn nearby(&self, placed: &[Placed], widen: &[f64]) -> Nearby {
+        (0..self.shapes.len())
+            .map(|i| {
+                let mut list = Vec::new();
+                if self.meets_obstacles[i] {
+                    self.tree.near(&placed[i].center, self.shapes[i].radius + self.margin + widen[i], &mut |o| {
+                        if self.checked[i][o] {
+                            list.push(o);
+                        }
+                        true
+                    });
+                }
+                list
+            })
+            .collect()
+    }
+
     /// Limits and every colliding pair (each pair of names once).
     pub fn check(&self, robot: &Robot, q: &[f64]) -> ConfigurationCheck {
         let mut collisions: Vec<Pair> = Vec::new();
-        self.for_each_collision(&self.placements(robot, q), &mut |pair| {
+        self.for_each_collision(&self.placements(robot, q), None, &mut |pair| {
             if !collisions.contains(&pair) {
                 collisions.push(pair);
             }
@@ -378,18 +424,33 @@ impl CollisionWorld {
 
     /// [`CollisionWorld::motion_valid`] of a segment whose end points are known to be valid:
     /// only the configurations strictly between them are checked, coarse to fine.
+    ///
+    /// The steps come in chunks of [`CHUNK_STEPS`]; the first step checked in a chunk asks the
+    /// obstacle tree, once per robot shape, for the obstacles its bounding sphere can reach from
+    /// any step of the chunk, and every step of the chunk then meets only those. Between two
+    /// steps of a motion a shape's centre moves at most the sum over joints of its reach times
+    /// the joint's step, so the list holds all the tree would find at each step, and in its
+    /// order: the answers are those of [`CollisionWorld::is_valid`] at each step.
     pub fn steps_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
         let steps = self.motion_steps(q0, q1);
         let mut visited = vec![false; steps + 1];
         visited[0] = true;
         visited[steps] = true;
+        let widen = self.chunk_widening(q0, q1, steps);
+        let mut nearby: Vec<Option<Nearby>> = vec![None; steps / CHUNK_STEPS + 1];
         // Whether step k collides; each step is checked once.
         let mut collides = |k: usize| -> bool {
             if visited[k] {
                 return false;
             }
             visited[k] = true;
-            !self.is_valid(robot, &Self::interpolate(q0, q1, k as f64 / steps as f64))
+            let q = Self::interpolate(q0, q1, k as f64 / steps as f64);
+            if !robot.within_limits(&q) {
+                return true;
+            }
+            let placed = self.placements(robot, &q);
+            let chunk = nearby[k / CHUNK_STEPS].get_or_insert_with(|| self.nearby(&placed, &widen));
+            !self.free(&placed, Some(chunk))
         };
         // First the steps next to each end: a motion out of contact (the bar at a hole, a
         // few millimetres off the skin) that turns into the structure collides there.
@@ -405,6 +466,18 @@ impl CollisionWorld {
             stride /= 2;
         }
         true
+    }
+
+    /// Per robot shape, how far its bounding sphere's centre can be from where it is at another
+    /// step of the same chunk of the motion `q0 → q1` in `steps` steps, with room for rounding.
+    fn chunk_widening(&self, q0: &[f64], q1: &[f64], steps: usize) -> Vec<f64> {
+        self.shape_reach
+            .iter()
+            .map(|reach| {
+                let step: f64 = reach.iter().zip(q0.iter().zip(q1)).map(|(r, (a, b))| r * (b - a).abs()).sum::<f64>() / steps as f64;
+                (CHUNK_STEPS - 1) as f64 * step * (1.0 + 1e-9) + 1e-9
+            })
+            .collect()
     }
 
     /// The first configuration along the segment (end points included) that is invalid.
@@ -612,6 +685,49 @@ mod tests {
             best = best.min(signed(&placed[a].pose(), &world.shapes[a].shape, &placed[b].pose(), &world.shapes[b].shape));
         }
         best
+    }
+
+    /// At every step of a chunk, the obstacles a shape meets from the chunk's list (built at any
+    /// step of the chunk) are those the tree finds at that step, in the same order.
+    #[test]
+    fn a_chunks_obstacle_lists_give_each_step_the_trees_obstacles_in_its_order() {
+        let task = crate::task::default_task();
+        let (robot, world) = (&task.robot, CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut met, mut widened) = (0usize, 0usize);
+        for motion in 0..24 {
+            let q0 = crate::ik::random_configuration(robot, &mut rng);
+            // Long motions and short ones (a few chunks).
+            let scale = if motion % 2 == 0 { 1.0 } else { 0.05 };
+            let q1: Vec<f64> = q0.iter().map(|a| a + scale * rng.random_range(-1.0..1.0)).collect();
+            let steps = world.motion_steps(&q0, &q1);
+            let widen = world.chunk_widening(&q0, &q1, steps);
+            let at = |k: usize| world.placements(robot, &CollisionWorld::interpolate(&q0, &q1, k as f64 / steps as f64));
+            for chunk in 0..=steps / CHUNK_STEPS {
+                let ks: Vec<usize> = (chunk * CHUNK_STEPS..((chunk + 1) * CHUNK_STEPS).min(steps + 1)).collect();
+                for &anchor in ks.iter().step_by(3) {
+                    let lists = world.nearby(&at(anchor), &widen);
+                    for &k in &ks {
+                        let placed = at(k);
+                        for (i, s) in world.shapes.iter().enumerate() {
+                            let reach = s.radius + world.margin;
+                            let mut from_tree = Vec::new();
+                            world.tree.near(&placed[i].center, reach, &mut |o| {
+                                if world.checked[i][o] {
+                                    from_tree.push(o);
+                                }
+                                true
+                            });
+                            let from_list: Vec<usize> = lists[i].iter().copied().filter(|&o| world.tree.leaf_near(o, &placed[i].center, reach)).collect();
+                            assert_eq!(from_list, from_tree, "motion {motion}, step {k} of {steps}, list from step {anchor}, shape {i}");
+                            met += from_tree.len();
+                            widened += lists[i].len() - from_list.len();
+                        }
+                    }
+                }
+            }
+        }
+        assert!(met > 0 && widened > 0, "{met} obstacles met, {widened} in the lists beyond them: both must occur");
     }
 
     #[test]
