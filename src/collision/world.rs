@@ -11,7 +11,7 @@ use super::bvh::ObstacleTree;
 use super::climb::ClimbingHull;
 use super::obb::{obb_overlap, Obb};
 use super::{CollisionError, CollisionSettings};
-use crate::kinematics::forward_kinematics_from;
+use crate::kinematics::{body_placements_into, forward_kinematics_from};
 use crate::math::Pose;
 use crate::model::{JointKind, Robot};
 use crate::task::{ObstacleShape, Scene};
@@ -47,6 +47,14 @@ struct Placed {
     world_from_shape: Pose,
     center: Vector3<f64>,
     obb: Obb,
+}
+
+/// Room for the placements of one configuration, reused from step to step of a motion.
+#[derive(Default)]
+struct Scratch {
+    q: Vec<f64>,
+    bodies: Vec<Pose>,
+    placed: Vec<Placed>,
 }
 
 impl Placed {
@@ -205,18 +213,23 @@ impl CollisionWorld {
 
     /// World placement of every robot shape.
     fn placements(&self, robot: &Robot, q: &[f64]) -> Vec<Placed> {
-        let kin = forward_kinematics_from(robot, q, &self.world_from_base);
-        self.shapes
-            .iter()
-            .map(|s| {
-                let world_from_body = &kin.world_from_body[s.body];
-                Placed {
-                    world_from_shape: world_from_body.compose(&s.body_from_shape),
-                    center: world_from_body.transform_point(&s.center),
-                    obb: Obb { center: world_from_body.transform_point(&s.box_center), rotation: world_from_body.rotation, half: s.box_half },
-                }
-            })
-            .collect()
+        let mut scratch = Scratch::default();
+        self.place(robot, q, &mut scratch);
+        scratch.placed
+    }
+
+    /// World placement of every robot shape into `scratch.placed`, reusing its room.
+    fn place(&self, robot: &Robot, q: &[f64], scratch: &mut Scratch) {
+        body_placements_into(robot, q, &self.world_from_base, &mut scratch.bodies);
+        scratch.placed.clear();
+        scratch.placed.extend(self.shapes.iter().map(|s| {
+            let world_from_body = &scratch.bodies[s.body];
+            Placed {
+                world_from_shape: world_from_body.compose(&s.body_from_shape),
+                center: world_from_body.transform_point(&s.center),
+                obb: Obb { center: world_from_body.transform_point(&s.box_center), rotation: world_from_body.rotation, half: s.box_half },
+            }
+        }));
     }
 
     /// Whether two placed shapes touch (or come within the margin); robot hulls answer GJK's
@@ -438,19 +451,28 @@ impl CollisionWorld {
         visited[steps] = true;
         let widen = self.chunk_widening(q0, q1, steps);
         let mut nearby: Vec<Option<Nearby>> = vec![None; steps / CHUNK_STEPS + 1];
+        let mut scratch = Scratch::default();
         // Whether step k collides; each step is checked once.
         let mut collides = |k: usize| -> bool {
             if visited[k] {
                 return false;
             }
             visited[k] = true;
-            let q = Self::interpolate(q0, q1, k as f64 / steps as f64);
-            if !robot.within_limits(&q) {
+            let t = k as f64 / steps as f64;
+            let mut q = std::mem::take(&mut scratch.q);
+            q.clear();
+            q.extend(q0.iter().zip(q1).map(|(a, b)| a + (b - a) * t));
+            let within = robot.within_limits(&q);
+            if within {
+                self.place(robot, &q, &mut scratch);
+            }
+            scratch.q = q;
+            if !within {
                 return true;
             }
-            let placed = self.placements(robot, &q);
-            let chunk = nearby[k / CHUNK_STEPS].get_or_insert_with(|| self.nearby(&placed, &widen));
-            !self.free(&placed, Some(chunk))
+            let placed = &scratch.placed;
+            let chunk = nearby[k / CHUNK_STEPS].get_or_insert_with(|| self.nearby(placed, &widen));
+            !self.free(placed, Some(chunk))
         };
         // First the steps next to each end: a motion out of contact (the bar at a hole, a
         // few millimetres off the skin) that turns into the structure collides there.

@@ -49,22 +49,43 @@ pub fn forward_kinematics_from(robot: &Robot, q: &[f64], world_from_root: &Pose)
     for (i, joint) in robot.joints.iter().enumerate() {
         let world_from_joint = current.compose(&joint.parent_from_joint);
         let axis = world_from_joint.rotation * joint.axis;
-        let (motion, world_from_child) = match joint.kind {
-            JointKind::Prismatic => (
-                Motion { angular: Vector3::zeros(), linear: axis },
-                world_from_joint.compose(&Pose::new(Matrix3::identity(), joint.axis * q[i])),
-            ),
-            JointKind::Revolute | JointKind::Continuous => (
-                Motion { angular: axis, linear: world_from_joint.translation.cross(&axis) },
-                Pose::new(turned(&world_from_joint.rotation, &joint.axis, trig[i]), world_from_joint.translation),
-            ),
+        let motion = match joint.kind {
+            JointKind::Prismatic => Motion { angular: Vector3::zeros(), linear: axis },
+            JointKind::Revolute | JointKind::Continuous => Motion { angular: axis, linear: world_from_joint.translation.cross(&axis) },
         };
+        let world_from_child = child_placement(joint, &world_from_joint, q[i], trig[i]);
         joint_motion.push(motion);
         world_from_body.push(world_from_child);
         current = world_from_child;
     }
     let world_from_tip = current.compose(&robot.body_from_tip);
     Kinematics { world_from_body, joint_motion, world_from_tip }
+}
+
+/// The child body of `joint` placed, from the joint frame placed and the joint's value (and
+/// its sine and cosine).
+#[inline(always)]
+fn child_placement(joint: &crate::model::Joint, world_from_joint: &Pose, q: f64, trig: (f64, f64)) -> Pose {
+    match joint.kind {
+        JointKind::Prismatic => world_from_joint.compose(&Pose::new(Matrix3::identity(), joint.axis * q)),
+        JointKind::Revolute | JointKind::Continuous => Pose::new(turned(&world_from_joint.rotation, &joint.axis, trig), world_from_joint.translation),
+    }
+}
+
+/// The bodies' placements of [`forward_kinematics_from`] (the same operations, so the same
+/// bits) into `out` (cleared first; `out[0]` is the root), without the joints' twists or the
+/// tip: what a collision check needs, with no allocation once `out` has room.
+pub fn body_placements_into(robot: &Robot, q: &[f64], world_from_root: &Pose, out: &mut Vec<Pose>) {
+    assert_eq!(q.len(), robot.dof(), "joint vector length must equal the robot's dof");
+    out.clear();
+    out.push(*world_from_root);
+    let mut current = *world_from_root;
+    for (joint, &x) in robot.joints.iter().zip(q) {
+        let world_from_joint = current.compose(&joint.parent_from_joint);
+        let trig = if joint.kind == JointKind::Prismatic { (0.0, 1.0) } else { x.sin_cos() };
+        current = child_placement(joint, &world_from_joint, x, trig);
+        out.push(current);
+    }
 }
 
 /// `w · R(axis, angle)` (Rodrigues' rotation, [`crate::math::rotation_about`]) from the angle's sine and cosine. For an axis along ±x, ±y
@@ -137,6 +158,32 @@ mod tests {
                 let q: Vec<f64> = r.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
                 let fast = forward_kinematics_from(r, &q, &root).world_from_body;
                 for (a, b) in fast.iter().zip(reference(r, &q, &root)) {
+                    assert_eq!(a.rotation, b.rotation, "at {q:?}");
+                    assert_eq!(a.translation, b.translation, "at {q:?}");
+                }
+            }
+        }
+    }
+
+    /// The placements alone are those of the full forward kinematics, to the bit, for revolute
+    /// and prismatic joints, into a buffer reused from call to call.
+    #[test]
+    fn body_placements_alone_are_the_forward_kinematics_placements() {
+        let robot = crate::model::panda("bar_tip").unwrap();
+        let mut sliding = robot.clone();
+        sliding.joints[2].kind = JointKind::Prismatic;
+        sliding.joints[2].axis = Vector3::new(0.0, 0.6, 0.8);
+        (sliding.joints[2].lower, sliding.joints[2].upper) = (-0.2, 0.3);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let root = Pose::new(rotation_about(&Vector3::new(0.6, 0.0, 0.8), -0.4), Vector3::new(-0.3, 0.2, 0.1));
+        let mut out = Vec::new();
+        for r in [&robot, &sliding] {
+            for _ in 0..200 {
+                let q: Vec<f64> = r.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
+                body_placements_into(r, &q, &root, &mut out);
+                let full = forward_kinematics_from(r, &q, &root).world_from_body;
+                assert_eq!(out.len(), full.len());
+                for (a, b) in out.iter().zip(&full) {
                     assert_eq!(a.rotation, b.rotation, "at {q:?}");
                     assert_eq!(a.translation, b.translation, "at {q:?}");
                 }
