@@ -41,10 +41,11 @@ struct WorldObstacle {
     obb: Option<Obb>,
 }
 
-/// A robot shape placed in the world: its pose, bounding-sphere centre and bounding box. The
-/// `parry3d` pose is made only for the exact queries (most shapes never reach one).
+/// A robot shape placed in the world: its body's pose, bounding-sphere centre and bounding box.
+/// The shape's own pose (and `parry3d`'s) is made only for the exact queries (most shapes never
+/// reach one).
 struct Placed {
-    world_from_shape: Pose,
+    world_from_body: Pose,
     center: Vector3<f64>,
     obb: Obb,
 }
@@ -58,8 +59,9 @@ struct Scratch {
 }
 
 impl Placed {
-    fn pose(&self) -> ParryPose {
-        parry_pose(&self.world_from_shape)
+    /// The `parry3d` pose of `shape` (this placement's).
+    fn pose(&self, shape: &RobotShape) -> ParryPose {
+        parry_pose(&self.world_from_body.compose(&shape.body_from_shape))
     }
 }
 
@@ -225,7 +227,7 @@ impl CollisionWorld {
         scratch.placed.extend(self.shapes.iter().map(|s| {
             let world_from_body = &scratch.bodies[s.body];
             Placed {
-                world_from_shape: world_from_body.compose(&s.body_from_shape),
+                world_from_body: *world_from_body,
                 center: world_from_body.transform_point(&s.center),
                 obb: Obb { center: world_from_body.transform_point(&s.box_center), rotation: world_from_body.rotation, half: s.box_half },
             }
@@ -270,7 +272,7 @@ impl CollisionWorld {
                     return true;
                 }
                 // Go on unless a collision was found and `found` asks to stop.
-                !self.touching(&p.pose(), &s.shape, self.climbing[i].as_ref(), &ob.pose, &ob.shape, None) || found([self.link_names[s.link].clone(), ob.name.clone()])
+                !self.touching(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &ob.pose, &ob.shape, None) || found([self.link_names[s.link].clone(), ob.name.clone()])
             };
             let finished = match nearby {
                 None => self.tree.near(&p.center, reach, &mut visit),
@@ -287,7 +289,7 @@ impl CollisionWorld {
             if (pa.center - pb.center).norm_squared() > reach * reach || !obb_overlap(&pa.obb, &pb.obb, self.margin) {
                 continue;
             }
-            if self.touching(&pa.pose(), &sa.shape, self.climbing[a].as_ref(), &pb.pose(), &sb.shape, self.climbing[b].as_ref()) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
+            if self.touching(&pa.pose(sa), &sa.shape, self.climbing[a].as_ref(), &pb.pose(sb), &sb.shape, self.climbing[b].as_ref()) && !found([self.link_names[sa.link].clone(), self.link_names[sb.link].clone()]) {
                 return;
             }
         }
@@ -377,8 +379,8 @@ impl CollisionWorld {
         let exact = |i: usize, other: Result<usize, usize>| -> f64 {
             let (s, p) = (&self.shapes[i], &placed[i]);
             match other {
-                Ok(o) => signed(&p.pose(), &s.shape, self.climbing[i].as_ref(), &self.obstacles[o].pose, &self.obstacles[o].shape, None),
-                Err(b) => signed(&p.pose(), &s.shape, self.climbing[i].as_ref(), &placed[b].pose(), &self.shapes[b].shape, self.climbing[b].as_ref()),
+                Ok(o) => signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &self.obstacles[o].pose, &self.obstacles[o].shape, None),
+                Err(b) => signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &placed[b].pose(&self.shapes[b]), &self.shapes[b].shape, self.climbing[b].as_ref()),
             }
         };
         let pair = |i: usize, other: Result<usize, usize>| -> [String; 2] {
@@ -700,11 +702,11 @@ mod tests {
         let mut best = f64::INFINITY;
         for (i, s) in world.shapes.iter().enumerate() {
             for (_, ob) in world.obstacles.iter().enumerate().filter(|&(o, _)| world.checked[i][o]) {
-                best = best.min(signed(&placed[i].pose(), &s.shape, &ob.pose, &ob.shape));
+                best = best.min(signed(&placed[i].pose(s), &s.shape, &ob.pose, &ob.shape));
             }
         }
         for &(a, b) in &world.self_pairs {
-            best = best.min(signed(&placed[a].pose(), &world.shapes[a].shape, &placed[b].pose(), &world.shapes[b].shape));
+            best = best.min(signed(&placed[a].pose(&world.shapes[a]), &world.shapes[a].shape, &placed[b].pose(&world.shapes[b]), &world.shapes[b].shape));
         }
         best
     }
