@@ -53,7 +53,6 @@ struct Placed {
 /// Room for the placements of one configuration, reused from step to step of a motion.
 #[derive(Default)]
 struct Scratch {
-    q: Vec<f64>,
     bodies: Vec<Pose>,
     placed: Vec<Placed>,
 }
@@ -118,6 +117,12 @@ pub struct MotionCollision {
     pub fraction: f64,
     pub q: Vec<f64>,
     pub check: ConfigurationCheck,
+}
+
+/// The bound on how far a point moves along `q0 → q1` given per-joint reaches: the sum of each
+/// reach times its joint's step.
+fn sweep(reach: &[f64], q0: &[f64], q1: &[f64]) -> f64 {
+    reach.iter().zip(q0.iter().zip(q1)).map(|(r, (a, b))| r * (b - a).abs()).sum()
 }
 
 fn sphere_aabb_distance(c: &Vector3<f64>, r: f64, aabb: &Aabb) -> f64 {
@@ -422,12 +427,19 @@ impl CollisionWorld {
     /// Number of equal steps of the straight segment `q0 → q1` such that no point of the robot
     /// moves more than the motion resolution in one step.
     pub fn motion_steps(&self, q0: &[f64], q1: &[f64]) -> usize {
-        let sweep: f64 = self.reach.iter().zip(q0.iter().zip(q1)).map(|(r, (a, b))| r * (b - a).abs()).sum();
-        ((sweep / self.resolution).ceil() as usize).max(1)
+        ((sweep(&self.reach, q0, q1) / self.resolution).ceil() as usize).max(1)
     }
 
     fn interpolate(q0: &[f64], q1: &[f64], t: f64) -> Vec<f64> {
-        q0.iter().zip(q1).map(|(a, b)| a + (b - a) * t).collect()
+        let mut q = Vec::with_capacity(q0.len());
+        Self::interpolate_into(q0, q1, t, &mut q);
+        q
+    }
+
+    /// [`CollisionWorld::interpolate`] into `q`, reusing its room.
+    fn interpolate_into(q0: &[f64], q1: &[f64], t: f64, q: &mut Vec<f64>) {
+        q.clear();
+        q.extend(q0.iter().zip(q1).map(|(a, b)| a + (b - a) * t));
     }
 
     /// Whether every configuration of the segment, at the motion resolution, is valid (the end
@@ -454,24 +466,18 @@ impl CollisionWorld {
         let widen = self.chunk_widening(q0, q1, steps);
         let mut nearby: Vec<Option<Nearby>> = vec![None; steps / CHUNK_STEPS + 1];
         let mut scratch = Scratch::default();
+        let mut q = Vec::with_capacity(q0.len());
         // Whether step k collides; each step is checked once.
         let mut collides = |k: usize| -> bool {
             if visited[k] {
                 return false;
             }
             visited[k] = true;
-            let t = k as f64 / steps as f64;
-            let mut q = std::mem::take(&mut scratch.q);
-            q.clear();
-            q.extend(q0.iter().zip(q1).map(|(a, b)| a + (b - a) * t));
-            let within = robot.within_limits(&q);
-            if within {
-                self.place(robot, &q, &mut scratch);
-            }
-            scratch.q = q;
-            if !within {
+            Self::interpolate_into(q0, q1, k as f64 / steps as f64, &mut q);
+            if !robot.within_limits(&q) {
                 return true;
             }
+            self.place(robot, &q, &mut scratch);
             let placed = &scratch.placed;
             let chunk = nearby[k / CHUNK_STEPS].get_or_insert_with(|| self.nearby(placed, &widen));
             !self.free(placed, Some(chunk))
@@ -498,7 +504,7 @@ impl CollisionWorld {
         self.shape_reach
             .iter()
             .map(|reach| {
-                let step: f64 = reach.iter().zip(q0.iter().zip(q1)).map(|(r, (a, b))| r * (b - a).abs()).sum::<f64>() / steps as f64;
+                let step = sweep(reach, q0, q1) / steps as f64;
                 (CHUNK_STEPS - 1) as f64 * step * (1.0 + 1e-9) + 1e-9
             })
             .collect()
