@@ -170,7 +170,9 @@ impl HoleProblem<'_, '_> {
     /// Points of the hole's manifold at the robust radius from `q`: along ± each direction of
     /// an orthonormal basis of the task's null space at `q` (and ± the diagonals of pairs, for
     /// a null space of at most 3 dimensions), projected back onto the hole; those the
-    /// projection does not bring back within the limits are left out.
+    /// projection does not bring back within the limits are left out, and so are those it
+    /// brings back within r/2 of `q` (a direction out through a joint limit at `q`, which the
+    /// projection's clamping folds back onto `q`).
     pub fn neighbours(&self, q: &[f64]) -> Vec<Vec<f64>> {
         let p = self.problem;
         let r = p.robust_radius;
@@ -194,7 +196,7 @@ impl HoleProblem<'_, '_> {
             .iter()
             .filter_map(|t| {
                 let start: Vec<f64> = q.iter().zip(t.iter()).map(|(a, b)| a + r * b).collect();
-                project_to_hole(p.robot, &p.world_from_base, &self.hole, &start, &p.project).filter(|x| p.robot.within_limits(x))
+                project_to_hole(p.robot, &p.world_from_base, &self.hole, &start, &p.project).filter(|x| p.robot.within_limits(x) && p.wrap.distance(x, q) > 0.5 * r)
             })
             .collect()
     }
