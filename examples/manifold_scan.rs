@@ -15,7 +15,7 @@ use rivet::task::default_task;
 
 #[path = "common/scan.rs"]
 mod scan;
-use scan::{distance, scan, Grid, CURVE_STEP};
+use scan::{best_floor, scan, Grid};
 
 /// A floor point's grid neighbours are within this factor of its d.
 const NEEDLE: f64 = 1.5;
@@ -34,38 +34,12 @@ fn main() {
         .holes
         .par_iter()
         .map(|hole| {
-            let Grid { curve, rolls, d } = scan(robot, &world, &model, &hole.contact(task.collision.rivet_tail), &[omega]);
+            let Grid { curve, d, .. } = scan(robot, &world, &model, &hole.contact(task.collision.rivet_tail), &[omega]);
             // d at curve point i and roll k; +∞ where invalid.
             let grid: Vec<Vec<f64>> = d.into_iter().map(|row| row.into_iter().map(|d| d.map_or(f64::INFINITY, |d| d[0])).collect()).collect();
             let valid = grid.iter().flatten().filter(|v| v.is_finite()).count();
             let best = grid.iter().flatten().copied().fold(f64::INFINITY, f64::min);
-            // A floor point: its neighbours on the grid (the adjacent curve points, the adjacent
-            // rolls) are all valid and within NEEDLE × its d, which leaves out the needles that
-            // the light damping puts where d drops for a hundredth of a radian.
-            let adjacent = |i: usize, j: usize| j < curve.len() && distance(&curve[i], &curve[j]) < 1.5 * CURVE_STEP;
-            let mut floor = f64::INFINITY;
-            for i in 0..curve.len() {
-                for k in 0..rolls.len() {
-                    let v = grid[i][k];
-                    if !(v < floor) {
-                        continue;
-                    }
-                    let mut neighbours: Vec<f64> = Vec::new();
-                    for j in [i.wrapping_sub(1), i + 1] {
-                        if adjacent(i, j) {
-                            neighbours.push(grid[j][k]);
-                        }
-                    }
-                    for l in [k.wrapping_sub(1), k + 1] {
-                        if l < rolls.len() {
-                            neighbours.push(grid[i][l]);
-                        }
-                    }
-                    if neighbours.len() >= 3 && neighbours.iter().all(|&n| n <= NEEDLE * v) {
-                        floor = v;
-                    }
-                }
-            }
+            let floor = best_floor(&curve, &grid, NEEDLE).map_or(f64::INFINITY, |f| f.0);
             let lib = library["holes"].as_array().unwrap().iter().find(|h| h["id"] == hole.id.as_str()).unwrap();
             let after = lib["solutions"][&key]["after"].as_array().unwrap().iter().map(|a| a["d"].as_f64().unwrap()).fold(f64::INFINITY, f64::min);
             (hole.id.clone(), best, floor, after, valid)

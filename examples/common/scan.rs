@@ -83,6 +83,39 @@ fn solve(robot: &Robot, world_from_base: &Pose, hole: &Hole, mut q: Vec<f64>) ->
     None
 }
 
+/// The lowest floor point of a scanned grid of one ω's `d` (+∞ where invalid): `(d, curve
+/// index, roll index)` of a point whose grid neighbours (the adjacent curve points, the adjacent
+/// rolls; at least three) are all valid and within `needle` × its `d`. That leaves out the
+/// needles the light damping puts where `d` drops for a hundredth of a radian.
+#[allow(dead_code)]
+pub fn best_floor(curve: &[Vec<f64>], grid: &[Vec<f64>], needle: f64) -> Option<(f64, usize, usize)> {
+    let adjacent = |i: usize, j: usize| j < curve.len() && distance(&curve[i], &curve[j]) < 1.5 * CURVE_STEP;
+    let mut floor: Option<(f64, usize, usize)> = None;
+    for i in 0..curve.len() {
+        for k in 0..grid[i].len() {
+            let v = grid[i][k];
+            if !(v < floor.map_or(f64::INFINITY, |f| f.0)) {
+                continue;
+            }
+            let mut neighbours: Vec<f64> = Vec::new();
+            for j in [i.wrapping_sub(1), i + 1] {
+                if adjacent(i, j) {
+                    neighbours.push(grid[j][k]);
+                }
+            }
+            for l in [k.wrapping_sub(1), k + 1] {
+                if l < grid[i].len() {
+                    neighbours.push(grid[i][l]);
+                }
+            }
+            if neighbours.len() >= 3 && neighbours.iter().all(|&n| n <= needle * v) {
+                floor = Some((v, i, k));
+            }
+        }
+    }
+    floor
+}
+
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
 }

@@ -12,13 +12,26 @@ use super::library::{Dropped, Origin, OriginKind};
 use super::near::NearSet;
 use super::problem::HoleProblem;
 
-/// Seeds descended per hole and ω.
+/// Seeds descended per hole and ω; the lattice grows from their floors.
 const DESCENT_SEEDS: usize = 12;
 /// Minimum joint-space distance between descent seeds (rad).
 const SEED_SPACING: f64 = 0.5;
 const DESCENT_ITERATIONS: usize = 40;
+/// Scouts descended per hole and ω: their floors are offered to the finished lattice.
+const SCOUTS: usize = 12;
+/// Minimum joint-space distance between scouts, and from a scout to a seed (rad).
+const SCOUT_SPACING: f64 = 0.3;
 /// The best After points descended to their basin's floor at the end.
 const POLISHED: usize = 12;
+/// And as many more of the lattice's local minima (lower than every point within
+/// `MINIMUM_RADIUS` × the distinctness distance), lowest first.
+const POLISHED_MINIMA: usize = 16;
+const MINIMUM_RADIUS: f64 = 1.6;
+/// The polish: conjugate-gradient steps at most (a floor beside a resonance is a narrow valley,
+/// along which steepest descent zigzags).
+const POLISH_ITERATIONS: usize = 200;
+/// A lattice point's neighbours lie this many distinctness distances away.
+const LATTICE_STEP: f64 = 1.005;
 
 /// The joint-space Euclidean distance (see [`crate::model::Wrap::distance`] for joints that wrap).
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
@@ -27,12 +40,32 @@ pub fn distance(a: &[f64], b: &[f64]) -> f64 {
 
 /// Projected-gradient descent of `d` in the task's null space from `q0`; the accepted iterates.
 pub fn descend(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64) -> Vec<(Vec<f64>, f64)> {
+    descend_with(hp, q0, d0, omega, DESCENT_ITERATIONS, false)
+}
+
+/// [`descend`] for at most `iterations` steps; with `conjugate`, each direction is the
+/// Polak–Ribière (PR+) conjugate of the projected gradient, projected onto the null space at the
+/// new point (steepest descent where that is not a descent direction).
+pub fn descend_with(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64, iterations: usize, conjugate: bool) -> Vec<(Vec<f64>, f64)> {
     let mut path = Vec::new();
     let (mut q, mut d) = (q0.to_vec(), d0);
     let mut step = 0.05;
-    for _ in 0..DESCENT_ITERATIONS {
+    let mut previous: Option<(nalgebra::DVector<f64>, nalgebra::DVector<f64>)> = None;
+    for _ in 0..iterations {
         let Some((_, g)) = hp.d_gradient(&q, omega) else { break };
-        let dir = -(hp.null_space(&q) * g);
+        let projector = hp.null_space(&q);
+        let g = &projector * g;
+        let mut dir = -&g;
+        if conjugate {
+            if let Some((g0, p0)) = &previous {
+                let beta = (g.dot(&(&g - g0)) / g0.dot(g0)).max(0.0);
+                let p = &projector * (&dir + p0 * beta);
+                if p.dot(&g) < 0.0 {
+                    dir = p;
+                }
+            }
+            previous = Some((g.clone(), dir.clone()));
+        }
         let norm = dir.norm();
         if norm.is_nan() || norm <= 1e-12 {
             break;
@@ -113,12 +146,18 @@ type Point = (Vec<f64>, f64, Origin);
 /// Before or cover point where the chain of descent and expansion steps that reached it began,
 /// and the chain's length. Points whose `d` is not finite are never candidates.
 ///
-/// Best-first expansion over the manifold: every point of the cover and every basin floor is
+/// Best-first expansion over the manifold: every point of the cover and every seed's floor is
 /// a candidate; the lowest candidate not within `distinct` of a chosen one is chosen, and its
-/// neighbours one step (1.02 × `distinct`) away in six directions of the null space's plane, projected and
-/// valid, become candidates. The chosen set is the M lowest distinct points reachable from the
-/// basins, which fills the low-`d` regions before it climbs out of them; its best points then
-/// descend to their floor where they stay distinct.
+/// neighbours one step (1.005 × `distinct`) away in six directions of the null space's plane,
+/// projected and valid, become candidates. The chosen set is the M lowest distinct points
+/// reachable from the basins, which fills the low-`d` regions before it climbs out of them.
+///
+/// Then the polish: the best points and the lattice's local minima descend (conjugate
+/// gradient) to their floor, and keep it where it stays distinct from the rest. A floor that
+/// would crowd other points, or a scout's floor (scouts: the next lowest cover points, descended
+/// apart from the seeds so that they grow no lattice of their own), takes the place of the
+/// points within `distinct` of it when it is lower than every chosen point: the lowest such
+/// floor only, and the lattice grows back to M.
 pub fn after_set(
     hp: &HoleProblem,
     before: &[(Vec<f64>, f64)],
@@ -148,6 +187,25 @@ pub fn after_set(
             seeds.push(p.clone());
         }
     }
+    // Scouts: the next lowest points, closer together than the seeds; their floors are offered
+    // to the finished lattice instead of growing lattices of their own.
+    let mut scouts: Vec<Point> = Vec::new();
+    for p in &pool {
+        if scouts.len() == SCOUTS {
+            break;
+        }
+        if seeds.iter().chain(&scouts).all(|(s, _, _)| wrap.distance(s, &p.0) >= SCOUT_SPACING) {
+            scouts.push(p.clone());
+        }
+    }
+    let offers: Vec<Point> = scouts
+        .iter()
+        .filter_map(|(q, d, o)| {
+            let steps = descend(hp, q, *d, omega);
+            let chain = steps.len();
+            steps.into_iter().last().map(|(q, d)| (q, d, Origin { chain: o.chain + chain, ..*o }))
+        })
+        .collect();
     for (q, d, o) in &seeds {
         pool.extend(descend(hp, q, *d, omega).into_iter().enumerate().map(|(k, (q, d))| (q, d, Origin { chain: o.chain + k + 1, ..*o })));
     }
@@ -156,60 +214,139 @@ pub fn after_set(
     for (q, _, _) in &pool {
         generated.insert(q);
     }
-    let mut chosen_near = NearSet::new(wrap, n, distinct);
-    let mut queue: std::collections::BinaryHeap<Candidate> = pool.into_iter().map(|(q, d, origin)| Candidate { d, q, origin }).collect();
-    let step = 1.02 * distinct.max(1e-3);
-    let mut chosen: Vec<Point> = Vec::with_capacity(m);
-    while chosen.len() < m {
-        let Some(Candidate { d, q, origin }) = queue.pop() else { break };
-        if chosen_near.any_within(&q) {
-            continue;
+    let mut lattice = Lattice {
+        hp,
+        omega,
+        distinct,
+        step: LATTICE_STEP * distinct.max(1e-3),
+        generated,
+        queue: pool.into_iter().map(|(q, d, origin)| Candidate { d, q, origin }).collect(),
+        chosen_near: NearSet::new(wrap, n, distinct),
+        chosen: Vec::with_capacity(m),
+    };
+    lattice.fill(m, dropped);
+    // The lattice samples a basin's floor only to within its spacing: the best points descend
+    // to their floor, and keep it where it stays distinct from the rest.
+    let mut order: Vec<usize> = (0..lattice.chosen.len()).collect();
+    order.sort_by(|&a, &b| lattice.chosen[a].1.total_cmp(&lattice.chosen[b].1));
+    let distinct_from_rest = |chosen: &[Point], k: usize, q: &[f64]| chosen.iter().enumerate().all(|(j, (c, _, _))| j == k || wrap.distance(c, q) > distinct);
+    // Floors that would crowd other points: (the point that descended, its floor).
+    let mut crowded: Vec<(Option<usize>, Point)> = Vec::new();
+    let mut picks: Vec<usize> = order.iter().copied().take(POLISHED).collect();
+    let radius = MINIMUM_RADIUS * distinct;
+    for &k in order.iter().skip(POLISHED) {
+        if picks.len() >= POLISHED + POLISHED_MINIMA {
+            break;
         }
-        let basis = null_basis(hp, &q);
-        // Six neighbours at 60° in the null space's plane (hexagonal packing), or ± each basis
-        // vector when the null space is not two-dimensional.
-        let directions: Vec<nalgebra::DVector<f64>> = if basis.len() == 2 {
-            (0..6).map(|k| {
-                let a = std::f64::consts::FRAC_PI_3 * k as f64;
-                &basis[0] * a.cos() + &basis[1] * a.sin()
-            }).collect()
+        let (qk, dk, _) = &lattice.chosen[k];
+        if lattice.chosen.iter().all(|(c, dc, _)| !(dc < dk) || wrap.distance(c, qk) > radius) {
+            picks.push(k);
+        }
+    }
+    for k in picks {
+        let (qk, dk, ok) = lattice.chosen[k].clone();
+        let steps = descend_with(hp, &qk, dk, omega, POLISH_ITERATIONS, true);
+        let Some((q, d)) = steps.last() else { continue };
+        let floor = (q.clone(), *d, Origin { chain: ok.chain + steps.len(), ..ok });
+        if distinct_from_rest(&lattice.chosen, k, q) {
+            lattice.chosen[k] = floor;
         } else {
-            basis.iter().flat_map(|b| [b.clone(), -b]).collect()
-        };
-        let mut fresh: Vec<Vec<f64>> = Vec::with_capacity(directions.len());
-        for direction in directions {
-            let trial: Vec<f64> = q.iter().zip(direction.iter()).map(|(qi, di)| qi + step * di).collect();
-            // Near a point already generated, a neighbour is dropped whether it collides or
-            // not: the collision check comes last.
-            if let Ok(qn) = hp.project(&trial)
-                && !generated.any_within(&qn)
-                && hp.is_free(&qn) {
-                    generated.insert(&qn);
-                    fresh.push(qn);
-                }
+            crowded.push((Some(k), floor));
         }
-        // The new neighbours' d together (the kernel's lanes), queued in the order found.
-        let values = hp.d_all(&fresh, omega);
-        for (qn, dn) in fresh.into_iter().zip(values) {
-            if dn.is_finite() {
-                queue.push(Candidate { d: dn, q: qn, origin: Origin { chain: origin.chain + 1, ..origin } });
-            } else {
-                dropped.no_displacement += 1;
+    }
+    crowded.extend(offers.into_iter().map(|p| (None, p)));
+    // The lowest of those floors, when lower than every point, takes the place of the points
+    // within `distinct` of it (the point that reached it moves there), and the lattice grows
+    // back to M.
+    let best = lattice.chosen.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    if let Some((k, floor)) = crowded.into_iter().filter(|(_, p)| p.1 < best).min_by(|a, b| a.1.1.total_cmp(&b.1.1)) {
+        let near: Vec<bool> = lattice.chosen.iter().enumerate().map(|(j, (c, _, _))| Some(j) != k && wrap.distance(c, &floor.0) <= distinct).collect();
+        let mut kept: Vec<Point> = Vec::with_capacity(m);
+        for (j, (point, near)) in lattice.chosen.drain(..).zip(near).enumerate() {
+            if !near && Some(j) != k {
+                kept.push(point);
             }
         }
-        chosen_near.insert(&q);
-        chosen.push((q, d, origin));
+        if k.is_none() && kept.len() == m {
+            // A scout's floor far from every point replaces the highest.
+            let worst = (0..kept.len()).max_by(|&a, &b| kept[a].1.total_cmp(&kept[b].1)).expect("m ≥ 1");
+            kept.remove(worst);
+        }
+        lattice.chosen_near = NearSet::new(wrap, n, distinct);
+        for (q, _, _) in &kept {
+            lattice.chosen_near.insert(q);
+        }
+        lattice.chosen = kept;
+        lattice.queue.push(Candidate { d: floor.1, q: floor.0, origin: floor.2 });
+        lattice.fill(m, dropped);
     }
-    // The lattice samples a basin's floor only to within its spacing: the best points descend
-    // to the floor where that keeps them distinct from the rest.
-    for k in 0..chosen.len().min(POLISHED) {
-        let steps = descend(hp, &chosen[k].0, chosen[k].1, omega);
-        let chain = steps.len();
-        let Some((q, d)) = steps.into_iter().last() else { continue };
-        if chosen.iter().enumerate().all(|(j, (c, _, _))| j == k || wrap.distance(c, &q) > distinct) {
-            let origin = Origin { chain: chosen[k].2.chain + chain, ..chosen[k].2 };
-            chosen[k] = (q, d, origin);
+    lattice.chosen
+}
+
+/// The best-first expansion's state: the candidates, every point generated so far, and the
+/// chosen points.
+struct Lattice<'h, 'a, 'p> {
+    hp: &'h HoleProblem<'a, 'p>,
+    omega: f64,
+    distinct: f64,
+    /// rad between a point and its neighbours.
+    step: f64,
+    generated: NearSet<'p>,
+    queue: std::collections::BinaryHeap<Candidate>,
+    chosen_near: NearSet<'p>,
+    chosen: Vec<Point>,
+}
+
+impl Lattice<'_, '_, '_> {
+    /// Chooses the lowest candidate not within `distinct` of a chosen point, and queues its
+    /// neighbours, until `m` are chosen or no candidate is left.
+    fn fill(&mut self, m: usize, dropped: &mut Dropped) {
+        let hp = self.hp;
+        while self.chosen.len() < m {
+            let Some(Candidate { d, q, origin }) = self.queue.pop() else { break };
+            if self.chosen_near.any_within(&q) {
+                continue;
+            }
+            let basis = null_basis(hp, &q);
+            // Six neighbours at 60° in the null space's plane (hexagonal packing), or ± each basis
+            // vector when the null space is not two-dimensional.
+            let directions: Vec<nalgebra::DVector<f64>> = if basis.len() == 2 {
+                (0..6).map(|k| {
+                    let a = std::f64::consts::FRAC_PI_3 * k as f64;
+                    &basis[0] * a.cos() + &basis[1] * a.sin()
+                }).collect()
+            } else {
+                basis.iter().flat_map(|b| [b.clone(), -b]).collect()
+            };
+            let mut fresh: Vec<Vec<f64>> = Vec::with_capacity(directions.len());
+            for direction in directions {
+                let trial = |length: f64| -> Vec<f64> { q.iter().zip(direction.iter()).map(|(qi, di)| qi + length * di).collect() };
+                // A curved manifold brings a projected neighbour nearer than the step: one that
+                // falls within `distinct` of its point is sent out again, in proportion.
+                let projected = hp.project(&trial(self.step)).and_then(|qn| {
+                    let reached = hp.problem.wrap.distance(&q, &qn);
+                    if reached > self.distinct || !(reached > 0.0) { Ok(qn) } else { hp.project(&trial(self.step * self.step / reached)) }
+                });
+                // Near a point already generated, a neighbour is dropped whether it collides or
+                // not: the collision check comes last.
+                if let Ok(qn) = projected
+                    && !self.generated.any_within(&qn)
+                    && hp.is_free(&qn) {
+                        self.generated.insert(&qn);
+                        fresh.push(qn);
+                    }
+            }
+            // The new neighbours' d together (the kernel's lanes), queued in the order found.
+            let values = hp.d_all(&fresh, self.omega);
+            for (qn, dn) in fresh.into_iter().zip(values) {
+                if dn.is_finite() {
+                    self.queue.push(Candidate { d: dn, q: qn, origin: Origin { chain: origin.chain + 1, ..origin } });
+                } else {
+                    dropped.no_displacement += 1;
+                }
+            }
+            self.chosen_near.insert(&q);
+            self.chosen.push((q, d, origin));
         }
     }
-    chosen
 }
