@@ -26,8 +26,9 @@ fn main() {
     for id in &args[3..] {
         let hole = task.scene.holes.iter().find(|h| &h.id == id).expect("hole id");
         let contact = hole.contact(task.collision.rivet_tail);
-        let Grid { curve, rolls, d } = scan(robot, &world, &model, &contact, &[omega]);
-        let grid: Vec<Vec<f64>> = d.into_iter().map(|row| row.into_iter().map(|d| d.map_or(f64::INFINITY, |d| d[0])).collect()).collect();
+        let scanned = scan(robot, &world, &model, &contact, &[omega]);
+        let grid = scanned.values(0);
+        let Grid { curve, rolls, .. } = scanned;
         let floor = best_floor(&curve, &grid, 1.5).expect("a floor point");
         let mut qf = curve[floor.1].clone();
         qf[6] = rolls[floor.2];

@@ -15,7 +15,7 @@ use rivet::task::default_task;
 
 #[path = "common/scan.rs"]
 mod scan;
-use scan::{best_floor, scan, Grid};
+use scan::{best_floor, scan};
 
 /// A floor point's grid neighbours are within this factor of its d.
 const NEEDLE: f64 = 1.5;
@@ -34,9 +34,10 @@ fn main() {
         .holes
         .par_iter()
         .map(|hole| {
-            let Grid { curve, d, .. } = scan(robot, &world, &model, &hole.contact(task.collision.rivet_tail), &[omega]);
+            let scanned = scan(robot, &world, &model, &hole.contact(task.collision.rivet_tail), &[omega]);
             // d at curve point i and roll k; +∞ where invalid.
-            let grid: Vec<Vec<f64>> = d.into_iter().map(|row| row.into_iter().map(|d| d.map_or(f64::INFINITY, |d| d[0])).collect()).collect();
+            let grid = scanned.values(0);
+            let curve = scanned.curve;
             let valid = grid.iter().flatten().filter(|v| v.is_finite()).count();
             let best = grid.iter().flatten().copied().fold(f64::INFINITY, f64::min);
             let floor = best_floor(&curve, &grid, NEEDLE).map_or(f64::INFINITY, |f| f.0);

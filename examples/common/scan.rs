@@ -36,6 +36,13 @@ impl Grid {
         q[6] = self.rolls[k];
         q
     }
+
+    /// `d` at the `w`-th ω asked, per curve point and roll; +∞ where the configuration is
+    /// invalid.
+    #[allow(dead_code)]
+    pub fn values(&self, w: usize) -> Vec<Vec<f64>> {
+        self.d.iter().map(|row| row.iter().map(|d| d.as_ref().map_or(f64::INFINITY, |d| d[w])).collect()).collect()
+    }
 }
 
 pub fn scan(robot: &Robot, world: &CollisionWorld, model: &VibrationModel, hole: &Hole, omegas: &[f64]) -> Grid {

@@ -5,8 +5,9 @@
 //! resonance spikes and many basins, so descent from each random start stays in its basin. The
 //! cover (the Before population and as many extra projected starts) finds the low basins;
 //! projected-gradient descent (`Δq = −N ∇d`, re-projected onto the task, accepted only when
-//! valid and lower) reaches their floors; the M lowest distinct points of everything visited
-//! are the After set.
+//! valid and lower) reaches their floors; the M lowest distinct points of everything visited,
+//! grown as a lattice from those floors, are the After set. Its best points and local minima
+//! then descend (conjugate gradient) to the floors of the narrow valleys beside resonances.
 
 use super::library::{Dropped, Origin, OriginKind};
 use super::near::NearSet;

@@ -107,18 +107,17 @@ fn fast_mode_reaches_the_floor_of_an_independent_scan_in_a_narrow_valley() {
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
     let settings = RunSettings { configs_per_hole: task.optimize.configs_per_hole, seed: task.optimize.seed, starts_per_config: 10, ..run(Mode::Fast, 0, &[70.0]) };
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
     for id in ["R-M05", "L-T06"] {
-        let hole = task.scene.holes.iter().find(|h| h.id == id).unwrap().clone();
         // The hole's own random stream (its index in the task), as `rivet optimize` draws it.
         let index = task.scene.holes.iter().position(|h| h.id == id).unwrap();
-        let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
-        let result = &optimize_holes(&|_| &problem, std::slice::from_ref(&hole), index, &settings, &|_| None, &AtomicBool::new(false), &|_| {})[0].clone().unwrap();
+        let hole = &task.scene.holes[index];
+        let result = optimize_holes(&|_| &problem, std::slice::from_ref(hole), index, &settings, &|_| None, &AtomicBool::new(false), &|_| {}).remove(0).unwrap();
         let best = result.solutions[0].after.iter().map(|a| a.d).fold(f64::INFINITY, f64::min);
-        let scan::Grid { curve, d, .. } = scan::scan(&task.robot, &world, &model, &hole.contact(task.collision.rivet_tail), &[70.0]);
-        let grid: Vec<Vec<f64>> = d.into_iter().map(|row| row.into_iter().map(|d| d.map_or(f64::INFINITY, |d| d[0])).collect()).collect();
-        let (floor, _, _) = scan::best_floor(&curve, &grid, 1.5).unwrap();
+        let scanned = scan::scan(&task.robot, &world, &model, &hole.contact(task.collision.rivet_tail), &[70.0]);
+        let (floor, _, _) = scan::best_floor(&scanned.curve, &scanned.values(0), 1.5).unwrap();
         assert!(best <= 1.02 * floor, "{id}: best After {best} against the scan's floor {floor}");
-        check_constraints(&task, std::slice::from_ref(result), settings.configs_per_hole, true);
+        check_constraints(&task, std::slice::from_ref(&result), settings.configs_per_hole, true);
     }
 }
 
