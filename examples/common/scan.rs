@@ -45,12 +45,18 @@ impl Grid {
     }
 }
 
-pub fn scan(robot: &Robot, world: &CollisionWorld, model: &VibrationModel, hole: &Hole, omegas: &[f64]) -> Grid {
+/// The hole's solution curve in joints 1–6 as the scan takes it: every branch that 200 seeded
+/// starts reach, a point every [`CURVE_STEP`] rad.
+pub fn curve(robot: &Robot, world_from_base: &Pose, hole: &Hole) -> Vec<Vec<f64>> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let seeds: Vec<Vec<f64>> = (0..SEEDS).map(|_| robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect()).collect();
+    trace(robot, world_from_base, hole, &seeds, CURVE_STEP, 20_000)
+}
+
+pub fn scan(robot: &Robot, world: &CollisionWorld, model: &VibrationModel, hole: &Hole, omegas: &[f64]) -> Grid {
     let (lo7, hi7) = (robot.joints[6].lower, robot.joints[6].upper);
     let rolls: Vec<f64> = (0..).map(|k| lo7 + ROLL_STEP * k as f64).take_while(|&q7| q7 <= hi7).collect();
-    let curve = trace(robot, world.world_from_base(), hole, &seeds, CURVE_STEP, 20_000);
+    let curve = curve(robot, world.world_from_base(), hole);
     let mut grid = Grid { curve, rolls, d: Vec::new() };
     grid.d = (0..grid.curve.len())
         .map(|i| {
@@ -184,7 +190,7 @@ fn tangent(a: &DMatrix<f64>, along: Option<&DVector<f64>>) -> Option<DVector<f64
 /// a traced branch is followed both ways by pseudo-arclength continuation (predict along the
 /// tangent, correct by Newton with the step's length held) through and beyond the limits (up to
 /// ±2π per joint) until it closes on itself or after `max` points each way.
-pub fn trace(robot: &Robot, world_from_base: &Pose, hole: &Hole, seeds: &[Vec<f64>], h: f64, max: usize) -> Vec<Vec<f64>> {
+fn trace(robot: &Robot, world_from_base: &Pose, hole: &Hole, seeds: &[Vec<f64>], h: f64, max: usize) -> Vec<Vec<f64>> {
     let mut visited: Vec<Vec<f64>> = Vec::new();
     for seed in seeds {
         let mut q = seed.clone();

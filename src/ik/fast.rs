@@ -7,7 +7,9 @@
 //! projected-gradient descent (`Δq = −N ∇d`, re-projected onto the task, accepted only when
 //! valid and lower) reaches their floors; the M lowest distinct points of everything visited,
 //! grown as a lattice from those floors, are the After set. Its best points and local minima
-//! then descend (conjugate gradient) to the floors of the narrow valleys beside resonances.
+//! then descend (conjugate gradient) to the floors of the narrow valleys beside resonances, and
+//! the lowest valleys are followed along their length (a valley one hundredth of a radian
+//! across and radians long is common where two modes cross: the lattice's rows miss it).
 
 use super::library::{Dropped, Origin, OriginKind};
 use super::near::NearSet;
@@ -33,6 +35,19 @@ const MINIMUM_RADIUS: f64 = 1.6;
 const POLISH_ITERATIONS: usize = 200;
 /// A lattice point's neighbours lie this many distinctness distances away.
 const LATTICE_STEP: f64 = 1.005;
+/// Valleys followed per hole and ω, from the lowest polished floors at least
+/// `VALLEY_SPACING` × the distinctness distance apart.
+const VALLEYS: usize = 4;
+const VALLEY_SPACING: f64 = 3.0;
+/// Points along a valley each way at most, and the conjugate-gradient steps that bring each
+/// back to the valley's floor.
+const VALLEY_POINTS: usize = 80;
+const VALLEY_POLISH: usize = 8;
+/// A valley's point is offered only when its `d` is below this fraction of every chosen
+/// point's within the distinctness distance: a valley narrower than the lattice's spacing,
+/// not a row laid across a broad floor the lattice already packs.
+const VALLEY_GAIN: f64 = 0.8;
+const VALLEY_MISSES: usize = 10;
 
 /// The joint-space Euclidean distance (see [`crate::model::Wrap::distance`] for joints that wrap).
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
@@ -159,6 +174,12 @@ type Point = (Vec<f64>, f64, Origin);
 /// apart from the seeds so that they grow no lattice of their own), takes the place of the
 /// points within `distinct` of it when it is lower than every chosen point: the lowest such
 /// floor only, and the lattice grows back to M.
+///
+/// Last, the valleys: from the four lowest floors (three distinctness distances apart at
+/// least) the walk goes both ways along the valley's direction (where `d` curves least), a
+/// lattice step at a time, each point brought back to the valley's floor. The points it finds
+/// lower than 0.8 × every chosen point near them are offered with every candidate so far, and
+/// the After set is chosen again, lowest first.
 pub fn after_set(
     hp: &HoleProblem,
     before: &[(Vec<f64>, f64)],
@@ -221,10 +242,15 @@ pub fn after_set(
         distinct,
         step: LATTICE_STEP * distinct.max(1e-3),
         generated,
-        queue: pool.into_iter().map(|(q, d, origin)| Candidate { d, q, origin }).collect(),
+        expanded: NearSet::new(wrap, n, 0.0),
+        queue: std::collections::BinaryHeap::new(),
+        seen: Vec::new(),
         chosen_near: NearSet::new(wrap, n, distinct),
         chosen: Vec::with_capacity(m),
     };
+    for p in pool {
+        lattice.offer(p);
+    }
     lattice.fill(m, dropped);
     // The lattice samples a basin's floor only to within its spacing: the best points descend
     // to their floor, and keep it where it stays distinct from the rest.
@@ -233,6 +259,8 @@ pub fn after_set(
     let distinct_from_rest = |chosen: &[Point], k: usize, q: &[f64]| chosen.iter().enumerate().all(|(j, (c, _, _))| j == k || wrap.distance(c, q) > distinct);
     // Floors that would crowd other points: (the point that descended, its floor).
     let mut crowded: Vec<(Option<usize>, Point)> = Vec::new();
+    // Every floor reached, the valleys' starts.
+    let mut floors: Vec<Point> = offers.clone();
     let mut picks: Vec<usize> = order.iter().copied().take(POLISHED).collect();
     let radius = MINIMUM_RADIUS * distinct;
     for &k in order.iter().skip(POLISHED) {
@@ -249,7 +277,9 @@ pub fn after_set(
         let steps = descend_with(hp, &qk, dk, omega, POLISH_ITERATIONS, true);
         let Some((q, d)) = steps.last() else { continue };
         let floor = (q.clone(), *d, Origin { chain: ok.chain + steps.len(), ..ok });
+        floors.push(floor.clone());
         if distinct_from_rest(&lattice.chosen, k, q) {
+            lattice.seen.push(floor.clone());
             lattice.chosen[k] = floor;
         } else {
             crowded.push((Some(k), floor));
@@ -278,10 +308,106 @@ pub fn after_set(
             lattice.chosen_near.insert(q);
         }
         lattice.chosen = kept;
-        lattice.queue.push(Candidate { d: floor.1, q: floor.0, origin: floor.2 });
+        lattice.offer(floor);
         lattice.fill(m, dropped);
     }
+    // A floor beside a resonance is often one point across and long along: the lowest floors'
+    // valleys are followed, and when they hold points lower than the highest chosen, the
+    // lattice is chosen again, lowest first, from every candidate and those points.
+    floors.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut starts: Vec<&Point> = Vec::new();
+    for f in &floors {
+        if starts.len() == VALLEYS {
+            break;
+        }
+        if starts.iter().all(|s| wrap.distance(&s.0, &f.0) > VALLEY_SPACING * distinct) {
+            starts.push(f);
+        }
+    }
+    let highest = lattice.chosen.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let limit = if lattice.chosen.len() < m { f64::INFINITY } else { highest };
+    let mut valley: Vec<Point> = Vec::new();
+    let chosen = &lattice.chosen;
+    let gains = |p: &Point| p.1 < VALLEY_GAIN * chosen.iter().filter(|c| wrap.distance(&c.0, &p.0) <= distinct).map(|c| c.1).fold(f64::INFINITY, f64::min);
+    for start in starts {
+        valley.extend(follow_valley(hp, start, omega, lattice.step, distinct, limit, &gains));
+    }
+    if !valley.is_empty() {
+        lattice.refill(valley, m, dropped);
+    }
     lattice.chosen
+}
+
+/// The direction along the valley at `q`: the eigenvector of the smaller eigenvalue of `d`'s
+/// Hessian in the null space's plane (central differences of the projected gradient), on the
+/// side of `along`. `None` where the null space is not a plane or the gradient fails.
+fn valley_direction(hp: &HoleProblem, q: &[f64], omega: f64, along: &nalgebra::DVector<f64>) -> Option<nalgebra::DVector<f64>> {
+    let basis = null_basis(hp, q);
+    if basis.len() != 2 {
+        return None;
+    }
+    let h = 1e-5;
+    let mut hessian = nalgebra::Matrix2::zeros();
+    for (j, b) in basis.iter().enumerate() {
+        let at = |sign: f64| -> Option<nalgebra::DVector<f64>> {
+            let x: Vec<f64> = q.iter().zip(b.iter()).map(|(qi, bi)| qi + sign * h * bi).collect();
+            hp.d_gradient(&x, omega).map(|(_, g)| g)
+        };
+        let difference = (at(1.0)? - at(-1.0)?) / (2.0 * h);
+        for (i, c) in basis.iter().enumerate() {
+            hessian[(i, j)] = c.dot(&difference);
+        }
+    }
+    let hessian = 0.5 * (hessian + hessian.transpose());
+    let eigen = nalgebra::SymmetricEigen::new(hessian);
+    let k = if eigen.eigenvalues[0] <= eigen.eigenvalues[1] { 0 } else { 1 };
+    let u = &basis[0] * eigen.eigenvectors[(0, k)] + &basis[1] * eigen.eigenvectors[(1, k)];
+    let u = if u.dot(along) < 0.0 { -u } else { u };
+    u.iter().all(|x| x.is_finite()).then_some(u)
+}
+
+/// Points along the valley through the floor `start`, both ways, one `step` apart: each step
+/// goes along the valley's direction, is projected (onto the manifold's edge beyond a limit)
+/// and descends a few conjugate-gradient steps back to the valley's floor where that keeps it
+/// more than `distinct` from the point before. The points for which `gains` holds are kept;
+/// the walk stops at an invalid point, one above `limit`, or after `VALLEY_MISSES` in a row
+/// that do not gain (the valley has run into a floor the lattice packs).
+fn follow_valley(hp: &HoleProblem, start: &Point, omega: f64, step: f64, distinct: f64, limit: f64, gains: &dyn Fn(&Point) -> bool) -> Vec<Point> {
+    let wrap = &hp.problem.wrap;
+    let mut line = Vec::new();
+    let Some(first) = null_basis(hp, &start.0).into_iter().next() else { return line };
+    for sign in [1.0, -1.0] {
+        let (mut q, mut along) = (start.0.clone(), &first * sign);
+        let (mut chain, mut misses) = (start.2.chain, 0);
+        for _ in 0..VALLEY_POINTS {
+            let Some(u) = valley_direction(hp, &q, omega, &along) else { break };
+            let trial: Vec<f64> = q.iter().zip(u.iter()).map(|(qi, ui)| qi + step * ui).collect();
+            let Ok(qn) = hp.project(&trial).or_else(|_| hp.project_to_limits(&trial)) else { break };
+            if !(wrap.distance(&q, &qn) > distinct) || !hp.is_free(&qn) {
+                break;
+            }
+            let dn = hp.d(&qn, omega);
+            let polished = descend_with(hp, &qn, dn, omega, VALLEY_POLISH, true);
+            let (qn, dn) = polished.into_iter().rev().find(|(p, _)| wrap.distance(&q, p) > distinct).unwrap_or((qn, dn));
+            if !(dn < limit) {
+                break;
+            }
+            chain += 1;
+            let point = (qn.clone(), dn, Origin { chain, ..start.2 });
+            if gains(&point) {
+                line.push(point);
+                misses = 0;
+            } else {
+                misses += 1;
+                if misses == VALLEY_MISSES {
+                    break;
+                }
+            }
+            along = u;
+            q = qn;
+        }
+    }
+    line
 }
 
 /// The best-first expansion's state: the candidates, every point generated so far, and the
@@ -293,12 +419,33 @@ struct Lattice<'h, 'a, 'p> {
     /// rad between a point and its neighbours.
     step: f64,
     generated: NearSet<'p>,
+    /// The chosen points whose neighbours have been generated.
+    expanded: NearSet<'p>,
     queue: std::collections::BinaryHeap<Candidate>,
+    /// Every candidate offered.
+    seen: Vec<Point>,
     chosen_near: NearSet<'p>,
     chosen: Vec<Point>,
 }
 
 impl Lattice<'_, '_, '_> {
+    fn offer(&mut self, (q, d, origin): Point) {
+        self.seen.push((q.clone(), d, origin));
+        self.queue.push(Candidate { d, q, origin });
+    }
+
+    /// Chooses again from nothing, lowest first, among every candidate offered and `extra`.
+    fn refill(&mut self, extra: Vec<Point>, m: usize, dropped: &mut Dropped) {
+        for (q, _, _) in &extra {
+            self.generated.insert(q);
+        }
+        self.seen.extend(extra);
+        self.queue = self.seen.iter().map(|(q, d, origin)| Candidate { d: *d, q: q.clone(), origin: *origin }).collect();
+        self.chosen_near = NearSet::new(&self.hp.problem.wrap, self.hp.problem.robot.dof(), self.distinct);
+        self.chosen.clear();
+        self.fill(m, dropped);
+    }
+
     /// Chooses the lowest candidate not within `distinct` of a chosen point, and queues its
     /// neighbours, until `m` are chosen or no candidate is left.
     fn fill(&mut self, m: usize, dropped: &mut Dropped) {
@@ -308,6 +455,12 @@ impl Lattice<'_, '_, '_> {
             if self.chosen_near.any_within(&q) {
                 continue;
             }
+            self.chosen_near.insert(&q);
+            if self.expanded.any_within(&q) {
+                self.chosen.push((q, d, origin));
+                continue;
+            }
+            self.expanded.insert(&q);
             let basis = null_basis(hp, &q);
             // Six neighbours at 60° in the null space's plane (hexagonal packing), or ± each basis
             // vector when the null space is not two-dimensional.
@@ -324,10 +477,15 @@ impl Lattice<'_, '_, '_> {
                 let trial = |length: f64| -> Vec<f64> { q.iter().zip(direction.iter()).map(|(qi, di)| qi + length * di).collect() };
                 // A curved manifold brings a projected neighbour nearer than the step: one that
                 // falls within `distinct` of its point is sent out again, in proportion.
-                let projected = hp.project(&trial(self.step)).and_then(|qn| {
-                    let reached = hp.problem.wrap.distance(&q, &qn);
-                    if reached > self.distinct || !(reached > 0.0) { Ok(qn) } else { hp.project(&trial(self.step * self.step / reached)) }
-                });
+                // One that does not reach the manifold within the limits is brought onto its
+                // edge, where the lowest `d` often lies (it falls toward a limit).
+                let projected = hp
+                    .project(&trial(self.step))
+                    .and_then(|qn| {
+                        let reached = hp.problem.wrap.distance(&q, &qn);
+                        if reached > self.distinct || !(reached > 0.0) { Ok(qn) } else { hp.project(&trial(self.step * self.step / reached)) }
+                    })
+                    .or_else(|_| hp.project_to_limits(&trial(self.step)));
                 // Near a point already generated, a neighbour is dropped whether it collides or
                 // not: the collision check comes last.
                 if let Ok(qn) = projected
@@ -341,12 +499,11 @@ impl Lattice<'_, '_, '_> {
             let values = hp.d_all(&fresh, self.omega);
             for (qn, dn) in fresh.into_iter().zip(values) {
                 if dn.is_finite() {
-                    self.queue.push(Candidate { d: dn, q: qn, origin: Origin { chain: origin.chain + 1, ..origin } });
+                    self.offer((qn, dn, Origin { chain: origin.chain + 1, ..origin }));
                 } else {
                     dropped.no_displacement += 1;
                 }
             }
-            self.chosen_near.insert(&q);
             self.chosen.push((q, d, origin));
         }
     }

@@ -5,7 +5,7 @@ use std::cell::Cell;
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 
-use super::project::{gram, hole_error, project_to_hole, task_jacobian, ProjectSettings};
+use super::project::{gram, hole_error, project_holding, project_to_hole, task_jacobian, ProjectSettings};
 use crate::collision::CollisionWorld;
 use crate::dynamics::mass_matrix;
 use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobian};
@@ -250,6 +250,29 @@ impl HoleProblem<'_, '_> {
     pub fn project(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
         let p = self.problem;
         match project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project).map(|q| p.wrap.canonical(q)) {
+            None => Err(Rejection::NotConverged),
+            Some(q) if !p.robot.within_limits(&q) => Err(Rejection::JointLimits),
+            Some(q) => Ok(q),
+        }
+    }
+
+    /// A start beyond the joint limits brought onto the edge of the hole's manifold: the joints
+    /// outside their limits set to the limit they passed and held there while the others
+    /// project. `Err(JointLimits)` when the start is within the limits.
+    pub fn project_to_limits(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
+        let p = self.problem;
+        let mut start = q0.to_vec();
+        let mut held = Vec::new();
+        for (i, j) in p.robot.joints.iter().enumerate() {
+            if !(j.lower..=j.upper).contains(&start[i]) {
+                start[i] = start[i].clamp(j.lower, j.upper);
+                held.push(i);
+            }
+        }
+        if held.is_empty() {
+            return Err(Rejection::JointLimits);
+        }
+        match project_holding(p.robot, &p.world_from_base, &self.hole, &start, &p.project, &held).map(|q| p.wrap.canonical(q)) {
             None => Err(Rejection::NotConverged),
             Some(q) if !p.robot.within_limits(&q) => Err(Rejection::JointLimits),
             Some(q) => Ok(q),

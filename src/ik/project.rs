@@ -118,6 +118,12 @@ pub(crate) fn transpose_times(a: &Matrix6xX<f64>, y: &Vector6<f64>, out: &mut [f
 
 /// Projects `q0` onto the hole; `None` if it does not converge within the limits.
 pub fn project_to_hole(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &[f64], settings: &ProjectSettings) -> Option<Vec<f64>> {
+    project_holding(robot, world_from_base, hole, q0, settings, &[])
+}
+
+/// [`project_to_hole`] with the joints marked in `held` (indices; none when empty) kept at
+/// their values in `q0`: the steps move the other joints only.
+pub fn project_holding(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &[f64], settings: &ProjectSettings, held: &[usize]) -> Option<Vec<f64>> {
     let n = robot.dof();
     let target_axis: Vector3<f64> = -hole.normal;
     let mut q = q0.to_vec();
@@ -138,7 +144,10 @@ pub fn project_to_hole(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &
             }
             checkpoint = residual;
         }
-        let a = task_jacobian(&kin);
+        let mut a = task_jacobian(&kin);
+        for &j in held {
+            a.column_mut(j).fill(0.0);
+        }
         let f = Vector6::new(dp.x, dp.y, dp.z, dz.x, dz.y, dz.z);
         let jjt = gram(&a) + Matrix6::identity() * settings.damping.powi(2);
         let y = solve_spd(&jjt, &f)?;

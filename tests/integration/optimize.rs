@@ -121,6 +121,57 @@ fn fast_mode_reaches_the_floor_of_an_independent_scan_in_a_narrow_valley() {
     }
 }
 
+#[path = "../../examples/common/slices.rs"]
+mod slices;
+
+#[test]
+fn the_two_independent_scans_find_the_same_solution_curve() {
+    // The Table I bounds rest on two scans of each hole's solution curve in joints 1–6:
+    // pseudo-arclength continuation every 0.01 rad (`scan.rs`) and slices of joints 1 and 3
+    // every 0.006 rad (`slices.rs`). Where both see every branch, each one's points lie near the
+    // other's curve. (At L-T06, not checked here, the slices also cut short pieces of branches
+    // that enter the limits at their corners, up to 4.5 rad from anything the continuation
+    // traces.)
+    let task = default_task();
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    for (n, id) in ["R-M05", "L-M06"].into_iter().enumerate() {
+        let hole = task.scene.holes.iter().find(|h| h.id == id).unwrap().contact(task.collision.rivet_tail);
+        let traced = scan::curve(&task.robot, world.world_from_base(), &hole);
+        let cut = slices::slices(&task.robot, world.world_from_base(), &hole, n as u64);
+        assert!(traced.len() > 100 && cut.len() > 100, "{id}: {} and {} points", traced.len(), cut.len());
+        let nearest = |p: &[f64], set: &[Vec<f64>]| set.iter().map(|q| slices::gap(p, q)).fold(f64::INFINITY, f64::min);
+        // A slice point lies on the traced curve: within one continuation step of its samples.
+        let off = cut.iter().map(|p| nearest(p, &traced)).fold(0.0, f64::max);
+        assert!(off < scan::CURVE_STEP, "{id}: a slice point {off} rad from the traced curve");
+        // Every traced point has a slice point near it: no branch or stretch is left uncut.
+        let gap = traced.iter().map(|p| nearest(p, &cut)).fold(0.0, f64::max);
+        assert!(gap < 0.02, "{id}: a traced point {gap} rad from every slice point");
+    }
+}
+
+#[test]
+fn fast_mode_fills_a_valley_one_point_across_as_the_slice_scans_packing_does() {
+    // At R-M04 the lowest d at 100 rad/s lies on two lines along joint 7, each at one point of
+    // the solution curve (its neighbours 0.006 rad away are 5× higher), beside joint 5's limit.
+    // The lattice's rows missed them: 24 After below the 50th lowest d of the slice scan's
+    // greedy packing, until the valleys were followed.
+    let task = default_task();
+    let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+    let model = task.vibration.resolve(7).unwrap();
+    let settings = RunSettings { configs_per_hole: task.optimize.configs_per_hole, seed: task.optimize.seed, starts_per_config: 10, ..run(Mode::Fast, 0, &[100.0]) };
+    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
+    let index = task.scene.holes.iter().position(|h| h.id == "R-M04").unwrap();
+    let hole = &task.scene.holes[index];
+    let result = optimize_holes(&|_| &problem, std::slice::from_ref(hole), index, &settings, &|_| None, &AtomicBool::new(false), &|_| {}).remove(0).unwrap();
+    check_constraints(&task, std::slice::from_ref(&result), settings.configs_per_hole, true);
+    let contact = hole.contact(task.collision.rivet_tail);
+    let curve = slices::slices(&task.robot, world.world_from_base(), &contact, 7);
+    let packed = slices::pack(&slices::cut(&task.robot, &world, &model, &curve, &[100.0]), 0, settings.configs_per_hole);
+    let threshold = packed[49];
+    let below = result.solutions[0].after.iter().filter(|a| a.d <= threshold).count();
+    assert!(below >= 45, "{below} After at or below {threshold} m, the packing's 50th lowest");
+}
+
 #[test]
 fn fast_mode_reaches_at_least_faithful_modes_median_on_a_few_holes() {
     let task = default_task();
@@ -207,7 +258,13 @@ fn the_command_is_deterministic_resumes_and_reprints_its_table() {
     assert_eq!(timeless(la.clone()), timeless(lb));
     assert_eq!(la["holes"].as_array().unwrap().len(), 3);
     assert_eq!(la["mode"], "fast");
-    assert!(la["holes"][0]["solutions"]["70"]["after"][0]["before_index"].is_u64());
+    // Every After names its origin: a Before by its index, or a cover point.
+    let afters: Vec<&Value> = la["holes"].as_array().unwrap().iter().flat_map(|h| h["solutions"]["70"]["after"].as_array().unwrap()).collect();
+    for a in &afters {
+        let index = &a["before_index"];
+        assert!(index.is_u64() && a["origin"]["kind"] == "before" || index.is_null() && a["origin"]["kind"] == "cover", "{a}");
+    }
+    assert!(afters.iter().any(|a| a["before_index"].is_u64()));
 
     // An interrupted run keeps its finished holes: resuming from them gives the same library.
     let mut partial = la.clone();
