@@ -10,30 +10,49 @@
 //! ratio any selector can reach at that mean `d`; divided by the baseline's selection length, it
 //! bounds the ratio of the selections (the trajectories' ratio without the planner's detours).
 //!
+//! With the standoff lines (the run's `standoff`, lines made as the planner makes them, in the
+//! default task's world): every hole is left and reached along its line, so the same programme
+//! over configurations whose line is not blocked, each step the line out, the straight
+//! distance to the next standoff and that one's line in, bounds the trajectory itself.
+//!
 //! `cargo run --release --example fig6_bound -- RUN_FOLDER [ratio]` (a `rivet run` output:
 //! `library_70.json`, `plan_baseline.json`).
 
+use rayon::prelude::*;
 use serde_json::Value;
 
 fn read(path: &std::path::Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).expect("JSON")
 }
 
-/// `min Σ ‖q_i − q_{i+1}‖ + μ Σ d_i` over one configuration per layer, with the minimiser's
-/// (length, Σ d).
-fn dp(layers: &[Vec<(Vec<f64>, f64)>], mu: f64) -> (f64, f64, f64) {
+/// A configuration of the library: contact `q`, the end of its standoff line `s` and the
+/// line's length (`q` and 0 for the bound without lines), `d` in mm.
+struct Node {
+    q: Vec<f64>,
+    s: Vec<f64>,
+    line: f64,
+    d: f64,
+}
+
+fn gap(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+/// `min Σ (line_i + ‖s_i − s_{i+1}‖ + line_{i+1}) + μ Σ d_i` over one node per layer, with the
+/// minimiser's (length, Σ d). Without lines the step is `‖q_i − q_{i+1}‖`.
+fn dp(layers: &[Vec<Node>], mu: f64) -> (f64, f64, f64) {
     // Per node: (cost, length, Σ d).
-    let mut best: Vec<(f64, f64, f64)> = layers[0].iter().map(|(_, d)| (mu * d, 0.0, *d)).collect();
+    let mut best: Vec<(f64, f64, f64)> = layers[0].iter().map(|n| (mu * n.d, 0.0, n.d)).collect();
     for w in layers.windows(2) {
         let next: Vec<(f64, f64, f64)> = w[1]
-            .iter()
-            .map(|(q, d)| {
+            .par_iter()
+            .map(|b| {
                 let mut choice = (f64::INFINITY, 0.0, 0.0);
-                for ((p, _), b) in w[0].iter().zip(&best) {
-                    let step = p.iter().zip(q).map(|(a, c)| (a - c).powi(2)).sum::<f64>().sqrt();
-                    let cost = b.0 + step + mu * d;
+                for (a, c) in w[0].iter().zip(&best) {
+                    let step = a.line + gap(&a.s, &b.s) + b.line;
+                    let cost = c.0 + step + mu * b.d;
                     if cost < choice.0 {
-                        choice = (cost, b.1 + step, b.2 + d);
+                        choice = (cost, c.1 + step, c.2 + b.d);
                     }
                 }
                 choice
@@ -44,30 +63,12 @@ fn dp(layers: &[Vec<(Vec<f64>, f64)>], mu: f64) -> (f64, f64, f64) {
     best.into_iter().fold((f64::INFINITY, 0.0, 0.0), |a, b| if b.0 < a.0 { b } else { a })
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let dir = std::path::PathBuf::from(args.get(1).expect("a rivet run folder"));
-    let ratio: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(1.1);
-    let baseline = read(&dir.join("plan_baseline.json"));
-    let omega = rivet::ik::omega_key(baseline["omega"].as_f64().unwrap());
-    let library = read(&dir.join(format!("library_{omega}.json")));
-    let order: Vec<&str> = baseline["order"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
-    let holes = library["holes"].as_array().unwrap();
-    // d in mm.
-    let layers: Vec<Vec<(Vec<f64>, f64)>> = order
-        .iter()
-        .map(|id| {
-            let h = holes.iter().find(|h| h["id"] == *id).unwrap();
-            h["solutions"][&omega]["after"].as_array().unwrap().iter().map(|e| (e["q"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect(), e["d"].as_f64().unwrap() * 1e3)).collect()
-        })
-        .collect();
-    let n = layers.len() as f64;
-    let trajectory = baseline["metrics"]["trajectory_length"].as_f64().unwrap();
-    let mean = baseline["metrics"]["mean_displacement"].as_f64().unwrap() * 1e3;
-    let budget = n * ratio * mean;
+/// The largest Lagrangian bound over μ ≥ 0 on `Σ step` for selections with `Σ d ≤ budget`:
+/// (bound, μ, the relaxation's own selection's length and Σ d).
+fn lagrangian(layers: &[Vec<Node>], budget: f64) -> (f64, f64, f64, f64) {
     // μ on a log grid, then refined around the best (the dual is concave in μ).
     let dual = |mu: f64| {
-        let (cost, length, sum) = dp(&layers, mu);
+        let (cost, length, sum) = dp(layers, mu);
         (cost - mu * budget, length, sum)
     };
     let mut best = (dual(0.0).0, 0.0);
@@ -85,7 +86,27 @@ fn main() {
     }
     let mu = 0.5 * (lo + hi);
     let (bound, length, sum) = dual(mu);
-    let bound = bound.max(best.0);
+    (bound.max(best.0), mu, length, sum)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = std::path::PathBuf::from(args.get(1).expect("a rivet run folder"));
+    let ratio: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(1.1);
+    let baseline = read(&dir.join("plan_baseline.json"));
+    let omega = rivet::ik::omega_key(baseline["omega"].as_f64().unwrap());
+    let library = read(&dir.join(format!("library_{omega}.json")));
+    let order: Vec<&str> = baseline["order"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    let holes = library["holes"].as_array().unwrap();
+    let d_of = |e: &Value| e["d"].as_f64().unwrap() * 1e3;
+    let q_of = |e: &Value| -> Vec<f64> { e["q"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect() };
+    let entries: Vec<&Vec<Value>> = order.iter().map(|id| holes.iter().find(|h| h["id"] == *id).unwrap()["solutions"][&omega]["after"].as_array().unwrap()).collect();
+    let layers: Vec<Vec<Node>> = entries.iter().map(|list| list.iter().map(|e| Node { q: q_of(e), s: q_of(e), line: 0.0, d: d_of(e) }).collect()).collect();
+    let n = layers.len() as f64;
+    let trajectory = baseline["metrics"]["trajectory_length"].as_f64().unwrap();
+    let mean = baseline["metrics"]["mean_displacement"].as_f64().unwrap() * 1e3;
+    let budget = n * ratio * mean;
+    let (bound, mu, length, sum) = lagrangian(&layers, budget);
     println!("library {} at ω = {omega}: {} holes, baseline trajectory {trajectory:.2} rad, mean d {mean:.4} mm", dir.display(), layers.len());
     println!("selections with mean d ≤ {ratio} × the baseline's ({:.4} mm): Σ‖Δq‖ ≥ {bound:.2} rad (Lagrangian bound, μ = {mu:.4} rad/mm)", ratio * mean);
     println!("  the relaxation's own selection at μ: Σ‖Δq‖ = {length:.2} rad, mean d = {:.4} mm", sum / n);
@@ -94,4 +115,34 @@ fn main() {
     // the standoff lines free): the ratio any selection can reach at that mean d.
     let selection = baseline["metrics"]["selection_length"].as_f64().unwrap();
     println!("selection ratio ≥ {:.4} (1/{:.2}) against the baseline's selection of {selection:.2} rad", bound / selection, selection / bound);
+
+    // With the standoff lines: a tour leaves each hole along its line to the standoff pose and
+    // reaches the next along that one's, so its trajectory is at least Σ (line_i +
+    // ‖s_i − s_{i+1}‖ + line_{i+1}), over configurations whose line is not blocked (the
+    // planner chooses no other). The default task's world; the run's standoff.
+    let standoff = baseline["standoff"].as_f64().unwrap();
+    if standoff > 0.0 {
+        let task = rivet::task::default_task();
+        let world = rivet::collision::CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
+        let lined: Vec<Vec<Node>> = layers
+            .into_par_iter()
+            .map(|layer| {
+                layer
+                    .into_iter()
+                    .filter_map(|node| {
+                        let line = rivet::plan::standoff_line(&task.robot, &world, &node.q, standoff)?;
+                        let length = line.windows(2).map(|w| gap(&w[0], &w[1])).sum();
+                        Some(Node { s: line.last()?.clone(), line: length, ..node })
+                    })
+                    .collect::<Vec<Node>>()
+            })
+            .collect();
+        let kept: usize = lined.iter().map(Vec::len).sum();
+        // A hole whose every line is blocked is left out of the tour (and of the bound).
+        let lined: Vec<Vec<Node>> = lined.into_iter().filter(|l| !l.is_empty()).collect();
+        let n = lined.len() as f64;
+        let (bound, mu, length, sum) = lagrangian(&lined, n * ratio * mean);
+        println!("with the standoff lines ({standoff} m; {kept} configurations not blocked, {n} holes): trajectory ≥ {bound:.2} rad (μ = {mu:.4}; own selection {length:.2} rad, mean d {:.4} mm)", sum / n);
+        println!("trajectory ratio ≥ {:.4} (1/{:.2}) for any selector at that mean d, against the baseline's {trajectory:.2} rad", bound / trajectory, trajectory / bound);
+    }
 }
