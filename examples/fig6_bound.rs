@@ -89,6 +89,62 @@ fn lagrangian(layers: &[Vec<Node>], budget: f64) -> (f64, f64, f64, f64) {
     (bound.max(best.0), mu, length, sum)
 }
 
+/// The shortest selection with `Σ step ≤ target` and `Σ d ≤ budget`, if there is one, exactly:
+/// labels (length, Σ d) per node, layer by layer, each kept only when it is Pareto-optimal at
+/// its node and the Lagrangian bound on its completions (the backward programme's cost-to-go
+/// `h` at `mu`: a completion from `v` with Σ d ≤ budget − D is at least `h(v) − μ (budget − D)`
+/// long) leaves it within `target`. With the largest number of labels a layer held.
+fn exact(layers: &[Vec<Node>], budget: f64, target: f64, mu: f64) -> (Option<(f64, f64)>, usize) {
+    let step = |a: &Node, b: &Node| a.line + gap(&a.s, &b.s) + b.line;
+    // Cost-to-go per layer and node: Σ steps + μ Σ d of the nodes after it.
+    let mut h: Vec<Vec<f64>> = vec![vec![0.0; layers.last().map_or(0, Vec::len)]];
+    for w in layers.windows(2).rev() {
+        let after = h.last().unwrap();
+        let here: Vec<f64> = w[0].par_iter().map(|a| w[1].iter().zip(after).map(|(b, g)| step(a, b) + mu * b.d + g).fold(f64::INFINITY, f64::min)).collect();
+        h.push(here);
+    }
+    h.reverse();
+    let alive = |l: f64, d: f64, h: f64| d <= budget && l + h - mu * (budget - d) <= target;
+    let pareto = |mut labels: Vec<(f64, f64)>| {
+        labels.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let mut kept: Vec<(f64, f64)> = Vec::new();
+        for l in labels {
+            if kept.last().is_none_or(|k| l.1 < k.1) {
+                kept.push(l);
+            }
+        }
+        kept
+    };
+    let mut labels: Vec<Vec<(f64, f64)>> = layers[0].iter().zip(&h[0]).map(|(v, &g)| if alive(0.0, v.d, g) { vec![(0.0, v.d)] } else { Vec::new() }).collect();
+    let mut widest: usize = labels.iter().map(Vec::len).sum();
+    for (i, w) in layers.windows(2).enumerate() {
+        let next: Vec<Vec<(f64, f64)>> = w[1]
+            .par_iter()
+            .zip(&h[i + 1])
+            .map(|(b, &g)| {
+                let mut found = Vec::new();
+                for (a, list) in w[0].iter().zip(&labels) {
+                    if list.is_empty() {
+                        continue;
+                    }
+                    let s = step(a, b);
+                    for &(l, d) in list {
+                        let (l, d) = (l + s, d + b.d);
+                        if alive(l, d, g) {
+                            found.push((l, d));
+                        }
+                    }
+                }
+                pareto(found)
+            })
+            .collect();
+        labels = next;
+        widest = widest.max(labels.iter().map(Vec::len).sum());
+    }
+    let best = labels.into_iter().flatten().filter(|&(l, d)| l <= target && d <= budget).min_by(|a, b| a.0.total_cmp(&b.0));
+    (best, widest)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dir = std::path::PathBuf::from(args.get(1).expect("a rivet run folder"));
@@ -144,5 +200,16 @@ fn main() {
         let (bound, mu, length, sum) = lagrangian(&lined, n * ratio * mean);
         println!("with the standoff lines ({standoff} m; {kept} configurations not blocked, {n} holes): trajectory ≥ {bound:.2} rad (μ = {mu:.4}; own selection {length:.2} rad, mean d {:.4} mm)", sum / n);
         println!("trajectory ratio ≥ {:.4} (1/{:.2}) for any selector at that mean d, against the baseline's {trajectory:.2} rad", bound / trajectory, trajectory / bound);
+        // Exactly: is there a selection whose lines and straight transits fit in 1/5 of the
+        // baseline's trajectory at that mean d?
+        let target = trajectory / 5.0;
+        match exact(&lined, n * ratio * mean, target, mu) {
+            (Some((length, sum)), widest) => println!("exact search (labels ≤ {widest} per layer): a selection of {length:.4} rad at mean d {:.4} mm fits in 1/5 ({target:.4} rad) were every transit straight", sum / n),
+            (None, widest) => println!("exact search (labels ≤ {widest} per layer): no selection at mean d ≤ {ratio} × the baseline's has lines and straight transits within 1/5 of its trajectory ({target:.4} rad): 1/5 is out of reach for any tour of this library in this order"),
+        }
+        // The search's own check: the relaxation's selection is feasible, so with its length as
+        // the target the search must find a selection at most that long.
+        let (found, _) = exact(&lined, n * ratio * mean, length + 1e-9, mu);
+        println!("check: with the relaxation's selection's {length:.4} rad as the target, the search finds {}", found.map_or("nothing (a fault)".into(), |f| format!("{:.4} rad at mean d {:.4} mm", f.0, f.1 / n)));
     }
 }
