@@ -7,8 +7,8 @@
 
 use nalgebra::{Matrix6, Matrix6xX, Vector3, Vector6};
 
-use crate::kinematics::{forward_kinematics_from, tip_jacobian, Kinematics};
-use crate::math::{skew, Pose};
+use crate::kinematics::{forward_kinematics_from, tip_and_motions_into, tip_jacobian, Kinematics};
+use crate::math::{skew, Motion, Pose};
 use crate::model::Robot;
 use crate::task::Hole;
 
@@ -57,8 +57,13 @@ pub(crate) fn task_jacobian(kin: &Kinematics) -> Matrix6xX<f64> {
 /// `A Aᵀ`, each entry summed over the columns in order. Written out: a general product of
 /// dynamic matrices this size picks its SIMD kernel at run time, and its bits with it.
 pub(crate) fn gram(a: &Matrix6xX<f64>) -> Matrix6<f64> {
+    gram_of_columns(a.column_iter().map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]]))
+}
+
+/// [`gram`] of the matrix with these columns, in order.
+fn gram_of_columns(columns: impl IntoIterator<Item = [f64; 6]>) -> Matrix6<f64> {
     let mut sums = [[0.0; 6]; 6];
-    for column in a.column_iter() {
+    for column in columns {
         for r in 0..6 {
             for c in 0..=r {
                 sums[r][c] += column[r] * column[c];
@@ -109,13 +114,6 @@ pub(crate) fn solve_spd(m: &Matrix6<f64>, f: &Vector6<f64>) -> Option<Vector6<f6
     Some(out)
 }
 
-/// `out = Aᵀ y`, each entry summed over the rows in order.
-pub(crate) fn transpose_times(a: &Matrix6xX<f64>, y: &Vector6<f64>, out: &mut [f64]) {
-    for (i, o) in out.iter_mut().enumerate() {
-        *o = (0..6).fold(0.0, |s, r| s + a[(r, i)] * y[r]);
-    }
-}
-
 /// Projects `q0` onto the hole; `None` if it does not converge within the limits.
 pub fn project_to_hole(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &[f64], settings: &ProjectSettings) -> Option<Vec<f64>> {
     project_holding(robot, world_from_base, hole, q0, settings, &[])
@@ -126,15 +124,29 @@ pub fn project_to_hole(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &
 pub fn project_holding(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &[f64], settings: &ProjectSettings, held: &[usize]) -> Option<Vec<f64>> {
     let n = robot.dof();
     let target_axis: Vector3<f64> = -hole.normal;
+    // `acos(z · t) ≤ tolerance`, without the arccosine.
+    let cos_tolerance = settings.axis_tolerance.min(std::f64::consts::PI).cos();
     let mut q = q0.to_vec();
     let mut checkpoint = f64::INFINITY;
+    // The joints' twists, the task Jacobian's columns and the step: on the stack up to
+    // MAX_JOINTS joints, no allocation per iteration.
+    let (mut motions_stack, mut motions_heap) = ([Motion::default(); MAX_JOINTS], Vec::new());
+    let (mut columns_stack, mut columns_heap) = ([[0.0; 6]; MAX_JOINTS], Vec::new());
+    let (mut step_stack, mut step_heap) = ([0.0; MAX_JOINTS], Vec::new());
+    let (motions, columns, step): (&mut [Motion], &mut [[f64; 6]], &mut [f64]) = if n <= MAX_JOINTS {
+        (&mut motions_stack[..n], &mut columns_stack[..n], &mut step_stack[..n])
+    } else {
+        motions_heap.resize(n, Motion::default());
+        columns_heap.resize(n, [0.0; 6]);
+        step_heap.resize(n, 0.0);
+        (&mut motions_heap, &mut columns_heap, &mut step_heap)
+    };
     for iteration in 0..settings.max_iterations {
-        let kin = forward_kinematics_from(robot, &q, world_from_base);
-        let z = kin.tool_axis();
-        let dp = kin.tip_position() - hole.position;
+        let tip = tip_and_motions_into(robot, &q, world_from_base, motions);
+        let z: Vector3<f64> = tip.rotation.column(2).into_owned();
+        let dp = tip.translation - hole.position;
         let dz = z - target_axis;
-        let axis_angle = z.dot(&target_axis).clamp(-1.0, 1.0).acos();
-        if dp.norm() <= settings.position_tolerance && axis_angle <= settings.axis_tolerance && robot.within_limits(&q) {
+        if dp.norm() <= settings.position_tolerance && z.dot(&target_axis).clamp(-1.0, 1.0) >= cos_tolerance && robot.within_limits(&q) {
             return Some(q);
         }
         let residual = dp.norm() + 0.1 * dz.norm();
@@ -144,21 +156,22 @@ pub fn project_holding(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &
             }
             checkpoint = residual;
         }
-        let mut a = task_jacobian(&kin);
+        // The task Jacobian `[J_v; −[z]× J_ω]` column by column; the step `Aᵀ y`, each entry
+        // summed over the rows in order.
+        let turn = -skew(&z);
+        for (column, motion) in columns.iter_mut().zip(motions.iter()) {
+            let (v, w) = (motion.velocity_at(&tip.translation), turn * motion.angular);
+            *column = [v.x, v.y, v.z, w.x, w.y, w.z];
+        }
         for &j in held {
-            a.column_mut(j).fill(0.0);
+            columns[j] = [0.0; 6];
         }
         let f = Vector6::new(dp.x, dp.y, dp.z, dz.x, dz.y, dz.z);
-        let jjt = gram(&a) + Matrix6::identity() * settings.damping.powi(2);
+        let jjt = gram_of_columns(columns.iter().copied()) + Matrix6::identity() * settings.damping.powi(2);
         let y = solve_spd(&jjt, &f)?;
-        let (mut stack, mut heap) = ([0.0; MAX_JOINTS], Vec::new());
-        let step: &mut [f64] = if n <= MAX_JOINTS {
-            &mut stack[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
-        };
-        transpose_times(&a, &y, step);
+        for (s, column) in step.iter_mut().zip(columns.iter()) {
+            *s = (0..6).fold(0.0, |sum, r| sum + column[r] * y[r]);
+        }
         let length = step.iter().map(|x| x * x).sum::<f64>().sqrt();
         if length > settings.max_step {
             let scale = settings.max_step / length;
@@ -175,6 +188,61 @@ pub fn project_holding(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The projection as first written: the full forward kinematics and the task Jacobian as
+    /// matrices at every iteration.
+    fn reference(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &[f64], settings: &ProjectSettings) -> Option<Vec<f64>> {
+        let target_axis: Vector3<f64> = -hole.normal;
+        let mut q = q0.to_vec();
+        let mut checkpoint = f64::INFINITY;
+        for iteration in 0..settings.max_iterations {
+            let kin = forward_kinematics_from(robot, &q, world_from_base);
+            let z = kin.tool_axis();
+            let dp = kin.tip_position() - hole.position;
+            let dz = z - target_axis;
+            let axis_angle = z.dot(&target_axis).clamp(-1.0, 1.0).acos();
+            if dp.norm() <= settings.position_tolerance && axis_angle <= settings.axis_tolerance && robot.within_limits(&q) {
+                return Some(q);
+            }
+            let residual = dp.norm() + 0.1 * dz.norm();
+            if iteration % 10 == 0 {
+                if residual > 0.5 * checkpoint {
+                    return None;
+                }
+                checkpoint = residual;
+            }
+            let a = task_jacobian(&kin);
+            let f = Vector6::new(dp.x, dp.y, dp.z, dz.x, dz.y, dz.z);
+            let y = solve_spd(&(gram(&a) + Matrix6::identity() * settings.damping.powi(2)), &f)?;
+            let mut step: Vec<f64> = (0..q.len()).map(|i| (0..6).fold(0.0, |s, r| s + a[(r, i)] * y[r])).collect();
+            let length = step.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if length > settings.max_step {
+                step.iter_mut().for_each(|x| *x *= settings.max_step / length);
+            }
+            for (i, j) in robot.joints.iter().enumerate() {
+                q[i] = (q[i] - step[i]).clamp(j.lower, j.upper);
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn the_projection_gives_the_bits_of_the_matrix_form() {
+        let robot = crate::model::panda("bar_tip").unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let base = Pose::new(crate::math::rotation_about(&Vector3::new(0.0, 0.0, 1.0), 0.3), Vector3::new(0.1, -0.2, 0.05));
+        let settings = ProjectSettings::default();
+        let (mut converged, mut failed) = (0, 0);
+        for _ in 0..400 {
+            let start: Vec<f64> = robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
+            let normal = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)).normalize();
+            let hole = Hole { id: String::new(), position: Vector3::new(rng.random_range(0.3..0.7), rng.random_range(-0.4..0.4), rng.random_range(0.1..0.7)), normal, group: String::new(), cluster: String::new() };
+            let ours = project_to_hole(&robot, &base, &hole, &start, &settings);
+            assert_eq!(ours, reference(&robot, &base, &hole, &start, &settings));
+            if ours.is_some() { converged += 1 } else { failed += 1 }
+        }
+        assert!(converged > 50 && failed > 50, "{converged} converged, {failed} failed");
+    }
 
     #[test]
     fn the_cholesky_solve_agrees_with_nalgebra_s() {

@@ -37,14 +37,29 @@ pub fn forward_kinematics(robot: &Robot, q: &[f64]) -> Kinematics {
 
 /// As [`forward_kinematics`], with the root link placed at `world_from_root`.
 pub fn forward_kinematics_from(robot: &Robot, q: &[f64], world_from_root: &Pose) -> Kinematics {
-    assert_eq!(q.len(), robot.dof(), "joint vector length must equal the robot's dof");
     let n = robot.dof();
     let mut world_from_body = Vec::with_capacity(n + 1);
     let mut joint_motion = Vec::with_capacity(n);
     world_from_body.push(*world_from_root);
-    // Every joint's sine and cosine first: the loop below then calls nothing.
-    let trig: Vec<(f64, f64)> = q.iter().map(|x| x.sin_cos()).collect();
-    // The body placed last, kept at hand rather than read back from the list.
+    let world_from_tip = walk(robot, q, world_from_root, |_, child, motion| {
+        world_from_body.push(*child);
+        joint_motion.push(motion);
+    });
+    Kinematics { world_from_body, joint_motion, world_from_tip }
+}
+
+/// The tip frame at `q`, the joints' unit twists written into `motions` (at least `dof` long):
+/// the operations of [`forward_kinematics_from`], so the same bits, without allocation.
+pub fn tip_and_motions_into(robot: &Robot, q: &[f64], world_from_root: &Pose, motions: &mut [Motion]) -> Pose {
+    walk(robot, q, world_from_root, |i, _, motion| motions[i] = motion)
+}
+
+/// Places the bodies in order from `world_from_root`, handing each joint's index, its child
+/// body placed and its unit twist to `visit`; returns the tip frame.
+#[inline(always)]
+fn walk(robot: &Robot, q: &[f64], world_from_root: &Pose, mut visit: impl FnMut(usize, &Pose, Motion)) -> Pose {
+    assert_eq!(q.len(), robot.dof(), "joint vector length must equal the robot's dof");
+    // The body placed last, kept at hand rather than read back from a list.
     let mut current = *world_from_root;
     for (i, joint) in robot.joints.iter().enumerate() {
         let world_from_joint = current.compose(&joint.parent_from_joint);
@@ -53,13 +68,10 @@ pub fn forward_kinematics_from(robot: &Robot, q: &[f64], world_from_root: &Pose)
             JointKind::Prismatic => Motion { angular: Vector3::zeros(), linear: axis },
             JointKind::Revolute | JointKind::Continuous => Motion { angular: axis, linear: world_from_joint.translation.cross(&axis) },
         };
-        let world_from_child = child_placement(joint, &world_from_joint, q[i], trig[i]);
-        joint_motion.push(motion);
-        world_from_body.push(world_from_child);
-        current = world_from_child;
+        current = child_placement(joint, &world_from_joint, q[i], q[i].sin_cos());
+        visit(i, &current, motion);
     }
-    let world_from_tip = current.compose(&robot.body_from_tip);
-    Kinematics { world_from_body, joint_motion, world_from_tip }
+    current.compose(&robot.body_from_tip)
 }
 
 /// The child body of `joint` placed, from the joint frame placed and the joint's value (and

@@ -9,4 +9,4 @@ mod derivatives;
 mod forward;
 
 pub use derivatives::{tip_jacobian_contraction, tip_jacobian_derivatives, tip_pose_derivative};
-pub use forward::{body_placements_into, forward_kinematics, forward_kinematics_from, tip_jacobian, Kinematics};
+pub use forward::{body_placements_into, forward_kinematics, forward_kinematics_from, tip_and_motions_into, tip_jacobian, Kinematics};
