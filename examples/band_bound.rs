@@ -18,18 +18,12 @@ use rivet::vibration::{band_value, Metric};
 #[path = "common/scan.rs"]
 mod scan;
 use scan::{distance, scan};
+#[path = "common/table.rs"]
+mod table;
+use table::median;
 
 const DISTINCT: f64 = 0.1;
 const OMEGAS: [f64; 3] = [70.0, 100.0, 150.0];
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
-}
 
 /// Greedy: lowest `key` first, skipping points within 0.1 rad of one taken, until `m`.
 fn take(points: &[(Vec<f64>, f64, f64)], m: usize, key: impl Fn(&(Vec<f64>, f64, f64)) -> f64) -> Vec<usize> {

@@ -22,25 +22,18 @@ use rivet::task::default_task;
 #[path = "common/scan.rs"]
 mod scan;
 use scan::{distance, scan};
+#[path = "common/table.rs"]
+mod table;
+use table::{args, median, Args};
 
 const DISTINCT: f64 = 0.1;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
-}
-
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let library: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&args[1]).expect("library")).expect("json");
-    let m: usize = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(500);
+    let Args { library, m, keys, omegas, .. } = args();
     let task = default_task();
     let robot = &task.robot;
     let world = CollisionWorld::new(robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
-    let keys: Vec<String> = library["holes"][0]["solutions"].as_object().unwrap().keys().cloned().collect();
-    let omegas: Vec<f64> = keys.iter().map(|k| k.parse().unwrap()).collect();
     // Per hole: per ω, (best d, the M greedily taken d's).
     let rows: Vec<(String, String, Vec<(f64, Vec<f64>)>)> = task
         .scene

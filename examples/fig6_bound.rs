@@ -19,6 +19,7 @@
 //! `library_70.json`, `plan_baseline.json`).
 
 use rayon::prelude::*;
+use rivet::ik::distance;
 use serde_json::Value;
 
 fn read(path: &std::path::Path) -> Value {
@@ -34,8 +35,10 @@ struct Node {
     d: f64,
 }
 
-fn gap(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+/// The least a tour moves from `a`'s hole to `b`'s: out along `a`'s line, straight to `b`'s
+/// standoff, in along `b`'s line (`‖q_a − q_b‖` without lines).
+fn step(a: &Node, b: &Node) -> f64 {
+    a.line + distance(&a.s, &b.s) + b.line
 }
 
 /// `min Σ (line_i + ‖s_i − s_{i+1}‖ + line_{i+1}) + μ Σ d_i` over one node per layer, with the
@@ -49,7 +52,7 @@ fn dp(layers: &[Vec<Node>], mu: f64) -> (f64, f64, f64) {
             .map(|b| {
                 let mut choice = (f64::INFINITY, 0.0, 0.0);
                 for (a, c) in w[0].iter().zip(&best) {
-                    let step = a.line + gap(&a.s, &b.s) + b.line;
+                    let step = step(a, b);
                     let cost = c.0 + step + mu * b.d;
                     if cost < choice.0 {
                         choice = (cost, c.1 + step, c.2 + b.d);
@@ -95,7 +98,6 @@ fn lagrangian(layers: &[Vec<Node>], budget: f64) -> (f64, f64, f64, f64) {
 /// `h` at `mu`: a completion from `v` with Σ d ≤ budget − D is at least `h(v) − μ (budget − D)`
 /// long) leaves it within `target`. With the largest number of labels a layer held.
 fn exact(layers: &[Vec<Node>], budget: f64, target: f64, mu: f64) -> (Option<(f64, f64)>, usize) {
-    let step = |a: &Node, b: &Node| a.line + gap(&a.s, &b.s) + b.line;
     // Cost-to-go per layer and node: Σ steps + μ Σ d of the nodes after it.
     let mut h: Vec<Vec<f64>> = vec![vec![0.0; layers.last().map_or(0, Vec::len)]];
     for w in layers.windows(2).rev() {
@@ -187,7 +189,7 @@ fn main() {
                     .into_iter()
                     .filter_map(|node| {
                         let line = rivet::plan::standoff_line(&task.robot, &world, &node.q, standoff)?;
-                        let length = line.windows(2).map(|w| gap(&w[0], &w[1])).sum();
+                        let length = line.windows(2).map(|w| distance(&w[0], &w[1])).sum();
                         Some(Node { s: line.last()?.clone(), line: length, ..node })
                     })
                     .collect::<Vec<Node>>()

@@ -18,23 +18,16 @@ use rivet::task::default_task;
 #[path = "common/slices.rs"]
 mod slices;
 use slices::{cut, pack, slices};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
-}
+#[path = "common/table.rs"]
+mod table;
+use table::{args, median, Args};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let library: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&args[1]).expect("library")).expect("json");
-    let m: usize = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(500);
+    let Args { library, m, keys, omegas, rest } = args();
     let task = default_task();
     let robot = &task.robot;
     let world = CollisionWorld::new(robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
-    let keys: Vec<String> = library["holes"][0]["solutions"].as_object().unwrap().keys().cloned().collect();
-    let omegas: Vec<f64> = keys.iter().map(|k| k.parse().unwrap()).collect();
     let (lo7, hi7) = (robot.joints[6].lower, robot.joints[6].upper);
     // Per hole: (id, group, curve points, per ω the d's taken).
     let rows: Vec<(String, String, usize, Vec<Vec<f64>>)> = task
@@ -85,7 +78,7 @@ fn main() {
         }
         println!("ω = {key}: holes whose After median is over 1.02 × their packing's: {}", if over.is_empty() { "none".into() } else { over.join(", ") });
     }
-    if let Some(path) = args.get(3) {
+    if let Some(path) = rest.first() {
         // Every hole's packed d's per ω, for a closer look.
         let dump: serde_json::Map<String, serde_json::Value> = keys.iter().enumerate().map(|(k, key)| (key.clone(), rows.iter().map(|r| (r.0.clone(), serde_json::json!(r.3[k]))).collect())).collect();
         std::fs::write(path, serde_json::to_string(&dump).unwrap()).expect("packed d's");

@@ -249,7 +249,13 @@ impl HoleProblem<'_, '_> {
     /// canonical, within the limits.
     pub fn project(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
         let p = self.problem;
-        match project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project).map(|q| p.wrap.canonical(q)) {
+        self.canonical_within_limits(project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project))
+    }
+
+    /// A projection's result made canonical on wrapping joints, or why it is refused.
+    fn canonical_within_limits(&self, projected: Option<Vec<f64>>) -> Result<Vec<f64>, Rejection> {
+        let p = self.problem;
+        match projected.map(|q| p.wrap.canonical(q)) {
             None => Err(Rejection::NotConverged),
             Some(q) if !p.robot.within_limits(&q) => Err(Rejection::JointLimits),
             Some(q) => Ok(q),
@@ -272,11 +278,7 @@ impl HoleProblem<'_, '_> {
         if held.is_empty() {
             return Err(Rejection::JointLimits);
         }
-        match project_holding(p.robot, &p.world_from_base, &self.hole, &start, &p.project, &held).map(|q| p.wrap.canonical(q)) {
-            None => Err(Rejection::NotConverged),
-            Some(q) if !p.robot.within_limits(&q) => Err(Rejection::JointLimits),
-            Some(q) => Ok(q),
-        }
+        self.canonical_within_limits(project_holding(p.robot, &p.world_from_base, &self.hole, &start, &p.project, &held))
     }
 
     /// The collision check of [`HoleProblem::accept`].

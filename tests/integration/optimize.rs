@@ -96,6 +96,18 @@ fn fast_mode_meets_the_constraints_and_records_where_each_after_came_from() {
 #[allow(dead_code)]
 mod scan;
 
+/// One hole of the default task at one ω, as `rivet optimize` makes it: fast mode, the task's M
+/// and seed, the hole's own random stream (its index in the task). Its constraints checked.
+fn optimized_as_the_command_does(task: &Task, world: &CollisionWorld, model: &rivet::vibration::VibrationModel, id: &str, omega: f64) -> HoleResult {
+    let settings = RunSettings { configs_per_hole: task.optimize.configs_per_hole, seed: task.optimize.seed, starts_per_config: 10, ..run(Mode::Fast, 0, &[omega]) };
+    let problem = Problem::new(&task.robot, world, task.scene.world_from_base, model, Metric::Impact, 0.0, task.collision.rivet_tail);
+    let index = task.scene.holes.iter().position(|h| h.id == id).unwrap();
+    let hole = &task.scene.holes[index];
+    let result = optimize_holes(&|_| &problem, std::slice::from_ref(hole), index, &settings, &|_| None, &AtomicBool::new(false), &|_| {}).remove(0).unwrap();
+    check_constraints(task, std::slice::from_ref(&result), settings.configs_per_hole, true);
+    result
+}
+
 #[test]
 fn fast_mode_reaches_the_floor_of_an_independent_scan_in_a_narrow_valley() {
     // At these holes the lowest floor at 70 rad/s is a valley about 0.03 rad wide beside a
@@ -106,18 +118,13 @@ fn fast_mode_reaches_the_floor_of_an_independent_scan_in_a_narrow_valley() {
     let task = default_task();
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
-    let settings = RunSettings { configs_per_hole: task.optimize.configs_per_hole, seed: task.optimize.seed, starts_per_config: 10, ..run(Mode::Fast, 0, &[70.0]) };
-    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
     for id in ["R-M05", "L-T06"] {
-        // The hole's own random stream (its index in the task), as `rivet optimize` draws it.
-        let index = task.scene.holes.iter().position(|h| h.id == id).unwrap();
-        let hole = &task.scene.holes[index];
-        let result = optimize_holes(&|_| &problem, std::slice::from_ref(hole), index, &settings, &|_| None, &AtomicBool::new(false), &|_| {}).remove(0).unwrap();
+        let result = optimized_as_the_command_does(&task, &world, &model, id, 70.0);
         let best = result.solutions[0].after.iter().map(|a| a.d).fold(f64::INFINITY, f64::min);
+        let hole = task.scene.holes.iter().find(|h| h.id == id).unwrap();
         let scanned = scan::scan(&task.robot, &world, &model, &hole.contact(task.collision.rivet_tail), &[70.0]);
         let (floor, _, _) = scan::best_floor(&scanned.curve, &scanned.values(0), 1.5).unwrap();
         assert!(best <= 1.02 * floor, "{id}: best After {best} against the scan's floor {floor}");
-        check_constraints(&task, std::slice::from_ref(&result), settings.configs_per_hole, true);
     }
 }
 
@@ -158,15 +165,10 @@ fn fast_mode_fills_a_valley_one_point_across_as_the_slice_scans_packing_does() {
     let task = default_task();
     let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
     let model = task.vibration.resolve(7).unwrap();
-    let settings = RunSettings { configs_per_hole: task.optimize.configs_per_hole, seed: task.optimize.seed, starts_per_config: 10, ..run(Mode::Fast, 0, &[100.0]) };
-    let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
-    let index = task.scene.holes.iter().position(|h| h.id == "R-M04").unwrap();
-    let hole = &task.scene.holes[index];
-    let result = optimize_holes(&|_| &problem, std::slice::from_ref(hole), index, &settings, &|_| None, &AtomicBool::new(false), &|_| {}).remove(0).unwrap();
-    check_constraints(&task, std::slice::from_ref(&result), settings.configs_per_hole, true);
-    let contact = hole.contact(task.collision.rivet_tail);
+    let result = optimized_as_the_command_does(&task, &world, &model, "R-M04", 100.0);
+    let contact = task.scene.holes.iter().find(|h| h.id == "R-M04").unwrap().contact(task.collision.rivet_tail);
     let curve = slices::slices(&task.robot, world.world_from_base(), &contact, 7);
-    let packed = slices::pack(&slices::cut(&task.robot, &world, &model, &curve, &[100.0]), 0, settings.configs_per_hole);
+    let packed = slices::pack(&slices::cut(&task.robot, &world, &model, &curve, &[100.0]), 0, task.optimize.configs_per_hole);
     let threshold = packed[49];
     let below = result.solutions[0].after.iter().filter(|a| a.d <= threshold).count();
     assert!(below >= 45, "{below} After at or below {threshold} m, the packing's 50th lowest");
