@@ -80,7 +80,7 @@ fn benches(c: &mut Criterion) {
     eprintln!("{failed} of {} runs failed", 5 * valid.len());
     // The motion check alone: every edge of the seed-0 paths, at the motion resolution.
     let edges: Vec<(&[f64], &[f64])> = paths.iter().flat_map(|p| p.windows(2).map(|w| (w[0].as_slice(), w[1].as_slice()))).collect();
-    let configurations: usize = edges.iter().map(|(a, b)| world.motion_steps(a, b) + 1).sum();
+    let configurations: usize = edges.iter().map(|(a, b)| world.motion_steps(robot, a, b) + 1).sum();
     let started = Instant::now();
     let rounds = 20;
     for _ in 0..rounds {

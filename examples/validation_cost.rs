@@ -26,7 +26,7 @@ fn main() {
         let started = Instant::now();
         let sampled = edges.iter().filter(|(a, b)| world.motion_valid(&task.robot, a, b)).count();
         let sampled_s = started.elapsed().as_secs_f64();
-        let steps: usize = edges.iter().map(|(a, b)| world.motion_steps(a, b) + 1).sum();
+        let steps: usize = edges.iter().map(|(a, b)| world.motion_steps(&task.robot, a, b) + 1).sum();
         let started = Instant::now();
         let results: Vec<_> = edges.iter().map(|(a, b)| validate_motion(&world, &task.robot, a, b)).collect();
         let continuous_s = started.elapsed().as_secs_f64();

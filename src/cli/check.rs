@@ -153,7 +153,7 @@ pub fn run(args: CheckArgs) -> Result<(), Failure> {
                 v
             });
             text += &match &first {
-                None => format!("motion {i} → {}: valid ({} checks)\n", i + 1, world.motion_steps(&pair[0], &pair[1]) + 1),
+                None => format!("motion {i} → {}: valid ({} checks)\n", i + 1, world.motion_steps(robot, &pair[0], &pair[1]) + 1),
                 Some(c) => {
                     let what = if c.check.within_limits { c.check.collisions.iter().map(|[a, b]| format!("{a} – {b}")).collect::<Vec<_>>().join(", ") } else { "outside the joint limits".into() };
                     format!("motion {i} → {}: INVALID at {:.1} % ({what})\n", i + 1, c.fraction * 100.0)

@@ -20,6 +20,13 @@ use crate::task::{ObstacleShape, Scene};
 /// [`CollisionWorld::steps_valid`]).
 const END_STEPS: usize = 2;
 
+/// Joint-space length (rad, or m) of the pieces of a motion over which
+/// [`CollisionWorld::motion_sweep`] measures the shapes' distances from the joints' axes, and
+/// the most pieces (a longer motion has fewer, longer pieces: each costs a forward kinematics,
+/// and the checks it saves shrink as the motion's steps grow).
+const BOUND_PIECE: f64 = 0.1;
+const MAX_BOUND_PIECES: usize = 4;
+
 /// Consecutive steps of a motion that share, per robot shape, one list of the obstacles near
 /// (see [`CollisionWorld::steps_valid`]).
 const CHUNK_STEPS: usize = 8;
@@ -82,10 +89,8 @@ pub struct CollisionWorld {
     world_from_base: Pose,
     margin: f64,
     resolution: f64,
-    /// Per joint, an upper bound of the distance from its axis of any point it moves (m per rad;
-    /// 1 for a prismatic joint).
-    reach: Vec<f64>,
-    /// `shape_reach[s][i]`: the same bound for the points of shape `s` alone (0 for joints
+    /// `shape_reach[s][i]`: an upper bound, in every configuration, of the distance from joint
+    /// `i`'s axis of the points of shape `s` (m per rad; 1 for a prismatic joint; 0 for joints
     /// that do not move it).
     shape_reach: Vec<Vec<f64>>,
 }
@@ -199,7 +204,6 @@ impl CollisionWorld {
             }
         }
         let shape_reach = shape_reach(robot, &shapes);
-        let reach = (0..robot.dof()).map(|i| shape_reach.iter().map(|r| r[i]).fold(0.0, f64::max)).collect();
         let climbing = shapes.iter().map(|s| s.shape.as_convex_polyhedron().map(ClimbingHull::new)).collect();
         Ok(CollisionWorld {
             shapes,
@@ -213,7 +217,6 @@ impl CollisionWorld {
             world_from_base: scene.world_from_base,
             margin: settings.margin,
             resolution: settings.motion_resolution,
-            reach,
             shape_reach,
         })
     }
@@ -426,8 +429,88 @@ impl CollisionWorld {
 
     /// Number of equal steps of the straight segment `q0 → q1` such that no point of the robot
     /// moves more than the motion resolution in one step.
-    pub fn motion_steps(&self, q0: &[f64], q1: &[f64]) -> usize {
-        ((sweep(&self.reach, q0, q1) / self.resolution).ceil() as usize).max(1)
+    pub fn motion_steps(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> usize {
+        ((self.motion_sweep(robot, q0, q1) / self.resolution).ceil() as usize).max(1)
+    }
+
+    /// [`CollisionWorld::motion_steps`] from the chains' bounds alone (each joint's longest
+    /// chain to any robot shape, whatever the configuration): never fewer.
+    pub fn motion_steps_by_chain(&self, q0: &[f64], q1: &[f64]) -> usize {
+        let n = q0.len();
+        let reach: Vec<f64> = (0..n).map(|i| self.shape_reach.iter().map(|r| r[i]).fold(0.0, f64::max)).collect();
+        ((sweep(&reach, q0, q1) / self.resolution).ceil() as usize).max(1)
+    }
+
+    /// An upper bound of how far any point of the robot moves along the straight segment
+    /// `q0 → q1` (m): per robot shape, the sum over joints of the joint's travel times the
+    /// largest distance of the shape's points from the joint's axis, the largest over shapes.
+    ///
+    /// The distances are those of the shape's bounding sphere from each axis at the ends of
+    /// pieces of the segment ([`BOUND_PIECE`] long, at most [`MAX_BOUND_PIECES`]), widened by
+    /// how far the shape can move relative to the axis within the piece (the later joints'
+    /// travel times their own bounds, from the last joint back), and never above the chain's
+    /// bound (`shape_reach`, which holds in every configuration). The same both ways: the ends
+    /// are taken in one order.
+    pub fn motion_sweep(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> f64 {
+        let (a, b) = if q0.iter().zip(q1).map(|(x, y)| x.total_cmp(y)).find(|o| o.is_ne()) == Some(std::cmp::Ordering::Greater) { (q1, q0) } else { (q0, q1) };
+        let n = robot.dof();
+        let travel: Vec<f64> = a.iter().zip(b).map(|(x, y)| (y - x).abs()).collect();
+        let chains: Vec<f64> = self.shape_reach.iter().map(|reach| reach.iter().zip(&travel).map(|(r, t)| r * t).sum::<f64>()).collect();
+        let chain = chains.iter().copied().fold(0.0, f64::max);
+        let length = travel.iter().map(|t| t * t).sum::<f64>().sqrt();
+        if !(chain > 0.0) || !length.is_finite() {
+            return chain;
+        }
+        let pieces = ((length / BOUND_PIECE).ceil() as usize).clamp(1, MAX_BOUND_PIECES);
+        let mut q = Vec::with_capacity(n);
+        let ends: Vec<Vec<Pose>> = (0..=pieces)
+            .map(|piece| {
+                Self::interpolate_into(a, b, piece as f64 / pieces as f64, &mut q);
+                let mut bodies = Vec::with_capacity(n + 1);
+                body_placements_into(robot, &q, &self.world_from_base, &mut bodies);
+                bodies
+            })
+            .collect();
+        // Shapes by their chain's bound, largest first: one whose chain's bound is below the
+        // largest bound found cannot raise it.
+        let mut order: Vec<usize> = (0..self.shapes.len()).collect();
+        order.sort_by(|&x, &y| chains[y].total_cmp(&chains[x]));
+        let (mut distances, mut bound) = (vec![0.0; (pieces + 1) * n], vec![0.0; n]);
+        let mut rate: f64 = 0.0;
+        for s in order {
+            if chains[s] <= rate {
+                break;
+            }
+            let (shape, reach) = (&self.shapes[s], &self.shape_reach[s]);
+            // Its bounding sphere's farthest from each joint's axis at each end.
+            for (bodies, out) in ends.iter().zip(distances.chunks_exact_mut(n)) {
+                let center = bodies[shape.body].transform_point(&shape.center);
+                for (i, joint) in robot.joints.iter().enumerate() {
+                    out[i] = if reach[i] == 0.0 || joint.kind == JointKind::Prismatic {
+                        0.0
+                    } else {
+                        let frame = &bodies[i + 1];
+                        (center - frame.translation).cross(&(frame.rotation * joint.axis)).norm() + shape.radius
+                    };
+                }
+            }
+            for piece in 0..pieces {
+                let (start, end) = (&distances[piece * n..(piece + 1) * n], &distances[(piece + 1) * n..(piece + 2) * n]);
+                // From the last joint back: the later joints' travel within the piece times
+                // their bounds is how far the shape can move relative to this joint's axis.
+                let mut relative = 0.0;
+                for i in (0..n).rev() {
+                    bound[i] = if reach[i] == 0.0 || robot.joints[i].kind == JointKind::Prismatic {
+                        reach[i]
+                    } else {
+                        reach[i].min(0.5 * (start[i] + end[i] + relative))
+                    };
+                    relative += bound[i] * travel[i] / pieces as f64;
+                }
+                rate = rate.max(bound.iter().zip(&travel).map(|(r, t)| r * t).sum::<f64>());
+            }
+        }
+        rate.min(chain)
     }
 
     fn interpolate(q0: &[f64], q1: &[f64], t: f64) -> Vec<f64> {
@@ -459,7 +542,7 @@ impl CollisionWorld {
     /// the joint's step, so the list holds all the tree would find at each step, and in its
     /// order: the answers are those of [`CollisionWorld::is_valid`] at each step.
     pub fn steps_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
-        let steps = self.motion_steps(q0, q1);
+        let steps = self.motion_steps(robot, q0, q1);
         let mut visited = vec![false; steps + 1];
         visited[0] = true;
         visited[steps] = true;
@@ -512,7 +595,7 @@ impl CollisionWorld {
 
     /// The first configuration along the segment (end points included) that is invalid.
     pub fn first_motion_collision(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> Option<MotionCollision> {
-        let steps = self.motion_steps(q0, q1);
+        let steps = self.motion_steps(robot, q0, q1);
         (0..=steps).find_map(|k| {
             let fraction = k as f64 / steps as f64;
             let q = Self::interpolate(q0, q1, fraction);
@@ -730,7 +813,7 @@ mod tests {
             // Long motions and short ones (a few chunks).
             let scale = if motion % 2 == 0 { 1.0 } else { 0.05 };
             let q1: Vec<f64> = q0.iter().map(|a| a + scale * rng.random_range(-1.0..1.0)).collect();
-            let steps = world.motion_steps(&q0, &q1);
+            let steps = world.motion_steps(robot, &q0, &q1);
             let widen = world.chunk_widening(&q0, &q1, steps);
             let at = |k: usize| world.placements(robot, &CollisionWorld::interpolate(&q0, &q1, k as f64 / steps as f64));
             for chunk in 0..=steps / CHUNK_STEPS {

@@ -273,7 +273,8 @@ const STALE_ROUNDS: usize = 40;
 /// its edges, not only at waypoints); when the straight motion between them is valid it
 /// replaces what lies between (a draw that would save less than 0.1 % of the length is not
 /// checked and counts as a failure); then the greedy pass again. By the triangle inequality the
-/// path never gets longer. `path`'s waypoints must be valid, as a planner's are: of a motion
+/// path never gets longer. A shortcut's new ends are checked and the motion between them; the
+/// rest of each cut edge, a part of an edge already checked step by step, is not checked again. `path`'s waypoints must be valid, as a planner's are: of a motion
 /// between two of them only the steps between are checked.
 pub fn shortcut(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>, rounds: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
     let mut path = greedy(robot, world, path);
@@ -301,12 +302,11 @@ pub fn shortcut(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>, roun
             failed_in_a_row += 1;
             continue;
         }
-        // The pieces of the two cut edges are motions of their own: checked like the new one.
-        let valid = world.is_valid(robot, &pa)
-            && world.is_valid(robot, &pb)
-            && world.steps_valid(robot, &pa, &pb)
-            && world.steps_valid(robot, &path[i], &pa)
-            && world.steps_valid(robot, &pb, &path[j + 1]);
+        // The pieces of the two cut edges (`path[i]` to `pa`, `pb` to `path[j + 1]`) are not
+        // checked again: each lies on an edge whose steps were all checked, so with its new end
+        // checked here no point of the robot moves more than the resolution between two checked
+        // configurations along it (a part of a step moves no point farther than the step).
+        let valid = world.is_valid(robot, &pa) && world.is_valid(robot, &pb) && world.steps_valid(robot, &pa, &pb);
         if !valid {
             failed_in_a_row += 1;
         } else {

@@ -182,38 +182,93 @@ fn the_steps_between_valid_ends_answer_as_the_scan_of_the_whole_motion() {
     assert!(valid > 0 && invalid > 0, "{valid} valid and {invalid} invalid motions");
 }
 
-#[test]
-fn motion_steps_move_no_vertex_more_than_the_resolution() {
-    let task = default_task();
-    let w = world(&task);
-    let vertices: Vec<(usize, rivet::math::Pose, Vec<nalgebra::Vector3<f64>>)> = task
-        .robot
+/// Points of every collision shape of the robot, in its body's frame: a mesh's vertices, a
+/// box's corners, the rims of a cylinder's ends, a sphere's or capsule's extreme points.
+fn shape_points(task: &Task) -> Vec<(usize, Vec<nalgebra::Vector3<f64>>)> {
+    use nalgebra::Vector3;
+    task.robot
         .links
         .iter()
         .flat_map(|l| l.collision.iter().map(move |s| (l, s)))
-        .filter_map(|(l, s)| match &s.geometry {
-            Geometry::Mesh { filename, source, .. } => {
-                let mesh = load_mesh(source, filename).unwrap();
-                Some((l.body, l.body_from_link.compose(&s.link_from_shape), mesh.vertices.iter().map(|v| nalgebra::Vector3::from(*v)).collect()))
-            }
-            _ => None,
-        })
-        .collect();
-    let configs = random_configurations(&task.robot, 12, 37);
-    for pair in configs.chunks_exact(2) {
-        let steps = w.motion_steps(&pair[0], &pair[1]);
-        let at = |t: f64| -> Vec<f64> { pair[0].iter().zip(&pair[1]).map(|(a, b)| a + (b - a) * t).collect() };
-        for k in 0..steps {
-            let (k0, k1) = (forward_kinematics(&task.robot, &at(k as f64 / steps as f64)), forward_kinematics(&task.robot, &at((k + 1) as f64 / steps as f64)));
-            for (body, pose, vs) in &vertices {
-                let (a, b) = (k0.world_from_body[*body].compose(pose), k1.world_from_body[*body].compose(pose));
-                for v in vs {
-                    let moved = (a.transform_point(v) - b.transform_point(v)).norm();
-                    assert!(moved <= task.collision.motion_resolution + 1e-12, "a vertex moved {moved} m in one step");
+        .map(|(l, s)| {
+            let local: Vec<Vector3<f64>> = match &s.geometry {
+                Geometry::Mesh { filename, source, scale } => {
+                    let mesh = load_mesh(source, filename).unwrap();
+                    mesh.vertices.iter().map(|v| Vector3::new(v[0] * scale[0], v[1] * scale[1], v[2] * scale[2])).collect()
                 }
-            }
+                Geometry::Box { size } => (0..8).map(|k| Vector3::new(size[0], size[1], size[2]).component_mul(&Vector3::new([-0.5, 0.5][k & 1], [-0.5, 0.5][(k >> 1) & 1], [-0.5, 0.5][k >> 2]))).collect(),
+                Geometry::Cylinder { radius, length } => (0..64)
+                    .map(|k| {
+                        let a = (k % 32) as f64 / 32.0 * std::f64::consts::TAU;
+                        Vector3::new(radius * a.cos(), radius * a.sin(), if k < 32 { -0.5 * length } else { 0.5 * length })
+                    })
+                    .collect(),
+                Geometry::Capsule { radius, length } => {
+                    let h = 0.5 * length + radius;
+                    vec![Vector3::new(0.0, 0.0, h), Vector3::new(0.0, 0.0, -h), Vector3::new(*radius, 0.0, 0.0), Vector3::new(0.0, *radius, 0.0)]
+                }
+                Geometry::Sphere { radius } => vec![Vector3::new(*radius, 0.0, 0.0), Vector3::new(-radius, 0.0, 0.0), Vector3::new(0.0, 0.0, *radius)],
+            };
+            let pose = l.body_from_link.compose(&s.link_from_shape);
+            (l.body, local.iter().map(|v| pose.transform_point(v)).collect())
+        })
+        .collect()
+}
+
+/// The steps of a motion bound every point's path, not only its chord: each step is walked in
+/// eight sub-steps and the point's path summed. Long motions across the joint space and short
+/// ones near the panel (where the bound from the axes' distances is far below the chain's).
+#[test]
+fn motion_steps_move_no_point_more_than_the_resolution() {
+    let task = default_task();
+    let w = world(&task);
+    let points = shape_points(&task);
+    assert!(points.iter().any(|(body, _)| *body == task.robot.dof()), "the bar's points are there");
+    let near: Vec<Vec<f64>> = {
+        let hole = task.scene.holes[5].contact(task.collision.rivet_tail);
+        let settings = rivet::ik::ProjectSettings::default();
+        random_configurations(&task.robot, 80, 11).iter().filter_map(|q| rivet::ik::project_to_hole(&task.robot, &task.scene.world_from_base, &hole, q, &settings)).take(6).collect()
+    };
+    assert!(near.len() >= 4, "configurations at a hole: {}", near.len());
+    let mut motions: Vec<(Vec<f64>, Vec<f64>)> = random_configurations(&task.robot, 12, 37).chunks_exact(2).map(|p| (p[0].clone(), p[1].clone())).collect();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(4);
+    for q in &near {
+        for scale in [0.02, 0.1, 0.5] {
+            let q1: Vec<f64> = q.iter().map(|x| x + scale * rand::Rng::random_range(&mut rng, -1.0..1.0)).collect();
+            motions.push((q.clone(), q1));
         }
     }
+    let resolution = task.collision.motion_resolution;
+    let (mut tighter, mut worst) = (0, 0.0f64);
+    for (q0, q1) in &motions {
+        let steps = w.motion_steps(&task.robot, q0, q1);
+        let at = |t: f64| -> Vec<f64> { q0.iter().zip(q1).map(|(a, b)| a + (b - a) * t).collect() };
+        let place = |t: f64| forward_kinematics(&task.robot, &at(t)).world_from_body;
+        // The chain's bound: the longest chain from each joint to any shape point.
+        let chain = w.motion_steps_by_chain(q0, q1);
+        assert!(steps <= chain, "{steps} steps against the chain's {chain}");
+        tighter += usize::from((steps as f64) < 0.8 * chain as f64);
+        for k in 0..steps {
+            let mut path = vec![0.0; points.iter().map(|(_, p)| p.len()).sum()];
+            let mut before = place(k as f64 / steps as f64);
+            for sub in 1..=8 {
+                let after = place((k as f64 + sub as f64 / 8.0) / steps as f64);
+                let mut index = 0;
+                for (body, vs) in &points {
+                    for v in vs {
+                        path[index] += (after[*body].transform_point(v) - before[*body].transform_point(v)).norm();
+                        index += 1;
+                    }
+                }
+                before = after;
+            }
+            let longest = path.iter().copied().fold(0.0, f64::max);
+            worst = worst.max(longest / resolution);
+            assert!(longest <= resolution * (1.0 + 1e-9), "a point moved {longest} m in one step of {steps}");
+        }
+    }
+    assert!(tighter >= motions.len() / 2, "{tighter} of {} motions with fewer steps than 0.8 × the chain's", motions.len());
+    assert!(worst > 0.3, "the steps are not needlessly small: the largest path per step is {worst} × the resolution");
 }
 
 #[test]

@@ -169,7 +169,7 @@ fn an_edge_through_a_2_mm_plate_between_the_planners_samples_is_found_by_the_fin
     let settings = CollisionSettings::default();
     let empty = parse_scene(r#"{"obstacles": [], "holes": [HOLE]}"#.replace("HOLE", HOLE).as_str(), "empty.json", std::path::Path::new(".")).unwrap();
     let (q0, q1) = ([0.0], [1.0]);
-    let steps = CollisionWorld::new(&robot, &empty, &settings).unwrap().motion_steps(&q0, &q1);
+    let steps = CollisionWorld::new(&robot, &empty, &settings).unwrap().motion_steps(&robot, &q0, &q1);
     // A plate 2 mm thick (tangential), radial from 0.9 to 1.0 m, halfway between two samples.
     let angle = (steps as f64 / 2.0).floor() / steps as f64 + 0.5 / steps as f64;
     let (r, half_gap) = (0.95, 0.5 / steps as f64 * 0.95);

@@ -120,7 +120,9 @@ proptest! {
         prop_assert!(path_length(&short) <= path_length(&path) + 1e-12);
         prop_assert_eq!(short.first(), path.first());
         prop_assert_eq!(short.last(), path.last());
-        prop_assert!(short.windows(2).all(|w| world.motion_valid(robot, &w[0], &w[1])));
+        // The pieces left of cut edges are not checked again by the shortcut: the continuous
+        // validation, independent of the planner's check, judges every edge.
+        prop_assert!(short.windows(2).all(|w| rivet::collision::validate_motion(world, robot, &w[0], &w[1]).valid));
     }
 
     #[test]
@@ -128,7 +130,7 @@ proptest! {
         let (task, world) = task();
         let robot = &task.robot;
         prop_assert_eq!(world.motion_valid(robot, &a, &b), world.motion_valid(robot, &b, &a));
-        prop_assert_eq!(world.motion_steps(&a, &b), world.motion_steps(&b, &a));
+        prop_assert_eq!(world.motion_steps(robot, &a, &b), world.motion_steps(robot, &b, &a));
         let check = world.check(robot, &a);
         prop_assert_eq!(check.valid(), world.is_valid(robot, &a));
         for [x, y] in &check.collisions {
