@@ -430,7 +430,12 @@ impl CollisionWorld {
     /// Number of equal steps of the straight segment `q0 → q1` such that no point of the robot
     /// moves more than the motion resolution in one step.
     pub fn motion_steps(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> usize {
-        ((self.motion_sweep(robot, q0, q1) / self.resolution).ceil() as usize).max(1)
+        self.steps_for(&self.shape_sweeps(robot, q0, q1))
+    }
+
+    /// The steps of a motion along which the shapes' points move at most `sweeps`.
+    fn steps_for(&self, sweeps: &[f64]) -> usize {
+        ((sweeps.iter().copied().fold(0.0, f64::max) / self.resolution).ceil() as usize).max(1)
     }
 
     /// [`CollisionWorld::motion_steps`] from the chains' bounds alone (each joint's longest
@@ -452,14 +457,20 @@ impl CollisionWorld {
     /// bound (`shape_reach`, which holds in every configuration). The same both ways: the ends
     /// are taken in one order.
     pub fn motion_sweep(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> f64 {
+        self.shape_sweeps(robot, q0, q1).into_iter().fold(0.0, f64::max)
+    }
+
+    /// Per robot shape, a bound of how far its points move along `q0 → q1` (m), each at most its
+    /// chain's; the largest of them is [`CollisionWorld::motion_sweep`]. A shape whose chain's
+    /// bound lies below another shape's bound keeps its chain's.
+    fn shape_sweeps(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> Vec<f64> {
         let (a, b) = if q0.iter().zip(q1).map(|(x, y)| x.total_cmp(y)).find(|o| o.is_ne()) == Some(std::cmp::Ordering::Greater) { (q1, q0) } else { (q0, q1) };
         let n = robot.dof();
         let travel: Vec<f64> = a.iter().zip(b).map(|(x, y)| (y - x).abs()).collect();
         let chains: Vec<f64> = self.shape_reach.iter().map(|reach| reach.iter().zip(&travel).map(|(r, t)| r * t).sum::<f64>()).collect();
-        let chain = chains.iter().copied().fold(0.0, f64::max);
         let length = travel.iter().map(|t| t * t).sum::<f64>().sqrt();
-        if !(chain > 0.0) || !length.is_finite() {
-            return chain;
+        if !length.is_finite() || chains.iter().all(|&c| !(c > 0.0)) {
+            return chains;
         }
         let pieces = ((length / BOUND_PIECE).ceil() as usize).clamp(1, MAX_BOUND_PIECES);
         let mut q = Vec::with_capacity(n);
@@ -476,9 +487,10 @@ impl CollisionWorld {
         let mut order: Vec<usize> = (0..self.shapes.len()).collect();
         order.sort_by(|&x, &y| chains[y].total_cmp(&chains[x]));
         let (mut distances, mut bound) = (vec![0.0; (pieces + 1) * n], vec![0.0; n]);
-        let mut rate: f64 = 0.0;
+        let mut sweeps = chains.clone();
+        let mut largest: f64 = 0.0;
         for s in order {
-            if chains[s] <= rate {
+            if chains[s] <= largest {
                 break;
             }
             let (shape, reach) = (&self.shapes[s], &self.shape_reach[s]);
@@ -494,6 +506,7 @@ impl CollisionWorld {
                     };
                 }
             }
+            let mut rate: f64 = 0.0;
             for piece in 0..pieces {
                 let (start, end) = (&distances[piece * n..(piece + 1) * n], &distances[(piece + 1) * n..(piece + 2) * n]);
                 // From the last joint back: the later joints' travel within the piece times
@@ -509,8 +522,10 @@ impl CollisionWorld {
                 }
                 rate = rate.max(bound.iter().zip(&travel).map(|(r, t)| r * t).sum::<f64>());
             }
+            sweeps[s] = rate.min(chains[s]);
+            largest = largest.max(sweeps[s]);
         }
-        rate.min(chain)
+        sweeps
     }
 
     fn interpolate(q0: &[f64], q1: &[f64], t: f64) -> Vec<f64> {
@@ -542,11 +557,12 @@ impl CollisionWorld {
     /// the joint's step, so the list holds all the tree would find at each step, and in its
     /// order: the answers are those of [`CollisionWorld::is_valid`] at each step.
     pub fn steps_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
-        let steps = self.motion_steps(robot, q0, q1);
+        let sweeps = self.shape_sweeps(robot, q0, q1);
+        let steps = self.steps_for(&sweeps);
         let mut visited = vec![false; steps + 1];
         visited[0] = true;
         visited[steps] = true;
-        let widen = self.chunk_widening(q0, q1, steps);
+        let widen = Self::chunk_widening(&sweeps, steps);
         let mut nearby: Vec<Option<Nearby>> = vec![None; steps / CHUNK_STEPS + 1];
         let mut scratch = Scratch::default();
         let mut q = Vec::with_capacity(q0.len());
@@ -582,15 +598,10 @@ impl CollisionWorld {
     }
 
     /// Per robot shape, how far its bounding sphere's centre can be from where it is at another
-    /// step of the same chunk of the motion `q0 → q1` in `steps` steps, with room for rounding.
-    fn chunk_widening(&self, q0: &[f64], q1: &[f64], steps: usize) -> Vec<f64> {
-        self.shape_reach
-            .iter()
-            .map(|reach| {
-                let step = sweep(reach, q0, q1) / steps as f64;
-                (CHUNK_STEPS - 1) as f64 * step * (1.0 + 1e-9) + 1e-9
-            })
-            .collect()
+    /// step of the same chunk of a motion in `steps` steps along which its points move at most
+    /// `sweeps[shape]` ([`CollisionWorld::shape_sweeps`]), with room for rounding.
+    fn chunk_widening(sweeps: &[f64], steps: usize) -> Vec<f64> {
+        sweeps.iter().map(|sweep| (CHUNK_STEPS - 1) as f64 * (sweep / steps as f64) * (1.0 + 1e-9) + 1e-9).collect()
     }
 
     /// The first configuration along the segment (end points included) that is invalid.
@@ -813,8 +824,10 @@ mod tests {
             // Long motions and short ones (a few chunks).
             let scale = if motion % 2 == 0 { 1.0 } else { 0.05 };
             let q1: Vec<f64> = q0.iter().map(|a| a + scale * rng.random_range(-1.0..1.0)).collect();
-            let steps = world.motion_steps(robot, &q0, &q1);
-            let widen = world.chunk_widening(&q0, &q1, steps);
+            let sweeps = world.shape_sweeps(robot, &q0, &q1);
+            let steps = world.steps_for(&sweeps);
+            assert_eq!(steps, world.motion_steps(robot, &q0, &q1));
+            let widen = CollisionWorld::chunk_widening(&sweeps, steps);
             let at = |k: usize| world.placements(robot, &CollisionWorld::interpolate(&q0, &q1, k as f64 / steps as f64));
             for chunk in 0..=steps / CHUNK_STEPS {
                 let ks: Vec<usize> = (chunk * CHUNK_STEPS..((chunk + 1) * CHUNK_STEPS).min(steps + 1)).collect();
