@@ -140,6 +140,30 @@ fn sphere_aabb_distance(c: &Vector3<f64>, r: f64, aabb: &Aabb) -> f64 {
     d2.sqrt() - r
 }
 
+/// Room beyond the margin (m) by which [`hull_clear_of_box_faces`] must find a gap: far above
+/// the rounding of its sums and of the climb, far below any clearance that matters.
+const FACE_GAP_SLACK: f64 = 1e-9;
+
+/// Whether a hull placed at `world_from_shape` lies more than `margin` from a box, shown by a
+/// gap along one of the box's three face normals (each one climb of the hull toward the box).
+/// `false` proves nothing: the exact query decides. Cheaper than GJK, and most pairs whose
+/// bounding boxes overlap (a link along a panel's skin) are apart along the skin's normal.
+fn hull_clear_of_box_faces(world_from_shape: &Pose, hull: &ClimbingHull, obb: &Obb, margin: f64) -> bool {
+    let origin = world_from_shape.translation;
+    (0..3).any(|k| {
+        let axis = obb.rotation.column(k).into_owned();
+        let (center, half) = (obb.center.dot(&axis), obb.half[k]);
+        // Toward the box from the shape's origin: the hull's farthest point that way, and the
+        // box's nearer face, both measured along that direction.
+        let below = origin.dot(&axis) < center;
+        let (toward, face) = if below { (axis, center - half) } else { (-axis, -(center + half)) };
+        let local = world_from_shape.rotation.transpose() * toward;
+        let v = hull.local_support_point(parry3d_f64::math::Vector::new(local.x, local.y, local.z));
+        let reach = v.x * local.x + v.y * local.y + v.z * local.z + origin.dot(&toward);
+        face - reach > margin + FACE_GAP_SLACK
+    })
+}
+
 /// A shape's support map: its hill-climbing one when it has one.
 fn support<'a>(shape: &'a SharedShape, climbing: Option<&'a ClimbingHull>) -> Option<&'a dyn SupportMap> {
     match climbing {
@@ -276,8 +300,15 @@ impl CollisionWorld {
                     return true;
                 }
                 let ob = &self.obstacles[o];
-                if ob.obb.as_ref().is_some_and(|obb| !obb_overlap(&p.obb, obb, self.margin)) {
-                    return true;
+                if let Some(obb) = &ob.obb {
+                    if !obb_overlap(&p.obb, obb, self.margin) {
+                        return true;
+                    }
+                    if let Some(hull) = &self.climbing[i] {
+                        if hull_clear_of_box_faces(&p.world_from_body.compose(&s.body_from_shape), hull, obb, self.margin) {
+                            return true;
+                        }
+                    }
                 }
                 // Go on unless a collision was found and `found` asks to stop.
                 !self.touching(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &ob.pose, &ob.shape, None) || found([self.link_names[s.link].clone(), ob.name.clone()])
@@ -813,6 +844,43 @@ mod tests {
 
     /// At every step of a chunk, the obstacles a shape meets from the chunk's list (built at any
     /// step of the chunk) are those the tree finds at that step, in the same order.
+    /// The face-normal test claims a hull clear of a box only where parry's exact query (on the
+    /// hull itself, not the climbing support) finds them apart by more than the margin; and it
+    /// claims so often, near thin plates as near thick boxes.
+    #[test]
+    fn the_face_normal_test_claims_clear_only_what_the_exact_query_finds_clear() {
+        let robot = crate::model::panda("bar_tip").unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let (mut claimed, mut apart, mut touching) = (0, 0, 0);
+        for shape in crate::collision::robot_shapes(&robot).unwrap() {
+            let Some(polyhedron) = shape.shape.as_convex_polyhedron() else { continue };
+            let hull = ClimbingHull::new(polyhedron);
+            for trial in 0..3000 {
+                let margin = if trial % 2 == 0 { 0.0 } else { 0.003 };
+                let half: Vector3<f64> = Vector3::new(rng.random_range(0.001..0.3), rng.random_range(0.01..0.3), if trial % 3 == 0 { 0.002 } else { rng.random_range(0.01..0.2) });
+                let rpy = |rng: &mut rand_chacha::ChaCha8Rng| -> [f64; 3] { [rng.random_range(-3.2..3.2), rng.random_range(-1.6..1.6), rng.random_range(-3.2..3.2)] };
+                let box_pose = Pose::new(crate::math::rotation_from_rpy(rpy(&mut rng)), Vector3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1)));
+                let spread = shape.radius + half.norm();
+                let shape_pose = Pose::new(crate::math::rotation_from_rpy(rpy(&mut rng)), Vector3::new(rng.random_range(-spread..spread), rng.random_range(-spread..spread), rng.random_range(-spread..spread)));
+                let world_from_shape = shape_pose.compose(&shape.body_from_shape);
+                let obb = Obb { center: box_pose.translation, rotation: box_pose.rotation, half };
+                let cuboid = parry3d_f64::shape::Cuboid::new(parry3d_f64::math::Vector::new(half.x, half.y, half.z));
+                let distance = query::distance(&parry_pose(&world_from_shape), polyhedron, &parry_pose(&box_pose), &cuboid).unwrap().distance;
+                let intersecting = query::intersection_test(&parry_pose(&world_from_shape), polyhedron, &parry_pose(&box_pose), &cuboid).unwrap().intersecting;
+                let clear = !intersecting && distance > margin;
+                if hull_clear_of_box_faces(&world_from_shape, &hull, &obb, margin) {
+                    claimed += 1;
+                    assert!(clear, "claimed clear at distance {distance} (margin {margin}, intersecting {intersecting})");
+                } else if clear {
+                    apart += 1;
+                } else {
+                    touching += 1;
+                }
+            }
+        }
+        assert!(claimed > 3000 && apart > 0 && touching > 1000, "claimed {claimed}, apart unclaimed {apart}, touching {touching}");
+    }
+
     #[test]
     fn a_chunks_obstacle_lists_give_each_step_the_trees_obstacles_in_its_order() {
         let task = crate::task::default_task();
