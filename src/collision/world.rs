@@ -20,10 +20,11 @@ use crate::task::{ObstacleShape, Scene};
 /// [`CollisionWorld::steps_valid`]).
 const END_STEPS: usize = 2;
 
-/// Joint-space length (rad, or m) of the pieces of a motion over which
+/// Joint-space length (rad, or m) of the pieces of a motion at whose ends
 /// [`CollisionWorld::motion_sweep`] measures the shapes' distances from the joints' axes, and
-/// the most pieces (a longer motion has fewer, longer pieces: each costs a forward kinematics,
-/// and the checks it saves shrink as the motion's steps grow).
+/// the most pieces a motion has (a longer motion's pieces are longer). Each end costs one
+/// forward kinematics; on the 50 fixed queries more than four pieces saved fewer checks than
+/// their ends cost.
 const BOUND_PIECE: f64 = 0.1;
 const MAX_BOUND_PIECES: usize = 4;
 
