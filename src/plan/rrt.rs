@@ -274,8 +274,9 @@ const STALE_ROUNDS: usize = 40;
 /// replaces what lies between (a draw that would save less than 0.1 % of the length is not
 /// checked and counts as a failure); then the greedy pass again. By the triangle inequality the
 /// path never gets longer. A shortcut's new ends are checked and the motion between them; the
-/// rest of each cut edge, a part of an edge already checked step by step, is not checked again. `path`'s waypoints must be valid, as a planner's are: of a motion
-/// between two of them only the steps between are checked.
+/// rest of each cut edge, a part of an edge already checked step by step, is not checked again.
+/// `path`'s waypoints must be valid, as a planner's are: of a motion between two of them only
+/// the steps between are checked.
 pub fn shortcut(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>, rounds: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
     let mut path = greedy(robot, world, path);
     let mut failed_in_a_row = 0;
