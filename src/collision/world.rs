@@ -21,7 +21,7 @@ use crate::task::{ObstacleShape, Scene};
 const END_STEPS: usize = 2;
 
 /// Joint-space length (rad, or m) of the pieces of a motion at whose ends
-/// [`CollisionWorld::motion_sweep`] measures the shapes' distances from the joints' axes, and
+/// [`CollisionWorld::shape_sweeps`] measures the shapes' distances from the joints' axes, and
 /// the most pieces a motion has (a longer motion's pieces are longer). Each end costs one
 /// forward kinematics; on the 50 fixed queries more than four pieces saved fewer checks than
 /// their ends cost.
@@ -301,18 +301,18 @@ impl CollisionWorld {
                     return true;
                 }
                 let ob = &self.obstacles[o];
-                if let Some(obb) = &ob.obb {
-                    if !obb_overlap(&p.obb, obb, self.margin) {
-                        return true;
-                    }
-                    if let Some(hull) = &self.climbing[i] {
-                        if hull_clear_of_box_faces(&p.world_from_body.compose(&s.body_from_shape), hull, obb, self.margin) {
-                            return true;
-                        }
-                    }
+                if ob.obb.as_ref().is_some_and(|obb| !obb_overlap(&p.obb, obb, self.margin)) {
+                    return true;
+                }
+                // The shape's pose, once for the face-normal test and the exact query.
+                let world_from_shape = p.world_from_body.compose(&s.body_from_shape);
+                if let (Some(obb), Some(hull)) = (&ob.obb, &self.climbing[i])
+                    && hull_clear_of_box_faces(&world_from_shape, hull, obb, self.margin)
+                {
+                    return true;
                 }
                 // Go on unless a collision was found and `found` asks to stop.
-                !self.touching(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &ob.pose, &ob.shape, None) || found([self.link_names[s.link].clone(), ob.name.clone()])
+                !self.touching(&parry_pose(&world_from_shape), &s.shape, self.climbing[i].as_ref(), &ob.pose, &ob.shape, None) || found([self.link_names[s.link].clone(), ob.name.clone()])
             };
             let finished = match nearby {
                 None => self.tree.near(&p.center, reach, &mut visit),
@@ -478,28 +478,22 @@ impl CollisionWorld {
         ((sweep(&reach, q0, q1) / self.resolution).ceil() as usize).max(1)
     }
 
-    /// An upper bound of how far any point of the robot moves along the straight segment
-    /// `q0 → q1` (m): per robot shape, the sum over joints of the joint's travel times the
-    /// largest distance of the shape's points from the joint's axis, the largest over shapes.
+    /// Per robot shape, an upper bound of how far its points move along the straight segment
+    /// `q0 → q1` (m): the sum over joints of the joint's travel times the largest distance of
+    /// the shape's points from the joint's axis. The largest over shapes gives the motion's steps.
     ///
     /// The distances are those of the shape's bounding sphere from each axis at the ends of
     /// pieces of the segment ([`BOUND_PIECE`] long, at most [`MAX_BOUND_PIECES`]), widened by
     /// how far the shape can move relative to the axis within the piece (the later joints'
     /// travel times their own bounds, from the last joint back), and never above the chain's
-    /// bound (`shape_reach`, which holds in every configuration). The same both ways: the ends
-    /// are taken in one order.
-    pub fn motion_sweep(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> f64 {
-        self.shape_sweeps(robot, q0, q1).into_iter().fold(0.0, f64::max)
-    }
-
-    /// Per robot shape, a bound of how far its points move along `q0 → q1` (m), each at most its
-    /// chain's; the largest of them is [`CollisionWorld::motion_sweep`]. A shape whose chain's
-    /// bound lies below another shape's bound keeps its chain's.
+    /// bound (`shape_reach`, which holds in every configuration). A shape whose chain's bound
+    /// lies below another shape's bound keeps its chain's. The same both ways: the ends are
+    /// taken in one order.
     fn shape_sweeps(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> Vec<f64> {
         let (a, b) = if q0.iter().zip(q1).map(|(x, y)| x.total_cmp(y)).find(|o| o.is_ne()) == Some(std::cmp::Ordering::Greater) { (q1, q0) } else { (q0, q1) };
         let n = robot.dof();
         let travel: Vec<f64> = a.iter().zip(b).map(|(x, y)| (y - x).abs()).collect();
-        let chains: Vec<f64> = self.shape_reach.iter().map(|reach| reach.iter().zip(&travel).map(|(r, t)| r * t).sum::<f64>()).collect();
+        let chains: Vec<f64> = self.shape_reach.iter().map(|reach| sweep(reach, a, b)).collect();
         let length = travel.iter().map(|t| t * t).sum::<f64>().sqrt();
         if !length.is_finite() || chains.iter().all(|&c| !(c > 0.0)) {
             return chains;
@@ -526,16 +520,14 @@ impl CollisionWorld {
                 break;
             }
             let (shape, reach) = (&self.shapes[s], &self.shape_reach[s]);
-            // Its bounding sphere's farthest from each joint's axis at each end.
+            // The joints that turn the shape about an axis: their bounds come from distances.
+            let turns = |i: usize| reach[i] > 0.0 && robot.joints[i].kind != JointKind::Prismatic;
+            // Its bounding sphere's farthest from each such joint's axis at each end.
             for (bodies, out) in ends.iter().zip(distances.chunks_exact_mut(n)) {
                 let center = bodies[shape.body].transform_point(&shape.center);
-                for (i, joint) in robot.joints.iter().enumerate() {
-                    out[i] = if reach[i] == 0.0 || joint.kind == JointKind::Prismatic {
-                        0.0
-                    } else {
-                        let frame = &bodies[i + 1];
-                        (center - frame.translation).cross(&(frame.rotation * joint.axis)).norm() + shape.radius
-                    };
+                for (i, joint) in robot.joints.iter().enumerate().filter(|&(i, _)| turns(i)) {
+                    let frame = &bodies[i + 1];
+                    out[i] = (center - frame.translation).cross(&(frame.rotation * joint.axis)).norm() + shape.radius;
                 }
             }
             let mut rate: f64 = 0.0;
@@ -545,14 +537,10 @@ impl CollisionWorld {
                 // their bounds is how far the shape can move relative to this joint's axis.
                 let mut relative = 0.0;
                 for i in (0..n).rev() {
-                    bound[i] = if reach[i] == 0.0 || robot.joints[i].kind == JointKind::Prismatic {
-                        reach[i]
-                    } else {
-                        reach[i].min(0.5 * (start[i] + end[i] + relative))
-                    };
+                    bound[i] = if turns(i) { reach[i].min(0.5 * (start[i] + end[i] + relative)) } else { reach[i] };
                     relative += bound[i] * travel[i] / pieces as f64;
                 }
-                rate = rate.max(bound.iter().zip(&travel).map(|(r, t)| r * t).sum::<f64>());
+                rate = rate.max(sweep(&bound, a, b));
             }
             sweeps[s] = rate.min(chains[s]);
             largest = largest.max(sweeps[s]);
