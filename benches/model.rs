@@ -83,6 +83,19 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // The projection of 64 random starts onto a hole of the panel, one by one and in lanes.
+    let task = rivet::task::default_task();
+    let (base, settings) = (task.scene.world_from_base, rivet::ik::ProjectSettings::default());
+    let hole = task.scene.holes[27].contact(task.collision.rivet_tail);
+    c.bench_function("ik/project_64_random_starts", |b| {
+        b.iter(|| random.iter().filter(|q| rivet::ik::project_to_hole(&robot, &base, &hole, black_box(q), &settings).is_some()).count())
+    });
+    let projection = rivet::ik::ProjectionKernel::new(&robot, &base).unwrap();
+    for simd in [rivet::vibration::Simd::Baseline, rivet::vibration::Simd::Avx2, rivet::vibration::Simd::Avx512] {
+        c.bench_function(&format!("ik/project_64_random_starts_{}_lanes", simd.lanes()), |b| {
+            b.iter(|| projection.project_all_with(simd, &robot, &hole, black_box(&random), &settings).iter().filter(|q| q.is_some()).count())
+        });
+    }
     c.bench_function("vibration/general_impact_value_64_configurations", |b| {
         b.iter(|| random.iter().map(|q| displacement_gradient_free_impact(&robot, &model, black_box(q))).sum::<f64>())
     });

@@ -3,6 +3,7 @@
 //! authors' Adam), the library and Table I.
 
 pub mod adam;
+mod batch;
 mod fast;
 mod faithful;
 pub mod library;
@@ -13,6 +14,7 @@ mod project;
 mod reach;
 mod table;
 
+pub use batch::{ProjectionKernel, Projections};
 pub use faithful::{adam_after, adam_after_all, cost_gradient};
 pub use fast::{descend, distance};
 pub use library::{omega_key, parse_library, parse_library_for_planning, After, Dropped, HoleResult, HoleStatus, LibraryError, OmegaSolutions, ParsedLibrary, Origin, OriginKind, Solution};

@@ -9,10 +9,12 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::faithful::adam_after_all;
+use super::batch::{ProjectionKernel, Projections};
 use super::fast::after_set;
 use super::library::{After, Dropped, HoleResult, HoleStatus, OmegaSolutions, Origin, OriginKind, Solution};
 use super::problem::{HoleProblem, Problem, Rejection};
 use crate::task::Hole;
+use crate::vibration::Simd;
 
 /// `fast` (ours) or `faithful` (the authors').
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -113,15 +115,33 @@ pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: 
     let mut dropped = Dropped::default();
     let budget = m * run.starts_per_config.max(1);
     let mut before_q: Vec<Vec<f64>> = Vec::with_capacity(m);
+    // The random starts are projected several at a time (the kernel's lanes), so a few are
+    // drawn beyond the last one used: the stream is rewound to just after that one.
+    let kernel = ProjectionKernel::new(problem.robot, &problem.world_from_base);
+    let simd = Simd::detected();
     let mut starts = 0;
-    while before_q.len() < m && starts < budget {
-        starts += 1;
-        match hp.accept(&random_configuration(problem.robot, &mut rng)) {
-            Err(r) => count(&mut dropped, r),
-            Ok(q) if before_q.iter().any(|b| problem.wrap.distance(b, &q) <= run.distinct) => dropped.duplicate += 1,
-            Ok(q) => before_q.push(q),
+    let word_after = {
+        let mut words = vec![rng.get_word_pos()];
+        let source = || {
+            (words.len() <= budget).then(|| {
+                let q = random_configuration(problem.robot, &mut rng);
+                words.push(rng.get_word_pos());
+                q
+            })
+        };
+        let mut projections = Projections::new(kernel.as_ref(), simd, problem.robot, &problem.world_from_base, &hp.hole, &problem.project, source);
+        while before_q.len() < m && starts < budget {
+            starts += 1;
+            match hp.accept_projected(projections.next().expect("a start within the budget")) {
+                Err(r) => count(&mut dropped, r),
+                Ok(q) if before_q.iter().any(|b| problem.wrap.distance(b, &q) <= run.distinct) => dropped.duplicate += 1,
+                Ok(q) => before_q.push(q),
+            }
         }
-    }
+        drop(projections);
+        words[starts]
+    };
+    rng.set_word_pos(word_after);
     let mut result = HoleResult {
         id: hole.id.clone(),
         group: hole.group.clone(),
@@ -142,9 +162,11 @@ pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: 
     let mut cover = Vec::new();
     if run.mode == Mode::Fast {
         let mut tries = 0;
-        while cover.len() < before_q.len() && tries < budget {
-            tries += 1;
-            if let Ok(q) = hp.accept(&random_configuration(problem.robot, &mut rng)) {
+        let source = || (tries < budget).then(|| { tries += 1; random_configuration(problem.robot, &mut rng) });
+        let mut projections = Projections::new(kernel.as_ref(), simd, problem.robot, &problem.world_from_base, &hp.hole, &problem.project, source);
+        while cover.len() < before_q.len() {
+            let Some(projected) = projections.next() else { break };
+            if let Ok(q) = hp.accept_projected(projected) {
                 cover.push(q);
             }
         }

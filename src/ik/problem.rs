@@ -241,7 +241,14 @@ impl HoleProblem<'_, '_> {
     /// Projects a start onto the hole and checks it: a valid configuration (canonical on
     /// wrapping joints) or why not.
     pub fn accept(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
-        let q = self.project(q0)?;
+        let p = self.problem;
+        self.accept_projected(project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project))
+    }
+
+    /// [`HoleProblem::accept`] of a start whose projection onto [`HoleProblem::hole`] (with
+    /// the problem's settings) is `projected`.
+    pub fn accept_projected(&self, projected: Option<Vec<f64>>) -> Result<Vec<f64>, Rejection> {
+        let q = self.canonical_within_limits(projected)?;
         if self.is_free(&q) { Ok(q) } else { Err(Rejection::Collision) }
     }
 

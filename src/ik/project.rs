@@ -10,6 +10,7 @@ use nalgebra::{Matrix6, Matrix6xX, Vector3, Vector6};
 use crate::kinematics::{forward_kinematics_from, tip_and_motions_into, tip_jacobian, Kinematics};
 use crate::math::{skew, Motion, Pose};
 use crate::model::Robot;
+use crate::vibration::lanes::Lane;
 use crate::task::Hole;
 
 /// Tolerances and budget of the projection.
@@ -62,56 +63,72 @@ pub(crate) fn gram(a: &Matrix6xX<f64>) -> Matrix6<f64> {
 
 /// [`gram`] of the matrix with these columns, in order.
 fn gram_of_columns(columns: impl IntoIterator<Item = [f64; 6]>) -> Matrix6<f64> {
-    let mut sums = [[0.0; 6]; 6];
+    let sums = gram_lanes(columns);
+    Matrix6::from_fn(|r, c| if c <= r { sums[r][c] } else { sums[c][r] })
+}
+
+/// The lower triangle (`c ≤ r`) of [`gram_of_columns`], in lanes.
+#[inline(always)]
+pub(crate) fn gram_lanes<T: Lane>(columns: impl IntoIterator<Item = [T; 6]>) -> [[T; 6]; 6] {
+    let mut sums = [[T::splat(0.0); 6]; 6];
     for column in columns {
         for r in 0..6 {
             for c in 0..=r {
-                sums[r][c] += column[r] * column[c];
+                sums[r][c] = sums[r][c] + column[r] * column[c];
             }
         }
     }
-    Matrix6::from_fn(|r, c| if c <= r { sums[r][c] } else { sums[c][r] })
+    sums
 }
 
 /// `x` with `m x = f` for a symmetric positive definite `m`, by Cholesky (`m = L Lᵀ`, two
 /// triangular solves); `None` when `m` is not positive definite.
 pub(crate) fn solve_spd(m: &Matrix6<f64>, f: &Vector6<f64>) -> Option<Vector6<f64>> {
-    let mut l = [[0.0; 6]; 6];
+    let (x, definite) = solve_spd_lanes(&std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)])), &std::array::from_fn(|r| f[r]));
+    definite.then(|| Vector6::from_column_slice(&x))
+}
+
+/// [`solve_spd`] in lanes (`m[r][c]`): the solution, and which lanes' `m` is positive definite
+/// (the others' solution is meaningless).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn solve_spd_lanes<T: Lane>(m: &[[T; 6]; 6], f: &[T; 6]) -> ([T; 6], T::Mask) {
+    let zero = T::splat(0.0);
+    let mut definite = T::not(T::none());
+    let mut l = [[zero; 6]; 6];
     for j in 0..6 {
-        let mut diagonal = m[(j, j)];
+        let mut diagonal = m[j][j];
         for k in 0..j {
-            diagonal -= l[j][k] * l[j][k];
+            diagonal = diagonal - l[j][k] * l[j][k];
         }
-        if !(diagonal > 0.0) {
-            return None;
-        }
+        definite = T::and(definite, diagonal.gt(zero));
         let pivot = diagonal.sqrt();
         l[j][j] = pivot;
         for i in j + 1..6 {
-            let mut x = m[(i, j)];
+            let mut x = m[i][j];
             for k in 0..j {
-                x -= l[i][k] * l[j][k];
+                x = x - l[i][k] * l[j][k];
             }
             l[i][j] = x / pivot;
         }
     }
-    let mut y = [0.0; 6];
+    let mut y = [zero; 6];
     for i in 0..6 {
         let mut x = f[i];
         for k in 0..i {
-            x -= l[i][k] * y[k];
+            x = x - l[i][k] * y[k];
         }
         y[i] = x / l[i][i];
     }
-    let mut out = Vector6::zeros();
+    let mut out = [zero; 6];
     for i in (0..6).rev() {
         let mut x = y[i];
         for k in i + 1..6 {
-            x -= l[k][i] * out[k];
+            x = x - l[k][i] * out[k];
         }
         out[i] = x / l[i][i];
     }
-    Some(out)
+    (out, definite)
 }
 
 /// Projects `q0` onto the hole; `None` if it does not converge within the limits.

@@ -31,22 +31,22 @@ macro_rules! build {
     }};
 }
 
-type V3<T> = [T; 3];
-type M3<T> = [[T; 3]; 3];
+pub(crate) type V3<T> = [T; 3];
+pub(crate) type M3<T> = [[T; 3]; 3];
 
 #[inline(always)]
-fn v3<T: Lane>(v: &nalgebra::Vector3<f64>) -> V3<T> {
+pub(crate) fn v3<T: Lane>(v: &nalgebra::Vector3<f64>) -> V3<T> {
     [T::splat(v.x), T::splat(v.y), T::splat(v.z)]
 }
 
 #[inline(always)]
-fn m3<T: Lane>(m: &nalgebra::Matrix3<f64>) -> M3<T> {
+pub(crate) fn m3<T: Lane>(m: &nalgebra::Matrix3<f64>) -> M3<T> {
     let z = T::splat(0.0);
     build!(3, [z; 3], |i| build!(3, z, |j| T::splat(m[(i, j)])))
 }
 
 #[inline(always)]
-fn add3<T: Lane>(a: V3<T>, b: V3<T>) -> V3<T> {
+pub(crate) fn add3<T: Lane>(a: V3<T>, b: V3<T>) -> V3<T> {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
@@ -57,18 +57,18 @@ fn scale3<T: Lane>(a: V3<T>, s: T) -> V3<T> {
 
 /// nalgebra's `Vector3::dot`: `a + b + c`.
 #[inline(always)]
-fn dot3<T: Lane>(a: V3<T>, b: V3<T>) -> T {
+pub(crate) fn dot3<T: Lane>(a: V3<T>, b: V3<T>) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 #[inline(always)]
-fn cross<T: Lane>(a: V3<T>, b: V3<T>) -> V3<T> {
+pub(crate) fn cross<T: Lane>(a: V3<T>, b: V3<T>) -> V3<T> {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// nalgebra's product of 3×3 by 3-vector: the columns accumulated in order.
 #[inline(always)]
-fn mat_vec<T: Lane>(m: &M3<T>, v: V3<T>) -> V3<T> {
+pub(crate) fn mat_vec<T: Lane>(m: &M3<T>, v: V3<T>) -> V3<T> {
     build!(3, v[0], |i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
 }
 
@@ -84,9 +84,9 @@ fn mat_mul_transposed<T: Lane>(a: &M3<T>, b: &M3<T>) -> M3<T> {
 }
 
 #[derive(Clone, Copy)]
-struct Pose3<T> {
-    r: M3<T>,
-    t: V3<T>,
+pub(crate) struct Pose3<T> {
+    pub r: M3<T>,
+    pub t: V3<T>,
 }
 
 #[inline(always)]
@@ -96,9 +96,9 @@ fn compose<T: Lane>(a: &Pose3<T>, b: &Pose3<T>) -> Pose3<T> {
 
 /// A twist `[angular; linear]` (see [`crate::math::Motion`]).
 #[derive(Clone, Copy)]
-struct Twist<T> {
-    w: V3<T>,
-    v: V3<T>,
+pub(crate) struct Twist<T> {
+    pub w: V3<T>,
+    pub v: V3<T>,
 }
 
 /// A wrench `[moment; force]` (see [`crate::math::Force`]).
@@ -149,7 +149,7 @@ impl<T: Lane> Inertia<T> {
 
 /// What a joint's motion does to its placement, fixed by the robot.
 #[derive(Clone, Copy, Debug)]
-enum Turn {
+pub(crate) enum Turn {
     Prismatic,
     /// About ±x, ±y or ±z: `(k, positive)`.
     Aligned(usize, bool),
@@ -157,10 +157,88 @@ enum Turn {
 }
 
 #[derive(Clone, Debug)]
-struct JointData {
+pub(crate) struct JointData {
     parent_from_joint: Pose,
     axis: nalgebra::Vector3<f64>,
     turn: Turn,
+}
+
+/// The joints' unit twists, the bodies placed (body `i + 1` at `i`) and the tip frame of an arm of
+/// `N` joints at `q`, from its root placed at `root`.
+pub(crate) struct Placement<T, const N: usize> {
+    pub motion: [Twist<T>; N],
+    pub placed: [Pose3<T>; N],
+    pub tip: Pose3<T>,
+}
+
+/// The arm's joints as the kernels read them.
+pub(crate) fn joint_data<const N: usize>(robot: &Robot) -> [JointData; N] {
+    std::array::from_fn(|i| {
+        let joint = &robot.joints[i];
+        let axis = joint.axis;
+        let turn = match joint.kind {
+            JointKind::Prismatic => Turn::Prismatic,
+            JointKind::Revolute | JointKind::Continuous => match (0..3).find(|&k| axis[k].abs() == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0) {
+                Some(k) => Turn::Aligned(k, axis[k] > 0.0),
+                None => Turn::General,
+            },
+        };
+        JointData { parent_from_joint: joint.parent_from_joint, axis, turn }
+    })
+}
+
+/// Forward kinematics over lanes: the operations of `kinematics::forward_kinematics_from`, one for
+/// one, so a lane's bits are those of the scalar path.
+#[inline(always)]
+pub(crate) fn place<T: Lane, const N: usize>(joints: &[JointData; N], body_from_tip: &Pose, root: Pose3<T>, q: &[T; N]) -> Placement<T, N> {
+    let zero = T::splat(0.0);
+    let one = T::splat(1.0);
+    let identity: M3<T> = build!(3, [zero; 3], |i| build!(3, zero, |j| if i == j { one } else { zero }));
+    let mut current = root;
+    let mut motion = [Twist { w: [zero; 3], v: [zero; 3] }; N];
+    let mut placed = [current; N];
+    for (i, joint) in joints.iter().enumerate() {
+        let parent = Pose3 { r: m3(&joint.parent_from_joint.rotation), t: v3(&joint.parent_from_joint.translation) };
+        let at = compose(&current, &parent);
+        let axis_local: V3<T> = v3(&joint.axis);
+        let axis = mat_vec(&at.r, axis_local);
+        let child = match joint.turn {
+            Turn::Prismatic => {
+                motion[i] = Twist { w: [zero; 3], v: axis };
+                compose(&at, &Pose3 { r: identity, t: scale3(axis_local, q[i]) })
+            }
+            Turn::Aligned(k, positive) => {
+                motion[i] = Twist { w: axis, v: cross(at.t, axis) };
+                let (s, c) = q[i].sin_cos();
+                let (u, v) = ((k + 1) % 3, (k + 2) % 3);
+                let s = if positive { s } else { -s };
+                let mut r = [[zero; 3]; 3];
+                for row in 0..3 {
+                    let w = &at.r[row];
+                    r[row][u] = w[u] * c + w[v] * s;
+                    r[row][v] = w[u] * -s + w[v] * c;
+                    r[row][k] = w[k] * ((one - c) + c);
+                }
+                Pose3 { r, t: at.t }
+            }
+            Turn::General => {
+                motion[i] = Twist { w: axis, v: cross(at.t, axis) };
+                let (s, c) = q[i].sin_cos();
+                let t = one - c;
+                let [x, y, z] = axis_local;
+                let turn = [
+                    [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+                    [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+                    [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+                ];
+                Pose3 { r: mat_mul(&at.r, &turn), t: at.t }
+            }
+        };
+        placed[i] = child;
+        current = child;
+    }
+    let tip = compose(&current, &Pose3 { r: m3(&body_from_tip.rotation), t: v3(&body_from_tip.translation) });
+    Placement { motion, placed, tip }
 }
 
 /// The robot and model constants a kernel of `N` joints reads.
@@ -222,20 +300,7 @@ impl<const N: usize> Plan<N> {
             return None;
         }
         let ratio = super::response::proportional_damping(model)?;
-        let joints = std::array::from_fn(|i| {
-            let joint = &robot.joints[i];
-            let axis = joint.axis;
-            let turn = match joint.kind {
-                JointKind::Prismatic => Turn::Prismatic,
-                JointKind::Revolute | JointKind::Continuous => {
-                    match (0..3).find(|&k| axis[k].abs() == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0) {
-                        Some(k) => Turn::Aligned(k, axis[k] > 0.0),
-                        None => Turn::General,
-                    }
-                }
-            };
-            JointData { parent_from_joint: joint.parent_from_joint, axis, turn }
-        });
+        let joints = joint_data(robot);
         let bodies = std::array::from_fn(|i| Some(robot.bodies[i + 1].clone()).filter(|b| b.mass != 0.0));
         let h = model.coefficients.len();
         let coefficients = std::array::from_fn(|k| if k < h { model.coefficients[k] } else { 0.0 });
@@ -266,50 +331,7 @@ impl<const N: usize> Plan<N> {
 
         // Forward kinematics (`kinematics::forward_kinematics` from the identity).
         let identity: M3<T> = build!(3, [zero; 3], |i| build!(3, zero, |j| if i == j { one } else { zero }));
-        let mut current = Pose3 { r: identity, t: [zero; 3] };
-        let mut motion = [Twist { w: [zero; 3], v: [zero; 3] }; N];
-        let mut placed = [current; N];
-        for (i, joint) in self.joints.iter().enumerate() {
-            let parent = Pose3 { r: m3(&joint.parent_from_joint.rotation), t: v3(&joint.parent_from_joint.translation) };
-            let at = compose(&current, &parent);
-            let axis_local: V3<T> = v3(&joint.axis);
-            let axis = mat_vec(&at.r, axis_local);
-            let child = match joint.turn {
-                Turn::Prismatic => {
-                    motion[i] = Twist { w: [zero; 3], v: axis };
-                    compose(&at, &Pose3 { r: identity, t: scale3(axis_local, q[i]) })
-                }
-                Turn::Aligned(k, positive) => {
-                    motion[i] = Twist { w: axis, v: cross(at.t, axis) };
-                    let (s, c) = q[i].sin_cos();
-                    let (u, v) = ((k + 1) % 3, (k + 2) % 3);
-                    let s = if positive { s } else { -s };
-                    let mut r = [[zero; 3]; 3];
-                    for row in 0..3 {
-                        let w = &at.r[row];
-                        r[row][u] = w[u] * c + w[v] * s;
-                        r[row][v] = w[u] * -s + w[v] * c;
-                        r[row][k] = w[k] * ((one - c) + c);
-                    }
-                    Pose3 { r, t: at.t }
-                }
-                Turn::General => {
-                    motion[i] = Twist { w: axis, v: cross(at.t, axis) };
-                    let (s, c) = q[i].sin_cos();
-                    let t = one - c;
-                    let [x, y, z] = axis_local;
-                    let turn = [
-                        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
-                        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
-                        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
-                    ];
-                    Pose3 { r: mat_mul(&at.r, &turn), t: at.t }
-                }
-            };
-            placed[i] = child;
-            current = child;
-        }
-        let tip = compose(&current, &Pose3 { r: m3(&self.body_from_tip.rotation), t: v3(&self.body_from_tip.translation) });
+        let Placement { motion, placed, tip } = place(&self.joints, &self.body_from_tip, Pose3 { r: identity, t: [zero; 3] }, q);
         let p = tip.t;
 
         // The Jacobian, rows 0–2 linear and 3–5 angular.

@@ -8,8 +8,8 @@
 
 mod band;
 mod gradient;
-mod kernel;
-mod lanes;
+pub(crate) mod kernel;
+pub(crate) mod lanes;
 mod linalg;
 mod modes;
 mod response;

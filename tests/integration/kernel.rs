@@ -139,3 +139,47 @@ fn a_singular_system_in_one_lane_leaves_the_other_lanes_alone() {
     }
     assert!(kernel.evaluate(&qs[3], 70.0).is_none());
 }
+
+/// The projection's lanes end every start where the scalar projection ends it, to the bit: four
+/// arms (axes along and off the coordinate axes, a prismatic joint), every lane width, a base
+/// turned and moved, holes each made by the arm's own tip at a random configuration (so that
+/// many starts converge) and some out of reach, starts in a count no lane width divides.
+#[test]
+fn the_projections_lanes_end_every_start_where_the_scalar_projection_does() {
+    use rivet::ik::{project_to_hole, ProjectSettings, ProjectionKernel};
+    use rivet::kinematics::forward_kinematics_from;
+    use rivet::math::{rotation_about, Pose};
+    use rivet::task::Hole;
+    let robots = [
+        ("panda", panda("bar_tip").unwrap()),
+        ("turned panda", turned_panda()),
+        ("ur5e", load_urdf_file(&repo("tests/data/robots/ur5e_bar.urdf"), "bar_tip").unwrap()),
+        ("iiwa7", load_urdf_file(&repo("tests/data/robots/iiwa7_bar.urdf"), "bar_tip").unwrap()),
+    ];
+    let base = Pose::new(rotation_about(&Vector3::new(0.3, -0.2, 0.9).normalize(), 0.7), Vector3::new(0.1, -0.25, 0.05));
+    let settings = ProjectSettings::default();
+    for (name, robot) in &robots {
+        let kernel = ProjectionKernel::new(robot, &base).expect("6 or 7 joints");
+        let targets = random_configurations(robot, 6, 31);
+        let starts = random_configurations(robot, 123, 32);
+        let (mut converged, mut ended) = (0, 0);
+        for (h, target) in targets.iter().enumerate() {
+            let kin = forward_kinematics_from(robot, target, &base);
+            // The last hole is 3 m away: no start reaches it.
+            let position = if h == 5 { kin.tip_position() + Vector3::new(3.0, 0.0, 0.0) } else { kin.tip_position() };
+            let hole = Hole { id: format!("h{h}"), position, normal: -kin.tool_axis(), group: String::new(), cluster: String::new() };
+            let scalar: Vec<Option<Vec<f64>>> = starts.iter().map(|q| project_to_hole(robot, &base, &hole, q, &settings)).collect();
+            for simd in [Simd::Baseline, Simd::Avx2, Simd::Avx512] {
+                let lanes = kernel.project_all_with(simd, robot, &hole, &starts, &settings);
+                assert_eq!(lanes.len(), starts.len());
+                for (i, (a, b)) in lanes.iter().zip(&scalar).enumerate() {
+                    let bits = |q: &Option<Vec<f64>>| q.as_ref().map(|q| q.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+                    assert_eq!(bits(a), bits(b), "{name}, hole {h}, start {i}, {simd:?}");
+                }
+            }
+            converged += scalar.iter().filter(|q| q.is_some()).count();
+            ended += scalar.len();
+        }
+        assert!(converged >= 40 && converged + 200 <= ended, "{name}: {converged} of {ended} converged");
+    }
+}
