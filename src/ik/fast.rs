@@ -473,14 +473,16 @@ impl Lattice<'_, '_, '_> {
                 basis.iter().flat_map(|b| [b.clone(), -b]).collect()
             };
             let mut fresh: Vec<Vec<f64>> = Vec::with_capacity(directions.len());
-            for direction in directions {
-                let trial = |length: f64| -> Vec<f64> { q.iter().zip(direction.iter()).map(|(qi, di)| qi + length * di).collect() };
+            let step_out = |direction: &nalgebra::DVector<f64>, length: f64| -> Vec<f64> { q.iter().zip(direction.iter()).map(|(qi, di)| qi + length * di).collect() };
+            // The neighbours' first projections together (the projection's lanes).
+            let first = hp.project_all(&directions.iter().map(|direction| step_out(direction, self.step)).collect::<Vec<_>>());
+            for (direction, first) in directions.iter().zip(first) {
+                let trial = |length: f64| step_out(direction, length);
                 // A curved manifold brings a projected neighbour nearer than the step: one that
                 // falls within `distinct` of its point is sent out again, in proportion.
                 // One that does not reach the manifold within the limits is brought onto its
                 // edge, where the lowest `d` often lies (it falls toward a limit).
-                let projected = hp
-                    .project(&trial(self.step))
+                let projected = first
                     .and_then(|qn| {
                         let reached = hp.problem.wrap.distance(&q, &qn);
                         if reached > self.distinct || !(reached > 0.0) { Ok(qn) } else { hp.project(&trial(self.step * self.step / reached)) }

@@ -228,8 +228,9 @@ fn faithful_after(hp: &HoleProblem, before: &[(Vec<f64>, f64)], omega: f64, dist
     let starts: Vec<&[f64]> = before.iter().map(|(q, _)| q.as_slice()).collect();
     let ends = adam_after_all(hp, &starts, omega);
     let mut out: Vec<(Vec<f64>, f64, Origin)> = Vec::with_capacity(before.len());
-    for (i, ((qb, db), end)) in before.iter().zip(ends).enumerate() {
-        let candidate = hp.accept(&end).ok().map(|q| {
+    // Each end projected (the projection's lanes) and checked: `HoleProblem::accept`.
+    for (i, ((qb, db), projected)) in before.iter().zip(hp.project_all(&ends)).enumerate() {
+        let candidate = projected.ok().filter(|q| hp.is_free(q)).map(|q| {
             let d = hp.d(&q, omega);
             (q, d)
         });

@@ -5,6 +5,7 @@ use std::cell::Cell;
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 
+use super::batch::ProjectionKernel;
 use super::project::{gram, hole_error, project_holding, project_to_hole, task_jacobian, ProjectSettings};
 use crate::collision::CollisionWorld;
 use crate::dynamics::mass_matrix;
@@ -257,6 +258,17 @@ impl HoleProblem<'_, '_> {
     pub fn project(&self, q0: &[f64]) -> Result<Vec<f64>, Rejection> {
         let p = self.problem;
         self.canonical_within_limits(project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project))
+    }
+
+    /// [`HoleProblem::project`] of each start, in SIMD lanes where the arm has 6 or 7 joints
+    /// (the same results, to the bit).
+    pub fn project_all(&self, starts: &[Vec<f64>]) -> Vec<Result<Vec<f64>, Rejection>> {
+        let p = self.problem;
+        let projected = match ProjectionKernel::new(p.robot, &p.world_from_base) {
+            Some(kernel) => kernel.project_all(p.robot, &self.hole, starts, &p.project),
+            None => starts.iter().map(|q| project_to_hole(p.robot, &p.world_from_base, &self.hole, q, &p.project)).collect(),
+        };
+        projected.into_iter().map(|q| self.canonical_within_limits(q)).collect()
     }
 
     /// A projection's result made canonical on wrapping joints, or why it is refused.
