@@ -388,6 +388,20 @@ pub fn band_library_file(omega: f64, band: f64) -> String {
     format!("library_{}_band_{}.json", omega_key(omega), omega_key(band))
 }
 
+/// The library of each ω saved in `out` under `name(ω)`, the files written in parallel; the
+/// names in the order of `omegas`.
+fn save_per_omega(library: &Library, omegas: &[f64], out: &Path, name: impl Fn(f64) -> String + Sync) -> Result<Vec<String>, Error> {
+    use rayon::prelude::*;
+    omegas
+        .par_iter()
+        .map(|&omega| {
+            let file = name(omega);
+            library.at_omega(omega, usize::MAX).save(&out.join(&file))?;
+            Ok(file)
+        })
+        .collect()
+}
+
 /// Table I of two libraries side by side: reductions and median sensitivities.
 pub fn render_band_table(main: &[TableCell], band: f64, other: &[TableCell], other_band: f64) -> String {
     let mut out = format!("Table I with d over a band of ω: b = {} beside b = {} (sensitivity: d at the worst ω' of ±{} % over d at ω)\n", omega_key(band), omega_key(other_band), omega_key(100.0 * band.max(other_band)));
@@ -451,13 +465,7 @@ impl Study {
             }
         };
         let holes = &library.holes;
-        let mut library_files = Vec::new();
-        for &omega in &omegas {
-            let one = library.at_omega(omega, usize::MAX);
-            let name = library_file(omega);
-            one.save(&out.join(&name))?;
-            library_files.push(name);
-        }
+        let library_files = save_per_omega(&library, &omegas, out, library_file)?;
         stages.end();
         if holes.len() < task.scene.holes.len() {
             observer.note(&format!("interrupted: {} of {} holes saved in {}", holes.len(), task.scene.holes.len(), out.display()));
@@ -485,12 +493,7 @@ impl Study {
             observer.note(&format!("interrupted: the libraries are saved in {}", out.display()));
             return Err(Error::Interrupted);
         }
-        let mut band_files = Vec::new();
-        for &omega in &omegas {
-            let name = band_library_file(omega, other_band);
-            band_library.at_omega(omega, usize::MAX).save(&out.join(&name))?;
-            band_files.push(name);
-        }
+        let band_files = save_per_omega(&band_library, &omegas, out, |omega| band_library_file(omega, other_band))?;
         let band_cells = table_one(&band_library.holes);
         observer.table(&render_band_table(&cells, request.omega_band, &band_cells, other_band));
         let band_table = BandTable { omega_band: request.omega_band, other_omega_band: other_band, table_one: table_rows(&band_cells, default_panel), libraries: band_files.clone() };
