@@ -62,7 +62,8 @@ impl ProjectionKernel {
         Some(ProjectionKernel { arm })
     }
 
-    /// [`project_to_hole`] of every start (in order), [`Simd::detected`]'s lanes at a time.
+    /// [`project_to_hole`] of every start (in order), [`Simd::detected`]'s lanes at a time;
+    /// `robot` is the one the kernel was made for (its joint limits bound the steps).
     pub fn project_all(&self, robot: &Robot, hole: &Hole, starts: &[Vec<f64>], settings: &ProjectSettings) -> Vec<Option<Vec<f64>>> {
         self.project_all_with(Simd::detected(), robot, hole, starts, settings)
     }
@@ -123,6 +124,8 @@ impl<'k, S: FnMut() -> Option<Vec<f64>>> Projections<'k, S> {
             (Simd::Avx512 | Simd::Avx2, Simd::Avx512 | Simd::Avx2) => Simd::Avx2,
             _ => Simd::Baseline,
         };
+        // The lanes are x86-64 vector registers; elsewhere the starts go one by one.
+        let kernel = if cfg!(target_arch = "x86_64") { kernel } else { None };
         Projections {
             kernel,
             lanes: simd.lanes(),
@@ -251,8 +254,8 @@ fn iterate_with<const N: usize>(simd: Simd, arm: &Arm<N>, hole: &Hole, damping: 
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let _ = simd;
-        iterate::<f64, N>(arm, hole, damping, q)
+        let _ = (simd, arm, hole, damping, q);
+        unreachable!("without x86-64 vector registers the projections go one by one")
     }
 }
 
@@ -271,6 +274,7 @@ unsafe fn iterate_avx2<const N: usize>(arm: &Arm<N>, hole: &Hole, damping: f64, 
 /// The lane part of one iteration of [`project_to_hole`] (the tip, the task Jacobian `A`, the
 /// solve of `(A Aᵀ + μ² I) y = f` and the step `Aᵀ y`), in that function's operations.
 #[inline(always)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn iterate<T: Wide, const N: usize>(arm: &Arm<N>, hole: &Hole, damping: f64, q: &[[f64; MAX_LANES]; N]) -> Iterate<N> {
     let zero = T::splat(0.0);
     let mut lanes = [zero; N];

@@ -15,6 +15,8 @@
 use nalgebra::{DMatrix, Matrix6xX, SymmetricEigen, Vector3};
 
 use super::gradient::displacement_gradient;
+use super::kernel::Simd;
+use super::lanes::{Lane, Wide};
 use super::response::{force_direction, impact_vector, peak, solve_harmonics};
 use super::{Gradient, Metric, VibrationError, VibrationModel};
 use crate::dynamics::mass_matrix;
@@ -99,21 +101,86 @@ struct ModalCurve<'a> {
 impl ModalCurve<'_> {
     /// `‖x‖²`.
     fn value(&self, omega: f64) -> f64 {
+        self.value_lanes(omega)
+    }
+
+    /// [`ModalCurve::value`] over lanes of ω' (each lane's bits those of `value`).
+    #[inline(always)]
+    fn value_lanes<T: Lane>(&self, omega: T) -> T {
         let m = self.modes;
         let n = m.lambda.len();
-        let mut x = [0.0; 6];
+        let one = T::splat(1.0);
+        let mut x = [T::splat(0.0); 6];
         for (k, &a) in self.coefficients.iter().enumerate() {
-            let w = (k + 1) as f64 * omega;
-            let v2 = (w * self.ratio).powi(2);
+            let w = T::splat((k + 1) as f64) * omega;
+            let wc = w * T::splat(self.ratio);
+            let v2 = wc * wc;
             for i in 0..n {
-                let p = 1.0 - w * w * m.lambda[i];
-                let ar = a * p / (p * p + v2);
+                let p = one - w * w * T::splat(m.lambda[i]);
+                let ar = T::splat(a) * p / (p * p + v2);
                 for row in 0..m.rows {
-                    x[row] += m.beta[row * n + i] * ar;
+                    x[row] = x[row] + T::splat(m.beta[row * n + i]) * ar;
                 }
             }
         }
-        x[..m.rows].iter().map(|v| v * v).sum()
+        // `Σ v²` from the first term (adding it to a zero changes no bit of a square).
+        let mut sum = x[0] * x[0];
+        for v in &x[1..m.rows] {
+            sum = sum + *v * *v;
+        }
+        sum
+    }
+
+    /// [`ModalCurve::value`] at each of `points`, [`Simd::detected`]'s lanes at a time.
+    fn values(&self, points: &[f64]) -> Vec<f64> {
+        self.values_with(Simd::detected(), points)
+    }
+
+    /// [`ModalCurve::values`] with the lanes of `simd` (at most what the processor offers).
+    fn values_with(&self, simd: Simd, points: &[f64]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(points.len() + 8);
+        #[cfg(target_arch = "x86_64")]
+        match (simd, Simd::detected()) {
+            // SAFETY: the features were detected on this processor (`Simd::detected`).
+            (Simd::Avx512, Simd::Avx512) => unsafe { self.values_avx512(points, &mut out) },
+            (Simd::Avx512 | Simd::Avx2, Simd::Avx512 | Simd::Avx2) => unsafe { self.values_avx2(points, &mut out) },
+            // SSE2 is part of x86-64.
+            _ => self.values_wide::<super::lanes::F64x2>(points, &mut out),
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = simd;
+            out.extend(points.iter().map(|&w| self.value(w)));
+        }
+        out.truncate(points.len());
+        out
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn values_avx512(&self, points: &[f64], out: &mut Vec<f64>) {
+        self.values_wide::<super::lanes::F64x8>(points, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn values_avx2(&self, points: &[f64], out: &mut Vec<f64>) {
+        self.values_wide::<super::lanes::F64x4>(points, out)
+    }
+
+    /// The values of `points` a register at a time, the last short chunk padded with its last
+    /// point (the padding's values are truncated by the caller).
+    #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    fn values_wide<T: Wide>(&self, points: &[f64], out: &mut Vec<f64>) {
+        let mut buffer = [0.0; 8];
+        for chunk in points.chunks(T::LANES) {
+            for (l, b) in buffer[..T::LANES].iter_mut().enumerate() {
+                *b = chunk[l.min(chunk.len() - 1)];
+            }
+            self.value_lanes(T::load(&buffer)).store(&mut buffer);
+            out.extend_from_slice(&buffer[..T::LANES]);
+        }
     }
 
     /// `(‖x‖², d‖x‖²/dω')`.
@@ -277,7 +344,10 @@ fn worst_omega(model: &VibrationModel, kin: &Kinematics, jac: &Matrix6xX<f64>, m
         Some(c) => c.value(w),
         None => general(w),
     };
-    let values: Vec<f64> = points.iter().map(|&w| value(w)).collect();
+    let values: Vec<f64> = match &curve {
+        Some(c) => c.values(&points),
+        None => points.iter().map(|&w| general(w)).collect(),
+    };
     let top = values.iter().copied().fold(0.0, f64::max);
     let mut best = (values[0], points[0]);
     for j in 0..points.len() {
@@ -363,4 +433,63 @@ pub fn response_frequencies(robot: &Robot, model: &VibrationModel, q: &[f64], lo
     points.sort_by(f64::total_cmp);
     points.dedup();
     points
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+
+    /// `‖x‖²` of the modal form as first written, one ω' at a time.
+    fn reference_value(curve: &ModalCurve, omega: f64) -> f64 {
+        let m = curve.modes;
+        let n = m.lambda.len();
+        let mut x = [0.0; 6];
+        for (k, &a) in curve.coefficients.iter().enumerate() {
+            let w = (k + 1) as f64 * omega;
+            let v2 = (w * curve.ratio).powi(2);
+            for i in 0..n {
+                let p = 1.0 - w * w * m.lambda[i];
+                let ar = a * p / (p * p + v2);
+                for row in 0..m.rows {
+                    x[row] += m.beta[row * n + i] * ar;
+                }
+            }
+        }
+        x[..m.rows].iter().map(|v| v * v).sum()
+    }
+
+    /// The modal curve's lanes give its value as first written, to the bit: 3 and 6 response
+    /// rows, 9 and 16 harmonics, every lane width, the band's sample points (needles included)
+    /// and points between, in counts no lane width divides.
+    #[test]
+    fn the_modal_curves_lanes_give_the_values_bits() {
+        let robot = crate::model::panda("bar_tip").unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut compared = 0;
+        for settings in [crate::vibration::VibrationSettings::default(), crate::vibration::VibrationSettings { rows: 6, harmonics: 16, ..Default::default() }] {
+            let model = settings.resolve(7).unwrap();
+            let ratio = proportional(&model).expect("the default damping is proportional");
+            for _ in 0..20 {
+                let q = crate::ik::random_configuration(&robot, &mut rng);
+                let kin = forward_kinematics(&robot, &q);
+                let jac = tip_jacobian(&kin);
+                let mass = mass_matrix(&robot, &kin);
+                let modes = Modes::new(&model, &jac, &mass, &force_direction(&model, &kin));
+                let curve = ModalCurve { modes: &modes, coefficients: &model.coefficients, ratio };
+                let omega = rng.random_range(60.0..160.0);
+                let (lo, hi) = band_limits(omega, 0.05);
+                let mut points = sample_points(&modes, model.coefficients.len(), omega, lo, hi);
+                points.extend((0..rng.random_range(1..12)).map(|_| rng.random_range(lo..hi)));
+                let reference: Vec<u64> = points.iter().map(|&w| reference_value(&curve, w).to_bits()).collect();
+                for simd in [Simd::Baseline, Simd::Avx2, Simd::Avx512] {
+                    assert_eq!(curve.values_with(simd, &points).iter().map(|v| v.to_bits()).collect::<Vec<_>>(), reference, "{simd:?} at {q:?}");
+                }
+                assert!(points.iter().all(|&w| curve.value(w).to_bits() == reference_value(&curve, w).to_bits()));
+                compared += points.len();
+            }
+        }
+        assert!(compared > 600, "{compared}");
+    }
 }
