@@ -6,7 +6,7 @@
 //! each of those joints, so it lies in one of the 3^k cells around `q`'s: only their points are
 //! measured, with the same distance as a scan. The answer is the scan's.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use crate::model::Wrap;
 
@@ -18,7 +18,8 @@ pub struct NearSet<'a> {
     r: f64,
     /// The joints the grid is laid over.
     joints: Vec<usize>,
-    cells: HashMap<[i64; GRID_JOINTS], Vec<usize>>,
+    /// Keyed by Fx hashing: lookups only (no answer depends on the map's order), 27 per query.
+    cells: FxHashMap<[i64; GRID_JOINTS], Vec<usize>>,
     points: Vec<Vec<f64>>,
 }
 
@@ -26,7 +27,7 @@ impl<'a> NearSet<'a> {
     /// An empty set for queries at radius `r` (≥ 0) in an `n`-joint space.
     pub fn new(wrap: &'a Wrap, n: usize, r: f64) -> NearSet<'a> {
         let joints = (0..n).filter(|&i| !wrap.wraps(i)).take(GRID_JOINTS).collect();
-        NearSet { wrap, r, joints, cells: HashMap::new(), points: Vec::new() }
+        NearSet { wrap, r, joints, cells: FxHashMap::default(), points: Vec::new() }
     }
 
     fn cell(&self, q: &[f64]) -> [i64; GRID_JOINTS] {

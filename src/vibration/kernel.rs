@@ -678,9 +678,10 @@ impl<T: Lane, const N: usize> Workspace<T, N> {
 }
 
 thread_local! {
-    /// Each thread's workspaces, one per lane type and size, kept between calls.
-    static KEPT: std::cell::RefCell<std::collections::HashMap<std::any::TypeId, Box<dyn std::any::Any>>> =
-        std::cell::RefCell::new(std::collections::HashMap::new());
+    /// Each thread's workspaces, one per lane type and size, kept between calls (looked up twice
+    /// per evaluation: Fx hashing of the type's id).
+    static KEPT: std::cell::RefCell<rustc_hash::FxHashMap<std::any::TypeId, Box<dyn std::any::Any>>> =
+        std::cell::RefCell::new(rustc_hash::FxHashMap::default());
 }
 
 impl<T: Lane, const N: usize> Workspace<T, N> {
