@@ -71,14 +71,20 @@ impl ProjectionKernel {
     /// [`ProjectionKernel::project_all`] with the lanes of `simd` (at most what the processor
     /// offers).
     pub fn project_all_with(&self, simd: Simd, robot: &Robot, hole: &Hole, starts: &[Vec<f64>], settings: &ProjectSettings) -> Vec<Option<Vec<f64>>> {
-        let mut next = starts.iter().cloned();
         let base = match &self.arm {
             Dof::Six(arm) => arm.world_from_base,
             Dof::Seven(arm) => arm.world_from_base,
         };
-        let mut stream = Projections::new(Some(self), simd, robot, &base, hole, settings, move || next.next());
-        std::iter::from_fn(|| stream.next()).collect()
+        project_starts(Some(self), simd, robot, &base, hole, starts, settings)
     }
+}
+
+/// [`project_to_hole`] of every start (in order): by `kernel` (made for `robot` at
+/// `world_from_base`) in the lanes of `simd` when there is one, else one by one.
+pub fn project_starts(kernel: Option<&ProjectionKernel>, simd: Simd, robot: &Robot, world_from_base: &Pose, hole: &Hole, starts: &[Vec<f64>], settings: &ProjectSettings) -> Vec<Option<Vec<f64>>> {
+    let mut next = starts.iter().cloned();
+    let mut stream = Projections::new(kernel, simd, robot, world_from_base, hole, settings, move || next.next());
+    std::iter::from_fn(|| stream.next()).collect()
 }
 
 /// One lane's start in progress.
@@ -119,11 +125,7 @@ impl<'k, S: FnMut() -> Option<Vec<f64>>> Projections<'k, S> {
     /// robot placed at `world_from_base`: by `kernel` (made for that robot and base) when there
     /// is one, else one by one by [`project_to_hole`].
     pub fn new(kernel: Option<&'k ProjectionKernel>, simd: Simd, robot: &'k Robot, world_from_base: &Pose, hole: &Hole, settings: &ProjectSettings, source: S) -> Projections<'k, S> {
-        let simd = match (simd, Simd::detected()) {
-            (Simd::Avx512, Simd::Avx512) => Simd::Avx512,
-            (Simd::Avx512 | Simd::Avx2, Simd::Avx512 | Simd::Avx2) => Simd::Avx2,
-            _ => Simd::Baseline,
-        };
+        let simd = simd.supported();
         // The lanes are x86-64 vector registers; elsewhere the starts go one by one.
         let kernel = if cfg!(target_arch = "x86_64") { kernel } else { None };
         Projections {

@@ -5,7 +5,7 @@ use std::cell::Cell;
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 
-use super::batch::ProjectionKernel;
+use super::batch::{project_starts, ProjectionKernel};
 use super::project::{gram, hole_error, project_holding, project_to_hole, task_jacobian, ProjectSettings};
 use crate::collision::CollisionWorld;
 use crate::dynamics::mass_matrix;
@@ -13,7 +13,7 @@ use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobia
 use crate::math::Pose;
 use crate::model::{Robot, Wrap};
 use crate::task::Hole;
-use crate::vibration::{band_gradient, band_value, band_value_at, displacement, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, VibrationModel};
+use crate::vibration::{band_gradient, band_value, band_value_at, displacement, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, Simd, VibrationModel};
 
 /// Everything shared by the holes of a run.
 pub struct Problem<'a> {
@@ -264,10 +264,8 @@ impl HoleProblem<'_, '_> {
     /// (the same results, to the bit).
     pub fn project_all(&self, starts: &[Vec<f64>]) -> Vec<Result<Vec<f64>, Rejection>> {
         let p = self.problem;
-        let projected = match ProjectionKernel::new(p.robot, &p.world_from_base) {
-            Some(kernel) => kernel.project_all(p.robot, &self.hole, starts, &p.project),
-            None => starts.iter().map(|q| project_to_hole(p.robot, &p.world_from_base, &self.hole, q, &p.project)).collect(),
-        };
+        let kernel = ProjectionKernel::new(p.robot, &p.world_from_base);
+        let projected = project_starts(kernel.as_ref(), Simd::detected(), p.robot, &p.world_from_base, &self.hole, starts, &p.project);
         projected.into_iter().map(|q| self.canonical_within_limits(q)).collect()
     }
 

@@ -140,12 +140,12 @@ impl ModalCurve<'_> {
     fn values_with(&self, simd: Simd, points: &[f64]) -> Vec<f64> {
         let mut out = Vec::with_capacity(points.len() + 8);
         #[cfg(target_arch = "x86_64")]
-        match (simd, Simd::detected()) {
-            // SAFETY: the features were detected on this processor (`Simd::detected`).
-            (Simd::Avx512, Simd::Avx512) => unsafe { self.values_avx512(points, &mut out) },
-            (Simd::Avx512 | Simd::Avx2, Simd::Avx512 | Simd::Avx2) => unsafe { self.values_avx2(points, &mut out) },
+        match simd.supported() {
+            // SAFETY: the features were detected on this processor (`Simd::supported`).
+            Simd::Avx512 => unsafe { self.values_avx512(points, &mut out) },
+            Simd::Avx2 => unsafe { self.values_avx2(points, &mut out) },
             // SSE2 is part of x86-64.
-            _ => self.values_wide::<super::lanes::F64x2>(points, &mut out),
+            Simd::Baseline => self.values_wide::<super::lanes::F64x2>(points, &mut out),
         }
         #[cfg(not(target_arch = "x86_64"))]
         {

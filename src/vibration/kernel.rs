@@ -874,6 +874,15 @@ impl Simd {
         })
     }
 
+    /// These lanes, or the widest this processor runs when it offers fewer.
+    pub fn supported(self) -> Simd {
+        match (self, Simd::detected()) {
+            (Simd::Avx512, Simd::Avx512) => Simd::Avx512,
+            (Simd::Avx512 | Simd::Avx2, Simd::Avx512 | Simd::Avx2) => Simd::Avx2,
+            _ => Simd::Baseline,
+        }
+    }
+
     /// Configurations evaluated together.
     pub fn lanes(self) -> usize {
         match self {
@@ -962,11 +971,7 @@ impl ImpactKernel {
 
     fn batch<const GRADIENT: bool>(&self, simd: Simd, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
         out.clear();
-        let simd = match (simd, Simd::detected()) {
-            (Simd::Avx512, Simd::Avx512) => Simd::Avx512,
-            (Simd::Avx512 | Simd::Avx2, Simd::Avx512 | Simd::Avx2) => Simd::Avx2,
-            _ => Simd::Baseline,
-        };
+        let simd = simd.supported();
         match &self.plan {
             Dof::Six(plan) => batch::<6, GRADIENT>(plan, simd, qs, omega, out),
             Dof::Seven(plan) => batch::<7, GRADIENT>(plan, simd, qs, omega, out),

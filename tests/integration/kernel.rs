@@ -27,6 +27,16 @@ fn turned_panda() -> Robot {
     robot
 }
 
+/// The Panda, the turned Panda, and the 6- and 7-joint arms of `tests/data`.
+fn arms() -> [(&'static str, Robot); 4] {
+    [
+        ("panda", panda("bar_tip").unwrap()),
+        ("turned panda", turned_panda()),
+        ("ur5e", load_urdf_file(&repo("tests/data/robots/ur5e_bar.urdf"), "bar_tip").unwrap()),
+        ("iiwa7", load_urdf_file(&repo("tests/data/robots/iiwa7_bar.urdf"), "bar_tip").unwrap()),
+    ]
+}
+
 fn models(dof: usize) -> Vec<VibrationSettings> {
     let stiffness: Vec<f64> = (0..dof).map(|i| 4e4 + 1.5e4 * i as f64).collect();
     vec![
@@ -56,12 +66,7 @@ fn assert_same(what: &str, kernel: &Evaluation, general: &rivet::vibration::Grad
 
 #[test]
 fn the_kernel_gives_the_general_paths_bits_and_its_lanes_the_kernels() {
-    let robots = [
-        ("panda", panda("bar_tip").unwrap()),
-        ("turned panda", turned_panda()),
-        ("ur5e", load_urdf_file(&repo("tests/data/robots/ur5e_bar.urdf"), "bar_tip").unwrap()),
-        ("iiwa7", load_urdf_file(&repo("tests/data/robots/iiwa7_bar.urdf"), "bar_tip").unwrap()),
-    ];
+    let robots = arms();
     let levels = [Simd::Baseline, Simd::Avx2, Simd::Avx512];
     let mut compared = 0;
     for (name, robot) in &robots {
@@ -150,12 +155,7 @@ fn the_projections_lanes_end_every_start_where_the_scalar_projection_does() {
     use rivet::kinematics::forward_kinematics_from;
     use rivet::math::{rotation_about, Pose};
     use rivet::task::Hole;
-    let robots = [
-        ("panda", panda("bar_tip").unwrap()),
-        ("turned panda", turned_panda()),
-        ("ur5e", load_urdf_file(&repo("tests/data/robots/ur5e_bar.urdf"), "bar_tip").unwrap()),
-        ("iiwa7", load_urdf_file(&repo("tests/data/robots/iiwa7_bar.urdf"), "bar_tip").unwrap()),
-    ];
+    let robots = arms();
     let base = Pose::new(rotation_about(&Vector3::new(0.3, -0.2, 0.9).normalize(), 0.7), Vector3::new(0.1, -0.25, 0.05));
     let settings = ProjectSettings::default();
     for (name, robot) in &robots {
