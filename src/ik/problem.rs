@@ -13,7 +13,7 @@ use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobia
 use crate::math::Pose;
 use crate::model::{Robot, Wrap};
 use crate::task::Hole;
-use crate::vibration::{band_gradient, band_value, band_value_at, displacement, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, Simd, VibrationModel};
+use crate::vibration::{band_gradient, band_gradient_with_kernel, band_value, band_value_by, band_value_with_kernel, displacement, force_direction, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, Simd, VibrationModel};
 
 /// Everything shared by the holes of a run.
 pub struct Problem<'a> {
@@ -92,10 +92,15 @@ impl Problem<'_> {
     /// The sensitivity (at [`Problem::sensitivity_band`]), its worst ω' and the resonance margin
     /// of `q` at ω.
     pub fn robustness(&self, q: &[f64], omega: f64) -> Option<Robustness> {
-        let kin = forward_kinematics(self.robot, q);
-        let jac = tip_jacobian(&kin);
-        let mass = mass_matrix(self.robot, &kin);
-        let band = band_value_at(&self.model, &kin, &jac, &mass, omega, self.sensitivity_band, self.metric).ok()?;
+        let configuration = self.kernel.as_ref().map(|k| k.configuration(q));
+        let (u, jac, mass) = match &configuration {
+            Some(c) => (c.force_direction(), c.jacobian(), c.mass_matrix()),
+            None => {
+                let kin = forward_kinematics(self.robot, q);
+                (force_direction(&self.model, &kin), tip_jacobian(&kin), mass_matrix(self.robot, &kin))
+            }
+        };
+        let band = band_value_by(&self.model, u, &jac, &mass, configuration.as_ref(), omega, self.sensitivity_band, self.metric).ok()?;
         let natural = natural_frequencies(&mass, &self.model.stiffness).ok()?;
         Some(Robustness { sensitivity: band.sensitivity(), worst_omega: band.worst_omega, resonance_margin: resonance_margin(omega, self.model.coefficients.len(), &natural) })
     }
@@ -207,7 +212,11 @@ impl HoleProblem<'_, '_> {
         self.evaluations.set(self.evaluations.get() + 1);
         let p = self.problem;
         if p.band > 0.0 {
-            return band_value(p.robot, &p.model, q, omega, p.band, p.metric).map_or(f64::INFINITY, |b| b.value);
+            let value = match &p.kernel {
+                Some(kernel) => band_value_with_kernel(&p.model, kernel, q, omega, p.band, p.metric),
+                None => band_value(p.robot, &p.model, q, omega, p.band, p.metric),
+            };
+            return value.map_or(f64::INFINITY, |b| b.value);
         }
         if p.metric == Metric::Impact
             && let Some(d) = p.kernel.as_ref().and_then(|k| k.value(q, omega))
@@ -229,7 +238,11 @@ impl HoleProblem<'_, '_> {
         self.evaluations.set(self.evaluations.get() + 1);
         let p = self.problem;
         if p.band > 0.0 {
-            return band_gradient(p.robot, &p.model, q, omega, p.band, p.metric).ok().map(|(g, _)| (g.value, g.gradient));
+            let gradient = match &p.kernel {
+                Some(kernel) => band_gradient_with_kernel(p.robot, &p.model, kernel, q, omega, p.band, p.metric),
+                None => band_gradient(p.robot, &p.model, q, omega, p.band, p.metric),
+            };
+            return gradient.ok().map(|(g, _)| (g.value, g.gradient));
         }
         if p.metric == Metric::Impact
             && let Some(e) = p.kernel.as_ref().and_then(|k| k.evaluate(q, omega))

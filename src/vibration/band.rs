@@ -14,8 +14,8 @@
 
 use nalgebra::{DMatrix, Matrix6xX, SymmetricEigen, Vector3};
 
-use super::gradient::displacement_gradient;
-use super::kernel::Simd;
+use super::gradient::{displacement_gradient, displacement_gradient_by};
+use super::kernel::{ImpactKernel, KernelConfiguration, Simd};
 use super::lanes::{Lane, Wide};
 use super::response::{force_direction, impact_vector, peak, solve_harmonics};
 use super::{Gradient, Metric, VibrationError, VibrationModel};
@@ -332,14 +332,13 @@ fn slope_root(curve: &ModalCurve, mut a: f64, mut b: f64, mut sa: f64, mut sb: f
 }
 
 /// The worst ω' of the band for the configuration placed by `kin`: `(d(ω')², ω')`.
-fn worst_omega(model: &VibrationModel, kin: &Kinematics, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, omega: f64, band: f64, metric: Metric) -> f64 {
-    let u = force_direction(model, kin);
-    let modes = Modes::new(model, jac, mass, &u);
+fn worst_omega(model: &VibrationModel, u: &Vector3<f64>, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, omega: f64, band: f64, metric: Metric) -> f64 {
+    let modes = Modes::new(model, jac, mass, u);
     let (lo, hi) = band_limits(omega, band);
     let points = sample_points(&modes, model.coefficients.len(), omega, lo, hi);
     let ratio = proportional(model).filter(|_| metric == Metric::Impact);
     let curve = ratio.map(|ratio| ModalCurve { modes: &modes, coefficients: &model.coefficients, ratio });
-    let general = |w: f64| general_value(model, jac, mass, &u, metric, w);
+    let general = |w: f64| general_value(model, jac, mass, u, metric, w);
     let value = |w: f64| match &curve {
         Some(c) => c.value(w),
         None => general(w),
@@ -383,8 +382,28 @@ pub fn band_value(robot: &Robot, model: &VibrationModel, q: &[f64], omega: f64, 
 
 /// [`band_value`] for a configuration's kinematics, Jacobian and mass matrix.
 pub fn band_value_at(model: &VibrationModel, kin: &Kinematics, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, omega: f64, band: f64, metric: Metric) -> Result<BandValue, VibrationError> {
-    let u = force_direction(model, kin);
+    band_value_by(model, force_direction(model, kin), jac, mass, None, omega, band, metric)
+}
+
+/// [`band_value`] by `kernel`: the configuration's Jacobian, mass matrix and force direction,
+/// and `d` at ω and at the worst ω' (the impact metric), the same bits as the general model's,
+/// which decides what the kernel hands back.
+pub fn band_value_with_kernel(model: &VibrationModel, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64, metric: Metric) -> Result<BandValue, VibrationError> {
+    let configuration = kernel.configuration(q);
+    let (jac, mass) = (configuration.jacobian(), configuration.mass_matrix());
+    band_value_by(model, configuration.force_direction(), &jac, &mass, Some(&configuration), omega, band, metric)
+}
+
+/// [`band_value_at`] for force direction `u`, `d` at one ω' by `kernel` (the configuration's)
+/// where one is given.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn band_value_by(model: &VibrationModel, u: Vector3<f64>, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, kernel: Option<&KernelConfiguration>, omega: f64, band: f64, metric: Metric) -> Result<BandValue, VibrationError> {
     let exact = |w: f64| -> Result<f64, VibrationError> {
+        if metric == Metric::Impact
+            && let Some(d) = kernel.and_then(|k| k.value(w))
+        {
+            return Ok(d);
+        }
         let h = solve_harmonics(model, jac, mass, &u, w)?;
         Ok(match metric {
             Metric::Impact => impact_vector(&h).norm(),
@@ -395,7 +414,7 @@ pub fn band_value_at(model: &VibrationModel, kin: &Kinematics, jac: &Matrix6xX<f
     if band == 0.0 {
         return Ok(BandValue { value: nominal, nominal, worst_omega: omega });
     }
-    let w = worst_omega(model, kin, jac, mass, omega, band, metric);
+    let w = worst_omega(model, &u, jac, mass, omega, band, metric);
     let worst = if w == omega { nominal } else { exact(w)? };
     Ok(if worst > nominal { BandValue { value: worst, nominal, worst_omega: w } } else { BandValue { value: nominal, nominal, worst_omega: omega } })
 }
@@ -408,8 +427,22 @@ pub fn band_gradient(robot: &Robot, model: &VibrationModel, q: &[f64], omega: f6
     let kin = forward_kinematics(robot, q);
     let jac = tip_jacobian(&kin);
     let mass = mass_matrix(robot, &kin);
-    let w = worst_omega(model, &kin, &jac, &mass, omega, band, metric);
+    let w = worst_omega(model, &force_direction(model, &kin), &jac, &mass, omega, band, metric);
     Ok((displacement_gradient(robot, model, q, w, metric)?, w))
+}
+
+/// [`band_gradient`] by `kernel`: the configuration's Jacobian, mass matrix and force
+/// direction, and `d` with its gradient at the worst ω' (the impact metric), the same bits as
+/// the general model's, which decides what the kernel hands back.
+pub fn band_gradient_with_kernel(robot: &Robot, model: &VibrationModel, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64, metric: Metric) -> Result<(Gradient, f64), VibrationError> {
+    let w = if band == 0.0 {
+        omega
+    } else {
+        let configuration = kernel.configuration(q);
+        let (jac, mass) = (configuration.jacobian(), configuration.mass_matrix());
+        worst_omega(model, &configuration.force_direction(), &jac, &mass, omega, band, metric)
+    };
+    Ok((displacement_gradient_by(robot, model, Some(kernel), q, w, metric)?, w))
 }
 
 /// `d(ω')` at each of `omegas` (the hole's frequency response), by the ordinary model.

@@ -285,6 +285,25 @@ impl Evaluation {
     }
 }
 
+/// What [`Plan::prepare`] finds of a configuration, for any ω: the joints' motion subspaces,
+/// the composite inertias and their momenta, the tip's position, the Jacobian, the mass matrix,
+/// the force direction, the reduced `T` (in `a`'s diagonal and subdiagonal), `P = S Q`,
+/// `γ = Pᵀ J_vᵀ u`, `B = J_r P`, and the lanes the general path must decide.
+struct Prepared<T: Lane, const N: usize> {
+    motion: [Twist<T>; N],
+    composite: [Inertia<T>; N],
+    momentum: [Wrench<T>; N],
+    p: V3<T>,
+    jac: [[T; N]; 6],
+    mass: [[T; N]; N],
+    u: V3<T>,
+    a: [[T; N]; N],
+    pm: [[T; N]; N],
+    gamma: [Cx<T>; N],
+    b: [[T; N]; 6],
+    redo: T::Mask,
+}
+
 /// A kernel's answer for a batch's lanes before the exceptional ones are re-done.
 struct LaneOutput<T: Lane, const N: usize> {
     value: T,
@@ -325,6 +344,18 @@ impl<const N: usize> Plan<N> {
     /// The kernel over lanes `T`, `q[i]` joint `i` of every lane.
     #[inline(always)]
     fn evaluate<T: Lane, const GRADIENT: bool>(&self, q: &[T; N], omega: f64, work: &mut Workspace<T, N>) -> LaneOutput<T, N> {
+        let prepared = self.prepare(q);
+        let (value, impact, redo) = self.respond(&prepared, omega, work);
+        if !GRADIENT {
+            return LaneOutput { value, gradient: [T::splat(0.0); N], impact, redo };
+        }
+        self.adjoint(&prepared, omega, work, value, impact, redo)
+    }
+
+    /// The part of `d` at `q` that no ω enters: the kinematics, the mass matrix and its
+    /// reduction.
+    #[inline(always)]
+    fn prepare<T: Lane>(&self, q: &[T; N]) -> Prepared<T, N> {
         let zero = T::splat(0.0);
         let one = T::splat(1.0);
         let mut redo = T::none();
@@ -457,9 +488,32 @@ impl<const N: usize> Plan<N> {
             Cx::real(s)
         });
 
+        // B = J_r P (for the tip phasors).
+        let rows = self.rows;
+        let mut b = [[zero; N]; 6];
+        for r in 0..rows {
+            for i in 0..N {
+                let mut s = T::splat(-0.0);
+                for j in 0..N {
+                    s = s + jac[r][j] * pm[j][i];
+                }
+                b[r][i] = s;
+            }
+        }
+        Prepared { motion, composite, momentum, p, jac, mass, u, a, pm, gamma, b, redo }
+    }
+
+    /// `d` and `x(0)` at ω from a prepared configuration, the harmonics' factorisations and
+    /// solutions left in `work`; with the lanes the general path must decide.
+    #[inline(always)]
+    fn respond<T: Lane>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N>) -> (T, [T; 6], T::Mask) {
+        let zero = T::splat(0.0);
+        let one = T::splat(1.0);
+        let Prepared { a, gamma, b, .. } = prepared;
+        let mut redo = prepared.redo;
         // T_k = (1 + j kω c) I − (kω)² T, factorised together (`linalg::TridiagonalFamily`).
         let h = self.harmonics;
-        let Workspace { family, y_hat, lambda, buffer } = work;
+        let Workspace { family, y_hat, buffer, .. } = work;
         for m in 0..h {
             let wk = (m + 1) as f64 * omega;
             for i in 0..N - 1 {
@@ -472,20 +526,10 @@ impl<const N: usize> Plan<N> {
             }
         }
         redo = T::or(redo, family.factorise(h));
-        family.solve_shared(h, &gamma, buffer, y_hat);
+        family.solve_shared(h, gamma, buffer, y_hat);
 
-        // Tip phasors c_k = a_k B ŷ_k, B = J_r P.
+        // Tip phasors c_k = a_k B ŷ_k.
         let rows = self.rows;
-        let mut b = [[zero; N]; 6];
-        for r in 0..rows {
-            for i in 0..N {
-                let mut s = T::splat(-0.0);
-                for j in 0..N {
-                    s = s + jac[r][j] * pm[j][i];
-                }
-                b[r][i] = s;
-            }
-        }
         let mut impact = [zero; 6];
         for (m, yk) in y_hat[..h].iter().enumerate() {
             let a_k = T::splat(self.coefficients[m]);
@@ -501,12 +545,20 @@ impl<const N: usize> Plan<N> {
         for x in &impact[..rows] {
             norm_squared = norm_squared + *x * *x;
         }
-        let value = norm_squared.sqrt();
-        if !GRADIENT {
-            return LaneOutput { value, gradient: [zero; N], impact, redo };
-        }
+        (norm_squared.sqrt(), impact, redo)
+    }
 
-        // The adjoint pass (`gradient::displacement_gradient`).
+    /// `d`'s gradient at ω by the adjoint pass (`gradient::displacement_gradient`), after
+    /// [`Plan::respond`] left the harmonics in `work`.
+    #[inline(always)]
+    fn adjoint<T: Lane>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N>, value: T, impact: [T; 6], mut redo: T::Mask) -> LaneOutput<T, N> {
+        let zero = T::splat(0.0);
+        let Prepared { motion, composite, momentum, p, jac, u, pm, .. } = prepared;
+        let (motion, composite, momentum, p, jac, u, pm) = (*motion, *composite, *momentum, *p, *jac, *u, *pm);
+        let h = self.harmonics;
+        let rows = self.rows;
+        let no_wrench = Wrench { n: [zero; 3], f: [zero; 3] };
+        let Workspace { family, y_hat, lambda, buffer } = work;
         let z = self.weighted_p_sum(&pm, &y_hat[..h]);
         let mut x = [zero; 6];
         for r in 0..rows {
@@ -845,6 +897,62 @@ enum Dof {
     Seven(Box<Plan<7>>),
 }
 
+/// A configuration prepared by [`ImpactKernel::configuration`]: `d` at any ω (the bits of
+/// [`ImpactKernel::value`]), and the Jacobian, mass matrix and force direction it was found
+/// from (the bits of `kinematics::tip_jacobian`, `dynamics::mass_matrix` and the model's force
+/// direction at that configuration).
+pub struct KernelConfiguration<'a> {
+    kernel: &'a ImpactKernel,
+    prepared: Prepared6or7,
+}
+
+enum Prepared6or7 {
+    Six(Box<Prepared<f64, 6>>),
+    Seven(Box<Prepared<f64, 7>>),
+}
+
+impl KernelConfiguration<'_> {
+    /// `d` at fundamental ω, or `None` when the general path must decide.
+    pub fn value(&self, omega: f64) -> Option<f64> {
+        fn at<const N: usize>(plan: &Plan<N>, prepared: &Prepared<f64, N>, omega: f64) -> Option<f64> {
+            let mut work = Workspace::<f64, N>::take();
+            let (value, _, redo) = plan.respond(prepared, omega, &mut work);
+            work.put();
+            (!redo).then_some(value)
+        }
+        match (&self.kernel.plan, &self.prepared) {
+            (Dof::Six(plan), Prepared6or7::Six(p)) => at(plan, p, omega),
+            (Dof::Seven(plan), Prepared6or7::Seven(p)) => at(plan, p, omega),
+            _ => unreachable!("a configuration is prepared by its kernel's plan"),
+        }
+    }
+
+    /// The tip Jacobian (rows 0–2 linear, 3–5 angular).
+    pub fn jacobian(&self) -> nalgebra::Matrix6xX<f64> {
+        match &self.prepared {
+            Prepared6or7::Six(p) => nalgebra::Matrix6xX::from_fn(6, |r, c| p.jac[r][c]),
+            Prepared6or7::Seven(p) => nalgebra::Matrix6xX::from_fn(7, |r, c| p.jac[r][c]),
+        }
+    }
+
+    /// The joint-space mass matrix.
+    pub fn mass_matrix(&self) -> nalgebra::DMatrix<f64> {
+        match &self.prepared {
+            Prepared6or7::Six(p) => nalgebra::DMatrix::from_fn(6, 6, |r, c| p.mass[r][c]),
+            Prepared6or7::Seven(p) => nalgebra::DMatrix::from_fn(7, 7, |r, c| p.mass[r][c]),
+        }
+    }
+
+    /// The hammer's force direction in the base frame (the model's, or the tool axis).
+    pub fn force_direction(&self) -> nalgebra::Vector3<f64> {
+        let u = match &self.prepared {
+            Prepared6or7::Six(p) => p.u,
+            Prepared6or7::Seven(p) => p.u,
+        };
+        nalgebra::Vector3::new(u[0], u[1], u[2])
+    }
+}
+
 /// The widest lanes this processor runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Simd {
@@ -943,6 +1051,16 @@ impl ImpactKernel {
             Dof::Seven(plan) => scalar::<7, false>(plan, q, omega),
         };
         e.map(|e| e.value)
+    }
+
+    /// `q` prepared for `d` at any number of fundamentals: what no ω enters (the kinematics, the
+    /// mass matrix and its reduction) is computed once, here.
+    pub fn configuration(&self, q: &[f64]) -> KernelConfiguration<'_> {
+        let prepared = match &self.plan {
+            Dof::Six(plan) => Prepared6or7::Six(Box::new(plan.prepare(q.try_into().expect("the configuration's length must equal the kernel's dof")))),
+            Dof::Seven(plan) => Prepared6or7::Seven(Box::new(plan.prepare(q.try_into().expect("the configuration's length must equal the kernel's dof")))),
+        };
+        KernelConfiguration { kernel: self, prepared }
     }
 
     /// [`ImpactKernel::value`] for the configurations `qs` (flat), in [`Simd::detected`]'s

@@ -15,9 +15,11 @@ mod modes;
 mod response;
 mod settings;
 
-pub use band::{band_gradient, band_limits, band_value, band_value_at, response_curve, response_frequencies, BandValue};
+pub(crate) use band::band_value_by;
+pub(crate) use response::force_direction;
+pub use band::{band_gradient, band_gradient_with_kernel, band_limits, band_value, band_value_at, band_value_with_kernel, response_curve, response_frequencies, BandValue};
 pub use gradient::{displacement_gradient, displacement_gradient_general, Gradient};
-pub use kernel::{Evaluation, ImpactKernel, Simd, MAX_HARMONICS};
+pub use kernel::{Evaluation, ImpactKernel, KernelConfiguration, Simd, MAX_HARMONICS};
 pub use lanes::OperationCounts;
 pub use modes::{natural_frequencies, resonance_margin};
 pub use response::{displacement, impact, Response};

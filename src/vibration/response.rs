@@ -52,7 +52,7 @@ pub(super) enum Basis {
 }
 
 /// The unit force direction: the model's, or else the tool axis.
-pub(super) fn force_direction(model: &VibrationModel, kin: &Kinematics) -> Vector3<f64> {
+pub(crate) fn force_direction(model: &VibrationModel, kin: &Kinematics) -> Vector3<f64> {
     model.force_direction.unwrap_or_else(|| kin.tool_axis())
 }
 

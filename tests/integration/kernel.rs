@@ -183,3 +183,53 @@ fn the_projections_lanes_end_every_start_where_the_scalar_projection_does() {
         assert!(converged >= 40 && converged + 200 <= ended, "{name}: {converged} of {ended} converged");
     }
 }
+
+/// A configuration prepared once by the kernel gives, at any ω, the kernel's `d` to the bit, and
+/// the Jacobian, mass matrix and force direction of the general path to the bit; the band
+/// metric through it (value, `d` at ω, worst ω', gradient) equals the general band metric's.
+#[test]
+fn a_prepared_configuration_and_the_band_through_it_give_the_general_paths_bits() {
+    use rivet::dynamics::mass_matrix;
+    use rivet::kinematics::{forward_kinematics, tip_jacobian};
+    use rivet::vibration::{band_gradient, band_gradient_with_kernel, band_value, band_value_with_kernel};
+    let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (mut compared, mut moved) = (0, 0);
+    for (name, robot) in &arms() {
+        let dof = robot.dof();
+        for (index, settings) in models(dof).iter().enumerate() {
+            let model = settings.resolve(dof).unwrap();
+            let kernel = ImpactKernel::new(robot, &model).expect("the kernel covers this model");
+            for q in random_configurations(robot, 12, 41 + index as u64) {
+                let what = format!("{name}, model {index}, q {q:?}");
+                let configuration = kernel.configuration(&q);
+                let kin = forward_kinematics(robot, &q);
+                assert_eq!(bits(configuration.jacobian().as_slice()), bits(tip_jacobian(&kin).as_slice()), "{what}: J");
+                assert_eq!(bits(configuration.mass_matrix().as_slice()), bits(mass_matrix(robot, &kin).as_slice()), "{what}: M");
+                let u = model.force_direction.unwrap_or_else(|| kin.tool_axis());
+                assert_eq!(bits(configuration.force_direction().as_slice()), bits(u.as_slice()), "{what}: u");
+                for omega in [55.0, 70.0, 133.0] {
+                    assert_eq!(configuration.value(omega).map(f64::to_bits), kernel.value(&q, omega).map(f64::to_bits), "{what}, ω {omega}");
+                }
+                for (omega, band) in [(70.0, 0.05), (100.0, 0.2), (150.0, 0.0)] {
+                    let general = band_value(robot, &model, &q, omega, band, Metric::Impact).unwrap();
+                    let ours = band_value_with_kernel(&model, &kernel, &q, omega, band, Metric::Impact).unwrap();
+                    assert_eq!(
+                        [ours.value, ours.nominal, ours.worst_omega].map(f64::to_bits),
+                        [general.value, general.nominal, general.worst_omega].map(f64::to_bits),
+                        "{what}, ω {omega}, b {band}: {ours:?} vs {general:?}"
+                    );
+                    let (g_general, w_general) = band_gradient(robot, &model, &q, omega, band, Metric::Impact).unwrap();
+                    let (g_ours, w_ours) = band_gradient_with_kernel(robot, &model, &kernel, &q, omega, band, Metric::Impact).unwrap();
+                    assert_eq!(w_ours.to_bits(), w_general.to_bits(), "{what}, ω {omega}, b {band}: worst ω'");
+                    assert_eq!(g_ours.value.to_bits(), g_general.value.to_bits(), "{what}, ω {omega}, b {band}: d");
+                    assert_eq!(bits(g_ours.gradient.as_slice()), bits(g_general.gradient.as_slice()), "{what}, ω {omega}, b {band}: ∂d/∂q");
+                    moved += usize::from(general.worst_omega != omega);
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(compared, 4 * 4 * 12 * 3);
+    // The band's worst ω' lies off ω for many of them: the exact value at ω' is compared too.
+    assert!(moved > compared / 4, "{moved} of {compared}");
+}
