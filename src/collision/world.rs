@@ -150,19 +150,28 @@ const FACE_GAP_SLACK: f64 = 1e-9;
 /// `false` proves nothing: the exact query decides. Cheaper than GJK, and most pairs whose
 /// bounding boxes overlap (a link along a panel's skin) are apart along the skin's normal.
 fn hull_clear_of_box_faces(world_from_shape: &Pose, hull: &ClimbingHull, obb: &Obb, margin: f64) -> bool {
+    hull_box_face_gap(world_from_shape, hull, obb) > margin + FACE_GAP_SLACK
+}
+
+/// The widest gap between a hull placed at `world_from_shape` and a box along the box's three
+/// face normals (negative when they overlap along all three): a lower bound of their distance,
+/// to within the rounding of its sums ([`FACE_GAP_SLACK`] covers it).
+fn hull_box_face_gap(world_from_shape: &Pose, hull: &ClimbingHull, obb: &Obb) -> f64 {
     let origin = world_from_shape.translation;
-    (0..3).any(|k| {
-        let axis = obb.rotation.column(k).into_owned();
-        let (center, half) = (obb.center.dot(&axis), obb.half[k]);
-        // Toward the box from the shape's origin: the hull's farthest point that way, and the
-        // box's nearer face, both measured along that direction.
-        let below = origin.dot(&axis) < center;
-        let (toward, face) = if below { (axis, center - half) } else { (-axis, -(center + half)) };
-        let local = world_from_shape.rotation.transpose() * toward;
-        let v = hull.local_support_point(parry3d_f64::math::Vector::new(local.x, local.y, local.z));
-        let reach = v.x * local.x + v.y * local.y + v.z * local.z + origin.dot(&toward);
-        face - reach > margin + FACE_GAP_SLACK
-    })
+    (0..3)
+        .map(|k| {
+            let axis = obb.rotation.column(k).into_owned();
+            let (center, half) = (obb.center.dot(&axis), obb.half[k]);
+            // Toward the box from the shape's origin: the hull's farthest point that way, and the
+            // box's nearer face, both measured along that direction.
+            let below = origin.dot(&axis) < center;
+            let (toward, face) = if below { (axis, center - half) } else { (-axis, -(center + half)) };
+            let local = world_from_shape.rotation.transpose() * toward;
+            let v = hull.local_support_point(parry3d_f64::math::Vector::new(local.x, local.y, local.z));
+            let reach = v.x * local.x + v.y * local.y + v.z * local.z + origin.dot(&toward);
+            face - reach
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// A shape's support map: its hill-climbing one when it has one.
@@ -416,10 +425,20 @@ impl CollisionWorld {
                 _ => 0.0,
             }
         };
-        let exact = |i: usize, other: Result<usize, usize>| -> f64 {
+        // The exact distance of a pair, or infinity for a hull and a box apart by a gap along a
+        // face normal no smaller than `best`: such a pair cannot be the nearest (GJK's distance,
+        // between points of the two, is never below the gap).
+        let exact = |i: usize, other: Result<usize, usize>, best: f64| -> f64 {
             let (s, p) = (&self.shapes[i], &placed[i]);
             match other {
-                Ok(o) => signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &self.obstacles[o].pose, &self.obstacles[o].shape, None),
+                Ok(o) => {
+                    if let (Some(obb), Some(hull)) = (&self.obstacles[o].obb, &self.climbing[i])
+                        && hull_box_face_gap(&p.world_from_body.compose(&s.body_from_shape), hull, obb) - FACE_GAP_SLACK >= best.max(0.0)
+                    {
+                        return f64::INFINITY;
+                    }
+                    signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &self.obstacles[o].pose, &self.obstacles[o].shape, None)
+                }
                 Err(b) => signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &placed[b].pose(&self.shapes[b]), &self.shapes[b].shape, self.climbing[b].as_ref()),
             }
         };
@@ -440,7 +459,7 @@ impl CollisionWorld {
         if !(bound < best.distance) {
             return best;
         }
-        let d = exact(i, other);
+        let d = exact(i, other, best.distance);
         if d < best.distance {
             best = Clearance { distance: d, pair: Some(pair(i, other)) };
         }
@@ -451,7 +470,7 @@ impl CollisionWorld {
             if bound >= best.distance {
                 break;
             }
-            let d = exact(i, other);
+            let d = exact(i, other, best.distance);
             if d < best.distance {
                 best = Clearance { distance: d, pair: Some(pair(i, other)) };
             }

@@ -553,8 +553,8 @@ impl<const N: usize> Plan<N> {
     #[inline(always)]
     fn adjoint<T: Lane>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N>, value: T, impact: [T; 6], mut redo: T::Mask) -> LaneOutput<T, N> {
         let zero = T::splat(0.0);
-        let Prepared { motion, composite, momentum, p, jac, u, pm, .. } = prepared;
-        let (motion, composite, momentum, p, jac, u, pm) = (*motion, *composite, *momentum, *p, *jac, *u, *pm);
+        let Prepared { motion, composite, momentum, jac, pm, .. } = prepared;
+        let (p, u) = (prepared.p, prepared.u);
         let h = self.harmonics;
         let rows = self.rows;
         let no_wrench = Wrench { n: [zero; 3], f: [zero; 3] };

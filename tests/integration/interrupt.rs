@@ -9,6 +9,10 @@ use common::{holes_csv, rivet, scratch, timeless};
 use rivet::task::default_task;
 use serde_json::Value;
 
+/// Three ω: one thread takes several seconds over the 16 holes, so that the Ctrl-C at 1.2 s
+/// falls within the run however fast the machine.
+const OMEGAS: &str = "70,100,150";
+
 #[test]
 fn an_interrupted_optimisation_keeps_its_finished_holes_and_resumes() {
     let csv = scratch("int-holes.csv", &holes_csv(default_task().scene.holes.iter().step_by(4)));
@@ -19,7 +23,7 @@ fn an_interrupted_optimisation_keeps_its_finished_holes_and_resumes() {
     let t = task.to_str().unwrap();
 
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_rivet"))
-        .args(["optimize", "--task", t, "--threads", "1", "--out", library.to_str().unwrap()])
+        .args(["optimize", "--task", t, "--omega", OMEGAS, "--threads", "1", "--out", library.to_str().unwrap()])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -38,10 +42,10 @@ fn an_interrupted_optimisation_keeps_its_finished_holes_and_resumes() {
     assert!(leftovers.is_empty(), "no temporary file left behind: {leftovers:?}");
 
     let resumed = dir.join("resumed.json");
-    let o = rivet(&["optimize", "--task", t, "--resume", library.to_str().unwrap(), "--out", resumed.to_str().unwrap()]);
+    let o = rivet(&["optimize", "--task", t, "--omega", OMEGAS, "--resume", library.to_str().unwrap(), "--out", resumed.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let fresh = dir.join("fresh.json");
-    let o = rivet(&["optimize", "--task", t, "--out", fresh.to_str().unwrap()]);
+    let o = rivet(&["optimize", "--task", t, "--omega", OMEGAS, "--out", fresh.to_str().unwrap()]);
     assert!(o.status.success());
     let read = |p: &std::path::Path| -> Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
     let (resumed, fresh) = (read(&resumed), read(&fresh));
