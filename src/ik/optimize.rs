@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::faithful::adam_after_all;
-use super::batch::{ProjectionKernel, Projections};
+use super::batch::Projections;
 use super::fast::after_set;
 use super::library::{After, Dropped, HoleResult, HoleStatus, OmegaSolutions, Origin, OriginKind, Solution};
 use super::problem::{HoleProblem, Problem, Rejection};
@@ -117,7 +117,6 @@ pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: 
     let mut before_q: Vec<Vec<f64>> = Vec::with_capacity(m);
     // The random starts are projected several at a time (the kernel's lanes), so a few are
     // drawn beyond the last one used: the stream is rewound to just after that one.
-    let kernel = ProjectionKernel::new(problem.robot, &problem.world_from_base);
     let simd = Simd::detected();
     let mut starts = 0;
     let word_after = {
@@ -129,7 +128,7 @@ pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: 
                 q
             })
         };
-        let mut projections = Projections::new(kernel.as_ref(), simd, problem.robot, &problem.world_from_base, &hp.hole, &problem.project, source);
+        let mut projections = Projections::new(problem.projection.as_ref(), simd, problem.robot, &problem.world_from_base, &hp.hole, &problem.project, source);
         while before_q.len() < m && starts < budget {
             starts += 1;
             match hp.accept_projected(projections.next().expect("a start within the budget")) {
@@ -163,7 +162,7 @@ pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: 
     if run.mode == Mode::Fast {
         let mut tries = 0;
         let source = || (tries < budget).then(|| { tries += 1; random_configuration(problem.robot, &mut rng) });
-        let mut projections = Projections::new(kernel.as_ref(), simd, problem.robot, &problem.world_from_base, &hp.hole, &problem.project, source);
+        let mut projections = Projections::new(problem.projection.as_ref(), simd, problem.robot, &problem.world_from_base, &hp.hole, &problem.project, source);
         while cover.len() < before_q.len() {
             let Some(projected) = projections.next() else { break };
             if let Ok(q) = hp.accept_projected(projected) {

@@ -38,6 +38,9 @@ pub struct Problem<'a> {
     /// The fixed-size kernel of `model` (built by [`Problem::new`]; `None` where it does not
     /// cover the model).
     kernel: Option<ImpactKernel>,
+    /// The projection of starts in SIMD lanes for `robot` at `world_from_base` (built by
+    /// [`Problem::new`]; `None` for arms of other than 6 or 7 joints).
+    pub(super) projection: Option<ProjectionKernel>,
 }
 
 /// Why a start gave no configuration.
@@ -60,7 +63,8 @@ impl<'a> Problem<'a> {
     pub fn new(robot: &'a Robot, world: &'a CollisionWorld, world_from_base: Pose, model: &VibrationModel, metric: Metric, band: f64, rivet_tail: f64) -> Problem<'a> {
         let model = model.in_base(&world_from_base);
         let kernel = ImpactKernel::new(robot, &model);
-        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), robust_radius: 0.0, project: ProjectSettings::default(), rivet_tail, wrap: Wrap::of(robot), kernel }
+        let projection = ProjectionKernel::new(robot, &world_from_base);
+        Problem { robot, world, world_from_base, model, metric, band, sensitivity_band: sensitivity_band(band), robust_radius: 0.0, project: ProjectSettings::default(), rivet_tail, wrap: Wrap::of(robot), kernel, projection }
     }
 
     /// The fixed-size kernel when `d` and its gradient are the plain `impact` metric at a point
@@ -277,8 +281,7 @@ impl HoleProblem<'_, '_> {
     /// (the same results, to the bit).
     pub fn project_all(&self, starts: &[Vec<f64>]) -> Vec<Result<Vec<f64>, Rejection>> {
         let p = self.problem;
-        let kernel = ProjectionKernel::new(p.robot, &p.world_from_base);
-        let projected = project_starts(kernel.as_ref(), Simd::detected(), p.robot, &p.world_from_base, &self.hole, starts, &p.project);
+        let projected = project_starts(p.projection.as_ref(), Simd::detected(), p.robot, &p.world_from_base, &self.hole, starts, &p.project);
         projected.into_iter().map(|q| self.canonical_within_limits(q)).collect()
     }
 

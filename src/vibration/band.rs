@@ -14,7 +14,7 @@
 
 use nalgebra::{DMatrix, Matrix6xX, SymmetricEigen, Vector3};
 
-use super::gradient::{displacement_gradient, displacement_gradient_by};
+use super::gradient::{displacement_gradient, displacement_gradient_general};
 use super::kernel::{ImpactKernel, KernelConfiguration, Simd};
 use super::lanes::{Lane, Wide};
 use super::response::{force_direction, impact_vector, peak, solve_harmonics};
@@ -331,7 +331,8 @@ fn slope_root(curve: &ModalCurve, mut a: f64, mut b: f64, mut sa: f64, mut sb: f
     if f >= m.0 { (f, x) } else { m }
 }
 
-/// The worst ω' of the band for the configuration placed by `kin`: `(d(ω')², ω')`.
+/// The worst ω' of the band for the configuration of Jacobian `jac` and mass matrix `mass`,
+/// the hammer's force along `u`.
 fn worst_omega(model: &VibrationModel, u: &Vector3<f64>, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, omega: f64, band: f64, metric: Metric) -> f64 {
     let modes = Modes::new(model, jac, mass, u);
     let (lo, hi) = band_limits(omega, band);
@@ -435,14 +436,19 @@ pub fn band_gradient(robot: &Robot, model: &VibrationModel, q: &[f64], omega: f6
 /// direction, and `d` with its gradient at the worst ω' (the impact metric), the same bits as
 /// the general model's, which decides what the kernel hands back.
 pub fn band_gradient_with_kernel(robot: &Robot, model: &VibrationModel, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64, metric: Metric) -> Result<(Gradient, f64), VibrationError> {
+    let configuration = kernel.configuration(q);
     let w = if band == 0.0 {
         omega
     } else {
-        let configuration = kernel.configuration(q);
         let (jac, mass) = (configuration.jacobian(), configuration.mass_matrix());
         worst_omega(model, &configuration.force_direction(), &jac, &mass, omega, band, metric)
     };
-    Ok((displacement_gradient_by(robot, model, Some(kernel), q, w, metric)?, w))
+    let by_kernel = if metric == Metric::Impact { configuration.evaluate(w) } else { None };
+    let gradient = match by_kernel {
+        Some(e) => e.into_gradient(q.len(), model.rows),
+        None => displacement_gradient_general(robot, model, q, w, metric)?,
+    };
+    Ok((gradient, w))
 }
 
 /// `d(ω')` at each of `omegas` (the hole's frequency response), by the ordinary model.

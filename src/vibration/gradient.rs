@@ -43,17 +43,10 @@ pub fn displacement_gradient(
     omega: f64,
     metric: Metric,
 ) -> Result<Gradient, VibrationError> {
-    let kernel = if metric == Metric::Impact { ImpactKernel::new(robot, model) } else { None };
-    displacement_gradient_by(robot, model, kernel.as_ref(), q, omega, metric)
-}
-
-/// [`displacement_gradient`] by `kernel` (built for `robot` and `model`) under the impact
-/// metric; the general path decides the rest and what the kernel hands back.
-pub(crate) fn displacement_gradient_by(robot: &Robot, model: &VibrationModel, kernel: Option<&ImpactKernel>, q: &[f64], omega: f64, metric: Metric) -> Result<Gradient, VibrationError> {
-    if metric == Metric::Impact
-        && let Some(e) = kernel.and_then(|k| k.evaluate(q, omega))
-    {
-        return Ok(e.into_gradient(robot.dof(), model.rows));
+    if metric == Metric::Impact {
+        if let Some(e) = ImpactKernel::new(robot, model).and_then(|k| k.evaluate(q, omega)) {
+            return Ok(e.into_gradient(robot.dof(), model.rows));
+        }
     }
     displacement_gradient_general(robot, model, q, omega, metric)
 }

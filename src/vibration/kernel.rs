@@ -344,12 +344,17 @@ impl<const N: usize> Plan<N> {
     /// The kernel over lanes `T`, `q[i]` joint `i` of every lane.
     #[inline(always)]
     fn evaluate<T: Lane, const GRADIENT: bool>(&self, q: &[T; N], omega: f64, work: &mut Workspace<T, N>) -> LaneOutput<T, N> {
-        let prepared = self.prepare(q);
-        let (value, impact, redo) = self.respond(&prepared, omega, work);
+        self.answer::<T, GRADIENT>(&self.prepare(q), omega, work)
+    }
+
+    /// [`Plan::evaluate`] of a configuration already prepared.
+    #[inline(always)]
+    fn answer<T: Lane, const GRADIENT: bool>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N>) -> LaneOutput<T, N> {
+        let (value, impact, redo) = self.respond(prepared, omega, work);
         if !GRADIENT {
             return LaneOutput { value, gradient: [T::splat(0.0); N], impact, redo };
         }
-        self.adjoint(&prepared, omega, work, value, impact, redo)
+        self.adjoint(prepared, omega, work, value, impact, redo)
     }
 
     /// The part of `d` at `q` that no ω enters: the kinematics, the mass matrix and its
@@ -902,52 +907,56 @@ enum Dof {
 /// from (the bits of `kinematics::tip_jacobian`, `dynamics::mass_matrix` and the model's force
 /// direction at that configuration).
 pub struct KernelConfiguration<'a> {
-    kernel: &'a ImpactKernel,
-    prepared: Prepared6or7,
+    prepared: Prepared6or7<'a>,
 }
 
-enum Prepared6or7 {
-    Six(Box<Prepared<f64, 6>>),
-    Seven(Box<Prepared<f64, 7>>),
+/// A prepared configuration with the plan that prepared it.
+enum Prepared6or7<'a> {
+    Six(&'a Plan<6>, Box<Prepared<f64, 6>>),
+    Seven(&'a Plan<7>, Box<Prepared<f64, 7>>),
 }
 
 impl KernelConfiguration<'_> {
-    /// `d` at fundamental ω, or `None` when the general path must decide.
+    /// `d` at fundamental ω (the bits of [`ImpactKernel::value`]), or `None` when the general
+    /// path must decide.
     pub fn value(&self, omega: f64) -> Option<f64> {
-        fn at<const N: usize>(plan: &Plan<N>, prepared: &Prepared<f64, N>, omega: f64) -> Option<f64> {
-            let mut work = Workspace::<f64, N>::take();
-            let (value, _, redo) = plan.respond(prepared, omega, &mut work);
-            work.put();
-            (!redo).then_some(value)
-        }
-        match (&self.kernel.plan, &self.prepared) {
-            (Dof::Six(plan), Prepared6or7::Six(p)) => at(plan, p, omega),
-            (Dof::Seven(plan), Prepared6or7::Seven(p)) => at(plan, p, omega),
-            _ => unreachable!("a configuration is prepared by its kernel's plan"),
+        self.answer::<false>(omega).map(|e| e.value)
+    }
+
+    /// `d` and `∂d/∂q` at fundamental ω (the bits of [`ImpactKernel::evaluate`]), or `None`
+    /// when the general path must decide.
+    pub fn evaluate(&self, omega: f64) -> Option<Evaluation> {
+        self.answer::<true>(omega)
+    }
+
+    fn answer<const GRADIENT: bool>(&self, omega: f64) -> Option<Evaluation> {
+        match &self.prepared {
+            Prepared6or7::Six(plan, p) => answer::<6, GRADIENT>(plan, p, omega),
+            Prepared6or7::Seven(plan, p) => answer::<7, GRADIENT>(plan, p, omega),
         }
     }
 
     /// The tip Jacobian (rows 0–2 linear, 3–5 angular).
     pub fn jacobian(&self) -> nalgebra::Matrix6xX<f64> {
         match &self.prepared {
-            Prepared6or7::Six(p) => nalgebra::Matrix6xX::from_fn(6, |r, c| p.jac[r][c]),
-            Prepared6or7::Seven(p) => nalgebra::Matrix6xX::from_fn(7, |r, c| p.jac[r][c]),
+            Prepared6or7::Six(_, p) => nalgebra::Matrix6xX::from_fn(6, |r, c| p.jac[r][c]),
+            Prepared6or7::Seven(_, p) => nalgebra::Matrix6xX::from_fn(7, |r, c| p.jac[r][c]),
         }
     }
 
     /// The joint-space mass matrix.
     pub fn mass_matrix(&self) -> nalgebra::DMatrix<f64> {
         match &self.prepared {
-            Prepared6or7::Six(p) => nalgebra::DMatrix::from_fn(6, 6, |r, c| p.mass[r][c]),
-            Prepared6or7::Seven(p) => nalgebra::DMatrix::from_fn(7, 7, |r, c| p.mass[r][c]),
+            Prepared6or7::Six(_, p) => nalgebra::DMatrix::from_fn(6, 6, |r, c| p.mass[r][c]),
+            Prepared6or7::Seven(_, p) => nalgebra::DMatrix::from_fn(7, 7, |r, c| p.mass[r][c]),
         }
     }
 
     /// The hammer's force direction in the base frame (the model's, or the tool axis).
     pub fn force_direction(&self) -> nalgebra::Vector3<f64> {
         let u = match &self.prepared {
-            Prepared6or7::Six(p) => p.u,
-            Prepared6or7::Seven(p) => p.u,
+            Prepared6or7::Six(_, p) => p.u,
+            Prepared6or7::Seven(_, p) => p.u,
         };
         nalgebra::Vector3::new(u[0], u[1], u[2])
     }
@@ -1057,10 +1066,10 @@ impl ImpactKernel {
     /// mass matrix and its reduction) is computed once, here.
     pub fn configuration(&self, q: &[f64]) -> KernelConfiguration<'_> {
         let prepared = match &self.plan {
-            Dof::Six(plan) => Prepared6or7::Six(Box::new(plan.prepare(q.try_into().expect("the configuration's length must equal the kernel's dof")))),
-            Dof::Seven(plan) => Prepared6or7::Seven(Box::new(plan.prepare(q.try_into().expect("the configuration's length must equal the kernel's dof")))),
+            Dof::Six(plan) => Prepared6or7::Six(plan, Box::new(plan.prepare(dof_sized(q)))),
+            Dof::Seven(plan) => Prepared6or7::Seven(plan, Box::new(plan.prepare(dof_sized(q)))),
         };
-        KernelConfiguration { kernel: self, prepared }
+        KernelConfiguration { prepared }
     }
 
     /// [`ImpactKernel::value`] for the configurations `qs` (flat), in [`Simd::detected`]'s
@@ -1119,11 +1128,28 @@ fn counted<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> (OperationC
     (counts, (!r.redo).then_some(Evaluation { value: r.value.0, gradient, impact_vector: impact }))
 }
 
+/// `q` as an array of the kernel's dof.
+fn dof_sized<const N: usize>(q: &[f64]) -> &[f64; N] {
+    q.try_into().expect("the configuration's length must equal the kernel's dof")
+}
+
 fn scalar<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evaluation> {
-    let q: &[f64; N] = q.try_into().expect("the configuration's length must equal the kernel's dof");
     let mut work = Workspace::<f64, N>::take();
-    let r = plan.evaluate::<f64, GRADIENT>(q, omega, &mut work);
+    let r = plan.evaluate::<f64, GRADIENT>(dof_sized(q), omega, &mut work);
     work.put();
+    evaluation(r)
+}
+
+/// [`scalar`] of a configuration already prepared.
+fn answer<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, prepared: &Prepared<f64, N>, omega: f64) -> Option<Evaluation> {
+    let mut work = Workspace::<f64, N>::take();
+    let r = plan.answer::<f64, GRADIENT>(prepared, omega, &mut work);
+    work.put();
+    evaluation(r)
+}
+
+/// One configuration's answer, or `None` when the general path must decide.
+fn evaluation<const N: usize>(r: LaneOutput<f64, N>) -> Option<Evaluation> {
     if r.redo {
         return None;
     }

@@ -184,9 +184,10 @@ fn the_projections_lanes_end_every_start_where_the_scalar_projection_does() {
     }
 }
 
-/// A configuration prepared once by the kernel gives, at any ω, the kernel's `d` to the bit, and
-/// the Jacobian, mass matrix and force direction of the general path to the bit; the band
-/// metric through it (value, `d` at ω, worst ω', gradient) equals the general band metric's.
+/// A configuration prepared once by the kernel gives, at any ω, the kernel's `d` and gradient to
+/// the bit, and the Jacobian, mass matrix and force direction of the general path to the bit;
+/// the band metric through it (value, `d` at ω, worst ω', gradient) equals the general band
+/// metric's.
 #[test]
 fn a_prepared_configuration_and_the_band_through_it_give_the_general_paths_bits() {
     use rivet::dynamics::mass_matrix;
@@ -209,6 +210,8 @@ fn a_prepared_configuration_and_the_band_through_it_give_the_general_paths_bits(
                 assert_eq!(bits(configuration.force_direction().as_slice()), bits(u.as_slice()), "{what}: u");
                 for omega in [55.0, 70.0, 133.0] {
                     assert_eq!(configuration.value(omega).map(f64::to_bits), kernel.value(&q, omega).map(f64::to_bits), "{what}, ω {omega}");
+                    let evaluation_bits = |e: Option<Evaluation>| e.map(|e| (e.value.to_bits(), e.gradient.map(f64::to_bits), e.impact_vector.map(f64::to_bits)));
+                    assert_eq!(evaluation_bits(configuration.evaluate(omega)), evaluation_bits(kernel.evaluate(&q, omega)), "{what}, ω {omega}: gradient");
                 }
                 for (omega, band) in [(70.0, 0.05), (100.0, 0.2), (150.0, 0.0)] {
                     let general = band_value(robot, &model, &q, omega, band, Metric::Impact).unwrap();
