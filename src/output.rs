@@ -46,7 +46,7 @@ pub fn to_json_lines(value: &serde_json::Value) -> String {
 
 /// The one-line form of `value` if it is at most [`LINE`] long. Serialisation stops at the
 /// limit: a large document is not written out whole at every level of its nesting.
-fn within_line(value: &serde_json::Value) -> Option<String> {
+fn within_line<T: serde::Serialize + ?Sized>(value: &T) -> Option<String> {
     struct Bounded(Vec<u8>);
     impl Write for Bounded {
         fn write(&mut self, data: &[u8]) -> std::io::Result<usize> {
@@ -66,29 +66,29 @@ fn within_line(value: &serde_json::Value) -> Option<String> {
 }
 
 /// [`to_json_lines`] of the object `head` with its field `key` (a placeholder in `head`) the
-/// array of `items`, each made and laid out in turn: the same text, without the whole document
-/// held as one tree (a library of many holes).
-pub fn to_json_lines_with_items(head: &serde_json::Value, key: &str, items: impl Iterator<Item = serde_json::Value>) -> String {
+/// array of `items`, objects each already laid out as [`write_value`] lays out an item of that
+/// array (at depth 2): the same text, without the whole document held as one tree (a library
+/// of many holes, written in parallel).
+pub(crate) fn to_json_lines_with_laid_out_objects(head: &serde_json::Value, key: &str, items: &[String]) -> String {
     use serde_json::Value;
-    let mut items = items.peekable();
-    // An array of objects is laid out one item per line, and so is an object holding it;
-    // anything else is laid out whole.
-    let (Value::Object(map), Some(Value::Object(_))) = (head, items.peek()) else {
+    let Value::Object(map) = head else { panic!("the head of a document is an object") };
+    if items.is_empty() {
         let mut whole = head.clone();
-        whole[key] = Value::Array(items.collect());
+        whole[key] = Value::Array(Vec::new());
         return to_json_lines(&whole);
-    };
-    let mut out = String::from("{\n");
+    }
+    let mut out = String::with_capacity(items.iter().map(|i| i.len() + 6).sum::<usize>() + 4096);
+    out.push_str("{\n");
     for (k, (name, value)) in map.iter().enumerate() {
         out.push_str("  ");
         out.push_str(&Value::String(name.clone()).to_string());
         out.push_str(": ");
         if name == key {
             out.push_str("[\n");
-            while let Some(item) = items.next() {
+            for (n, item) in items.iter().enumerate() {
                 out.push_str("    ");
-                write_value(&mut out, &item, 2);
-                out.push_str(if items.peek().is_some() { ",\n" } else { "\n" });
+                out.push_str(item);
+                out.push_str(if n + 1 < items.len() { ",\n" } else { "\n" });
             }
             out.push_str("  ]");
         } else {
@@ -100,6 +100,16 @@ pub fn to_json_lines_with_items(head: &serde_json::Value, key: &str, items: impl
     out
 }
 
+/// Writes what [`write_value`] writes for `value()` at `indent`, given that the value holds
+/// no list of objects and that `item` serialises to its compact form: that form when it fits
+/// on one line (without building the value), else `value()` laid out.
+pub(crate) fn write_line_or_laid_out<T: serde::Serialize>(out: &mut String, item: &T, value: impl FnOnce() -> serde_json::Value, indent: usize) {
+    match within_line(item) {
+        Some(line) => out.push_str(&line),
+        None => write_value(out, &value(), indent),
+    }
+}
+
 fn holds_list_of_objects(value: &serde_json::Value) -> bool {
     use serde_json::Value;
     match value {
@@ -109,7 +119,7 @@ fn holds_list_of_objects(value: &serde_json::Value) -> bool {
     }
 }
 
-fn write_value(out: &mut String, value: &serde_json::Value, indent: usize) {
+pub(crate) fn write_value(out: &mut String, value: &serde_json::Value, indent: usize) {
     use serde_json::Value;
     let nested = matches!(value, Value::Array(_) | Value::Object(_));
     if !nested {
@@ -212,18 +222,20 @@ mod tests {
         assert_eq!(to_json_lines(&value), expected);
     }
     #[test]
-    fn items_laid_out_in_turn_give_the_whole_document_s_layout() {
-        let item = |n: usize| serde_json::json!({"id": n, "q": vec![0.5; n], "after": (0..n % 3).map(|k| serde_json::json!({"d": k})).collect::<Vec<_>>()});
+    fn items_laid_out_apart_give_the_whole_document_s_layout() {
+        let item = |n: usize| serde_json::json!({"id": n, "q": vec![0.5; n * 20], "after": (0..n % 3).map(|k| serde_json::json!({"d": k})).collect::<Vec<_>>()});
         for count in [0, 1, 2, 7] {
             let head = serde_json::json!({"software": {"name": "rivet"}, "holes": null, "timing": {"total_s": 1.5}});
             let mut whole = head.clone();
             whole["holes"] = serde_json::Value::Array((0..count).map(item).collect());
-            assert_eq!(to_json_lines_with_items(&head, "holes", (0..count).map(item)), to_json_lines(&whole), "{count} items");
+            let laid_out: Vec<String> = (0..count)
+                .map(|n| {
+                    let mut text = String::new();
+                    write_value(&mut text, &item(n), 2);
+                    text
+                })
+                .collect();
+            assert_eq!(to_json_lines_with_laid_out_objects(&head, "holes", &laid_out), to_json_lines(&whole), "{count} items");
         }
-        // Items that are not objects: laid out whole.
-        let head = serde_json::json!({"a": 1, "holes": null});
-        let mut whole = head.clone();
-        whole["holes"] = serde_json::json!([1, 2, 3]);
-        assert_eq!(to_json_lines_with_items(&head, "holes", [1, 2, 3].into_iter().map(serde_json::Value::from)), to_json_lines(&whole));
     }
 }

@@ -129,6 +129,53 @@ pub fn omega_key(omega: f64) -> String {
     s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
 }
 
+impl Solution {
+    fn to_json(&self) -> Value {
+        json!({"q": self.q, "d": self.d})
+    }
+}
+
+impl After {
+    fn to_json(&self) -> Value {
+        json!({
+            "q": self.q, "d": self.d, "before_index": self.before_index,
+            "origin": self.origin.map(|o| json!({"kind": o.kind, "index": o.index, "d": o.d, "chain": o.chain})),
+            "position_error": self.position_error, "axis_error": self.axis_error, "clearance": self.clearance,
+            "sensitivity": self.sensitivity, "worst_omega": self.worst_omega, "resonance_margin": self.resonance_margin,
+        })
+    }
+}
+
+/// A Before entry as its JSON object serialises (the fields of [`Solution::to_json`], in order).
+#[derive(serde::Serialize)]
+struct SolutionLine<'a> {
+    q: &'a [f64],
+    d: f64,
+}
+
+#[derive(serde::Serialize)]
+struct OriginLine {
+    kind: OriginKind,
+    index: usize,
+    d: f64,
+    chain: usize,
+}
+
+/// An After entry as its JSON object serialises (the fields of [`After::to_json`], in order).
+#[derive(serde::Serialize)]
+struct AfterLine<'a> {
+    q: &'a [f64],
+    d: f64,
+    before_index: Option<usize>,
+    origin: Option<OriginLine>,
+    position_error: f64,
+    axis_error: f64,
+    clearance: f64,
+    sensitivity: Option<f64>,
+    worst_omega: Option<f64>,
+    resonance_margin: Option<f64>,
+}
+
 impl HoleResult {
     pub fn to_json(&self) -> Value {
         let mut solutions = serde_json::Map::new();
@@ -136,19 +183,21 @@ impl HoleResult {
             solutions.insert(
                 omega_key(s.omega),
                 json!({
-                    "before": s.before.iter().map(|b| json!({"q": b.q, "d": b.d})).collect::<Vec<_>>(),
-                    "after": s.after.iter().map(|a| json!({
-                        "q": a.q, "d": a.d, "before_index": a.before_index,
-                        "origin": a.origin.map(|o| json!({"kind": o.kind, "index": o.index, "d": o.d, "chain": o.chain})),
-                        "position_error": a.position_error, "axis_error": a.axis_error, "clearance": a.clearance,
-                        "sensitivity": a.sensitivity, "worst_omega": a.worst_omega, "resonance_margin": a.resonance_margin,
-                    })).collect::<Vec<_>>(),
+                    "before": s.before.iter().map(Solution::to_json).collect::<Vec<_>>(),
+                    "after": s.after.iter().map(After::to_json).collect::<Vec<_>>(),
                 }),
             );
         }
+        let mut hole = self.head_json();
+        hole["solutions"] = Value::Object(solutions);
+        hole
+    }
+
+    /// The document without its solutions (`null` in their place).
+    fn head_json(&self) -> Value {
         json!({
             "id": self.id, "group": self.group, "cluster": self.cluster, "status": self.status, "reason": self.reason,
-            "solutions": solutions,
+            "solutions": null,
             "dropped": {"collision": self.dropped.collision, "joint_limits": self.dropped.joint_limits,
                         "not_converged": self.dropped.not_converged, "duplicate": self.dropped.duplicate,
                         "no_displacement": self.dropped.no_displacement},
@@ -156,6 +205,94 @@ impl HoleResult {
             "seconds": self.seconds,
         })
     }
+
+    /// Writes what [`crate::output::write_value`] writes for [`HoleResult::to_json`] at
+    /// `indent`, without building the entries' values: each entry is serialised once, straight
+    /// to its line.
+    pub(crate) fn write_lines(&self, out: &mut String, indent: usize) {
+        use crate::output::{write_line_or_laid_out, write_value};
+        let keys: Vec<String> = self.solutions.iter().map(|s| omega_key(s.omega)).collect();
+        let distinct = keys.iter().enumerate().all(|(k, key)| !keys[..k].contains(key));
+        // A hole without entries (small, maybe one line) or with two solutions at one ω (the
+        // map keeps the last): the general layout.
+        if !distinct || self.solutions.iter().all(|s| s.before.is_empty() && s.after.is_empty()) {
+            return write_value(out, &self.to_json(), indent);
+        }
+        // A list of entries is a list of objects: the hole, its solutions and each ω with an
+        // entry are laid out over lines, their fields one per line.
+        let pad = |n: usize| "  ".repeat(n);
+        let head = self.head_json();
+        let Value::Object(fields) = &head else { unreachable!("a hole is an object") };
+        out.push_str("{\n");
+        for (f, (name, value)) in fields.iter().enumerate() {
+            out.push_str(&pad(indent + 1));
+            out.push_str(&Value::String(name.clone()).to_string());
+            out.push_str(": ");
+            if name != "solutions" {
+                write_value(out, value, indent + 1);
+            } else {
+                out.push_str("{\n");
+                for (k, (s, key)) in self.solutions.iter().zip(&keys).enumerate() {
+                    out.push_str(&pad(indent + 2));
+                    out.push_str(&Value::String(key.clone()).to_string());
+                    out.push_str(": ");
+                    if s.before.is_empty() && s.after.is_empty() {
+                        write_value(out, &json!({"before": [], "after": []}), indent + 2);
+                    } else {
+                        out.push_str("{\n");
+                        out.push_str(&pad(indent + 3));
+                        out.push_str("\"before\": ");
+                        write_entries(out, &s.before, indent + 3, |out, b, at| write_line_or_laid_out(out, &SolutionLine { q: &b.q, d: b.d }, || b.to_json(), at));
+                        out.push_str(",\n");
+                        out.push_str(&pad(indent + 3));
+                        out.push_str("\"after\": ");
+                        write_entries(out, &s.after, indent + 3, |out, a, at| {
+                            let line = AfterLine {
+                                q: &a.q,
+                                d: a.d,
+                                before_index: a.before_index,
+                                origin: a.origin.map(|o| OriginLine { kind: o.kind, index: o.index, d: o.d, chain: o.chain }),
+                                position_error: a.position_error,
+                                axis_error: a.axis_error,
+                                clearance: a.clearance,
+                                sensitivity: a.sensitivity,
+                                worst_omega: a.worst_omega,
+                                resonance_margin: a.resonance_margin,
+                            };
+                            write_line_or_laid_out(out, &line, || a.to_json(), at)
+                        });
+                        out.push('\n');
+                        out.push_str(&pad(indent + 2));
+                        out.push('}');
+                    }
+                    out.push_str(if k + 1 < keys.len() { ",\n" } else { "\n" });
+                }
+                out.push_str(&pad(indent + 1));
+                out.push('}');
+            }
+            out.push_str(if f + 1 < fields.len() { ",\n" } else { "\n" });
+        }
+        out.push_str(&pad(indent));
+        out.push('}');
+    }
+}
+
+/// A list of entries (objects) at `indent`: `[]`, or one entry per line, each written by
+/// `entry` at the depth below.
+fn write_entries<T>(out: &mut String, entries: &[T], indent: usize, mut entry: impl FnMut(&mut String, &T, usize)) {
+    if entries.is_empty() {
+        out.push_str("[]");
+        return;
+    }
+    let pad = "  ".repeat(indent + 1);
+    out.push_str("[\n");
+    for (k, e) in entries.iter().enumerate() {
+        out.push_str(&pad);
+        entry(out, e, indent + 1);
+        out.push_str(if k + 1 < entries.len() { ",\n" } else { "\n" });
+    }
+    out.push_str(&"  ".repeat(indent));
+    out.push(']');
 }
 
 /// A hole as `LIBRARY.json` holds it; `S`: what is read of its solutions at each ω.
@@ -371,6 +508,58 @@ mod tests {
 
     fn library(holes: &[HoleResult]) -> String {
         serde_json::to_string_pretty(&json!({"task": {"hole_ids": ["a", "b"]}, "holes": holes.iter().map(HoleResult::to_json).collect::<Vec<_>>()})).unwrap()
+    }
+
+    #[test]
+    fn a_hole_written_straight_to_its_lines_is_its_value_laid_out() {
+        let mut holes = Vec::new();
+        // Short and long entries (40 joints: an entry over the line's 400 characters).
+        for (entries, dof) in [(0, 7), (1, 7), (5, 3), (3, 40)] {
+            holes.push(hole("h", entries, dof));
+        }
+        // Entries without origin, before index or sensitivity; non-finite numbers.
+        let mut odd = hole("odd", 4, 7);
+        let after = &mut odd.solutions[0].after;
+        after[0].origin = None;
+        after[0].before_index = None;
+        after[1].sensitivity = None;
+        after[1].worst_omega = None;
+        after[2].d = f64::NAN;
+        after[3].clearance = f64::INFINITY;
+        odd.solutions[0].before[1].q[2] = -0.0;
+        odd.seconds = f64::NAN;
+        holes.push(odd);
+        // Before entries only; After entries only; an ω with neither beside one with both.
+        let mut befores = hole("befores", 3, 7);
+        befores.solutions.truncate(1);
+        befores.solutions[0].after.clear();
+        let mut afters = hole("afters", 3, 7);
+        afters.solutions[0].before.clear();
+        let mut mixed = hole("mixed", 2, 7);
+        mixed.solutions[1].before.clear();
+        holes.extend([befores, afters, mixed]);
+        // An unreachable hole (no solutions; one line); one whose ω lists are all empty; two
+        // solutions at one ω (the value keeps the last).
+        let mut unreachable = hole("unreachable", 0, 7);
+        unreachable.solutions.clear();
+        unreachable.status = HoleStatus::Unreachable;
+        unreachable.reason = "no start reached \"it\"".into();
+        let mut twice = hole("twice", 2, 7);
+        twice.solutions[1].omega = 70.0;
+        holes.extend([unreachable, hole("empty", 0, 7), twice]);
+        let mut texts = Vec::new();
+        for h in &holes {
+            for indent in [0, 2, 5] {
+                let (mut straight, mut general) = (String::new(), String::new());
+                h.write_lines(&mut straight, indent);
+                crate::output::write_value(&mut general, &h.to_json(), indent);
+                assert_eq!(straight, general, "hole {}, indent {indent}", h.id);
+                texts.push(straight);
+            }
+        }
+        // The layouts include a hole on one line and entries laid out over lines.
+        assert!(texts.iter().any(|t| !t.contains('\n')));
+        assert!(texts.iter().any(|t| t.contains("\"q\": [\n")));
     }
 
     #[test]

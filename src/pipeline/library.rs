@@ -223,10 +223,20 @@ impl Library {
         crate::output::write_atomically(path, &bytes).map_err(|e| Error::io(path, "write", &e))
     }
 
-    /// The JSON file's text: `to_json` laid out by [`crate::output::to_json_lines`], one hole
-    /// made at a time.
+    /// The JSON file's text: `to_json` laid out by [`crate::output::to_json_lines`], the holes
+    /// written in parallel, each entry serialised straight to its line.
     pub fn to_json_text(&self) -> String {
-        crate::output::to_json_lines_with_items(&self.head(), "holes", self.holes.iter().map(HoleResult::to_json))
+        use rayon::prelude::*;
+        let holes: Vec<String> = self
+            .holes
+            .par_iter()
+            .map(|h| {
+                let mut text = String::new();
+                h.write_lines(&mut text, 2);
+                text
+            })
+            .collect();
+        crate::output::to_json_lines_with_laid_out_objects(&self.head(), "holes", &holes)
     }
 
     /// Parses a library document; `file` names it in errors.
