@@ -1,5 +1,6 @@
 //! Reading and writing a fuselage-sized library (10 000 holes × 100 After and 100 Before
-//! configurations of a 7-joint arm at one ω): Arrow IPC against JSON.
+//! configurations of a 7-joint arm at one ω): Arrow IPC against JSON; and the JSON text of a
+//! library of the default run's size.
 
 use std::path::PathBuf;
 
@@ -67,6 +68,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function("read_json", |b| b.iter(|| Library::load(&json).unwrap()));
     g.bench_function("read_json_for_planning", |b| b.iter(|| Library::load_for_planning(&json, Some(100), 7).unwrap()));
     g.bench_function("write_arrow", |b| b.iter(|| lib.save(&arrow).unwrap()));
+    g.finish();
+    // The default run's shape (64 holes × 500): the JSON text in memory, written hole by hole in
+    // parallel (the pool's threads) against the general layout of the whole document's value.
+    let lib = library(64, 500);
+    let mut g = c.benchmark_group("library_64x500");
+    g.sample_size(20);
+    g.bench_function("json_text", |b| b.iter(|| lib.to_json_text()));
+    g.bench_function("json_text_general_layout", |b| b.iter(|| rivet::output::to_json_lines(&lib.to_json())));
     g.finish();
 }
 

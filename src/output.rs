@@ -100,13 +100,61 @@ pub(crate) fn to_json_lines_with_laid_out_objects(head: &serde_json::Value, key:
     out
 }
 
-/// Writes what [`write_value`] writes for `value()` at `indent`, given that the value holds
-/// no list of objects and that `item` serialises to its compact form: that form when it fits
-/// on one line (without building the value), else `value()` laid out.
-pub(crate) fn write_line_or_laid_out<T: serde::Serialize>(out: &mut String, item: &T, value: impl FnOnce() -> serde_json::Value, indent: usize) {
-    match within_line(item) {
-        Some(line) => out.push_str(&line),
-        None => write_value(out, &value(), indent),
+/// An object whose fields hold no list of objects, written as [`write_value`] writes it at
+/// `indent` without building its value: each field serialised once, then the pieces joined on
+/// one line when the whole fits, else one field per line.
+pub(crate) struct FlatObject {
+    indent: usize,
+    /// Per field: its quoted name, and its one-line form (`Ok`) or, longer than a line, its
+    /// layout at the fields' depth (`Err`).
+    fields: Vec<(String, Result<String, String>)>,
+}
+
+impl FlatObject {
+    pub(crate) fn new(indent: usize) -> FlatObject {
+        FlatObject { indent, fields: Vec::new() }
+    }
+
+    /// The next field (`value` holds no list of objects).
+    pub(crate) fn field<T: serde::Serialize + ?Sized>(&mut self, name: &str, value: &T) {
+        let piece = within_line(value).ok_or_else(|| {
+            let mut laid_out = String::new();
+            write_value(&mut laid_out, &serde_json::to_value(value).expect("a field serialises"), self.indent + 1);
+            laid_out
+        });
+        self.fields.push((serde_json::Value::from(name).to_string(), piece));
+    }
+
+    pub(crate) fn write(self, out: &mut String) {
+        // The compact form: `{"a":1,"b":2}`.
+        let compact: Option<usize> = self.fields.iter().try_fold(1 + self.fields.len().max(1), |n, (name, piece)| piece.as_ref().ok().map(|p| n + name.len() + 1 + p.len()));
+        if let Some(length) = compact.filter(|&n| n <= LINE) {
+            out.reserve(length);
+            out.push('{');
+            for (k, (name, piece)) in self.fields.iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                out.push_str(name);
+                out.push(':');
+                out.push_str(piece.as_ref().expect("every field fits a line"));
+            }
+            out.push('}');
+            return;
+        }
+        let pad = "  ".repeat(self.indent + 1);
+        out.push_str("{\n");
+        for (k, (name, piece)) in self.fields.iter().enumerate() {
+            out.push_str(&pad);
+            out.push_str(name);
+            out.push_str(": ");
+            out.push_str(match piece {
+                Ok(p) | Err(p) => p,
+            });
+            out.push_str(if k + 1 < self.fields.len() { ",\n" } else { "\n" });
+        }
+        out.push_str(&"  ".repeat(self.indent));
+        out.push('}');
     }
 }
 

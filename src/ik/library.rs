@@ -146,34 +146,32 @@ impl After {
     }
 }
 
-/// A Before entry as its JSON object serialises (the fields of [`Solution::to_json`], in order).
-#[derive(serde::Serialize)]
-struct SolutionLine<'a> {
-    q: &'a [f64],
-    d: f64,
+impl Solution {
+    /// Writes what [`crate::output::write_value`] writes for [`Solution::to_json`].
+    fn write_lines(&self, out: &mut String, indent: usize) {
+        let mut o = crate::output::FlatObject::new(indent);
+        o.field("q", &self.q);
+        o.field("d", &self.d);
+        o.write(out);
+    }
 }
 
-#[derive(serde::Serialize)]
-struct OriginLine {
-    kind: OriginKind,
-    index: usize,
-    d: f64,
-    chain: usize,
-}
-
-/// An After entry as its JSON object serialises (the fields of [`After::to_json`], in order).
-#[derive(serde::Serialize)]
-struct AfterLine<'a> {
-    q: &'a [f64],
-    d: f64,
-    before_index: Option<usize>,
-    origin: Option<OriginLine>,
-    position_error: f64,
-    axis_error: f64,
-    clearance: f64,
-    sensitivity: Option<f64>,
-    worst_omega: Option<f64>,
-    resonance_margin: Option<f64>,
+impl After {
+    /// Writes what [`crate::output::write_value`] writes for [`After::to_json`].
+    fn write_lines(&self, out: &mut String, indent: usize) {
+        let mut o = crate::output::FlatObject::new(indent);
+        o.field("q", &self.q);
+        o.field("d", &self.d);
+        o.field("before_index", &self.before_index);
+        o.field("origin", &self.origin.map(|o| json!({"kind": o.kind, "index": o.index, "d": o.d, "chain": o.chain})));
+        o.field("position_error", &self.position_error);
+        o.field("axis_error", &self.axis_error);
+        o.field("clearance", &self.clearance);
+        o.field("sensitivity", &self.sensitivity);
+        o.field("worst_omega", &self.worst_omega);
+        o.field("resonance_margin", &self.resonance_margin);
+        o.write(out);
+    }
 }
 
 impl HoleResult {
@@ -210,7 +208,7 @@ impl HoleResult {
     /// `indent`, without building the entries' values: each entry is serialised once, straight
     /// to its line.
     pub(crate) fn write_lines(&self, out: &mut String, indent: usize) {
-        use crate::output::{write_line_or_laid_out, write_value};
+        use crate::output::write_value;
         let keys: Vec<String> = self.solutions.iter().map(|s| omega_key(s.omega)).collect();
         let distinct = keys.iter().enumerate().all(|(k, key)| !keys[..k].contains(key));
         // A hole without entries (small, maybe one line) or with two solutions at one ω (the
@@ -242,25 +240,11 @@ impl HoleResult {
                         out.push_str("{\n");
                         out.push_str(&pad(indent + 3));
                         out.push_str("\"before\": ");
-                        write_entries(out, &s.before, indent + 3, |out, b, at| write_line_or_laid_out(out, &SolutionLine { q: &b.q, d: b.d }, || b.to_json(), at));
+                        write_entries(out, &s.before, indent + 3, Solution::write_lines);
                         out.push_str(",\n");
                         out.push_str(&pad(indent + 3));
                         out.push_str("\"after\": ");
-                        write_entries(out, &s.after, indent + 3, |out, a, at| {
-                            let line = AfterLine {
-                                q: &a.q,
-                                d: a.d,
-                                before_index: a.before_index,
-                                origin: a.origin.map(|o| OriginLine { kind: o.kind, index: o.index, d: o.d, chain: o.chain }),
-                                position_error: a.position_error,
-                                axis_error: a.axis_error,
-                                clearance: a.clearance,
-                                sensitivity: a.sensitivity,
-                                worst_omega: a.worst_omega,
-                                resonance_margin: a.resonance_margin,
-                            };
-                            write_line_or_laid_out(out, &line, || a.to_json(), at)
-                        });
+                        write_entries(out, &s.after, indent + 3, After::write_lines);
                         out.push('\n');
                         out.push_str(&pad(indent + 2));
                         out.push('}');
@@ -279,7 +263,7 @@ impl HoleResult {
 
 /// A list of entries (objects) at `indent`: `[]`, or one entry per line, each written by
 /// `entry` at the depth below.
-fn write_entries<T>(out: &mut String, entries: &[T], indent: usize, mut entry: impl FnMut(&mut String, &T, usize)) {
+fn write_entries<T>(out: &mut String, entries: &[T], indent: usize, entry: impl Fn(&T, &mut String, usize)) {
     if entries.is_empty() {
         out.push_str("[]");
         return;
@@ -288,7 +272,7 @@ fn write_entries<T>(out: &mut String, entries: &[T], indent: usize, mut entry: i
     out.push_str("[\n");
     for (k, e) in entries.iter().enumerate() {
         out.push_str(&pad);
-        entry(out, e, indent + 1);
+        entry(e, out, indent + 1);
         out.push_str(if k + 1 < entries.len() { ",\n" } else { "\n" });
     }
     out.push_str(&"  ".repeat(indent));
