@@ -845,7 +845,11 @@ fn animation(stage: &report::draw::Stage, tour: &Tour) -> Option<Animation> {
     let camera = view(stage, &tour.selected.iter().map(|s| s.q.clone()).collect::<Vec<_>>());
     Some(Animation {
         background: stage.background(&camera),
-        frames: frames.iter().map(|q| stage.robot_layer(&camera, q)).collect(),
+        // Each frame drawn on its own (in parallel), in order.
+        frames: {
+            use rayon::prelude::*;
+            frames.par_iter().map(|q| stage.robot_layer(&camera, q)).collect()
+        },
         width: camera.width,
         height: camera.height,
     })
