@@ -534,10 +534,12 @@ impl Study {
         note_problems(observer, "min-displacement", &plan_base);
         let mut doc_tsp = Plan::from_tour(&plan_tsp, &record(SelectorKind::RoboTsp, start.clone()), &skipped);
         let mut doc_base = Plan::from_tour(&plan_base, &record(SelectorKind::MinDisplacement, start.clone()), &skipped);
-        // Both tours timed (when the robot's limits are known and every segment is solved).
+        // Both tours timed, side by side (when the robot's limits are known and every segment
+        // is solved).
         let mut timed = None;
-        for (name, doc) in [("robotsp", &mut doc_tsp), ("min-displacement", &mut doc_base)] {
-            match cell.time_plan(doc) {
+        let (timed_tsp, timed_base) = rayon::join(|| cell.time_plan(&doc_tsp), || cell.time_plan(&doc_base));
+        for (name, doc, result) in [("robotsp", &mut doc_tsp, timed_tsp), ("min-displacement", &mut doc_base, timed_base)] {
+            match result {
                 Ok((trajectory, timing)) => {
                     observer.note(&format!("{name} timed: {:.1} s (moves {:.1} s)", timing.total_s, timing.move_s));
                     doc.timing = Some(timing);
