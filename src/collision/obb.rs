@@ -47,6 +47,24 @@ pub fn obb_overlap(a: &Obb, b: &Obb, margin: f64) -> bool {
     true
 }
 
+/// The widest gap between two boxes along their six face normals: a lower bound of their
+/// distance (negative when they overlap along all six).
+pub fn obb_gap(a: &Obb, b: &Obb) -> f64 {
+    let r = a.rotation.transpose() * b.rotation;
+    let t = a.rotation.transpose() * (b.center - a.center);
+    let mut gap = f64::NEG_INFINITY;
+    for i in 0..3 {
+        let rb = b.half.x * r[(i, 0)].abs() + b.half.y * r[(i, 1)].abs() + b.half.z * r[(i, 2)].abs();
+        gap = gap.max(t[i].abs() - a.half[i] - rb);
+    }
+    for j in 0..3 {
+        let ra = a.half.x * r[(0, j)].abs() + a.half.y * r[(1, j)].abs() + a.half.z * r[(2, j)].abs();
+        let tj = t.x * r[(0, j)] + t.y * r[(1, j)] + t.z * r[(2, j)];
+        gap = gap.max(tj.abs() - ra - b.half[j]);
+    }
+    gap
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -82,5 +100,38 @@ mod tests {
             }
         }
         assert_eq!(disagreements, 0);
+    }
+
+    /// The face-normal gap never exceeds the exact distance of the two boxes (parry's), and
+    /// equals it for boxes apart along a shared axis.
+    #[test]
+    fn the_face_gap_is_a_lower_bound_of_the_distance_and_tight_along_an_axis() {
+        use parry3d_f64::math::Vector;
+        use parry3d_f64::shape::Cuboid;
+        let pose = |o: &Obb| crate::collision::parry_pose(&crate::math::Pose::new(o.rotation, o.center));
+        let cuboid = |o: &Obb| Cuboid::new(Vector::new(o.half.x, o.half.y, o.half.z));
+        let (mut apart, mut tight) = (0, 0);
+        for k in 0..4000 {
+            let f = k as f64;
+            let a = Obb { center: Vector3::new(0.1, -0.2, 0.05), rotation: rotation_about(&Vector3::new(1.0, 2.0, 3.0).normalize(), 0.3 * f), half: Vector3::new(0.3, 0.1, 0.2) };
+            let b = Obb {
+                center: Vector3::new((f * 0.37).sin() * 1.2, (f * 0.11).cos() * 1.2, (f * 0.07).sin() * 1.2),
+                rotation: rotation_about(&Vector3::new(-1.0, 0.5, 2.0).normalize(), 0.7 * f),
+                half: Vector3::new(0.05, 0.25, 0.1),
+            };
+            let distance = parry3d_f64::query::distance(&pose(&a), &cuboid(&a), &pose(&b), &cuboid(&b)).unwrap().distance;
+            let gap = obb_gap(&a, &b);
+            assert!(gap <= distance + 1e-12, "box pair {k}: gap {gap} above the distance {distance}");
+            assert_eq!(gap > 0.0, !obb_overlap(&a, &b, 0.0) && gap > 0.0);
+            if gap > 0.0 {
+                apart += 1;
+            }
+            // The same boxes turned alike and moved apart along the first box's first axis.
+            let c = Obb { center: a.center + a.rotation.column(0) * (0.5 + 0.001 * f), rotation: a.rotation, half: b.half };
+            let d = parry3d_f64::query::distance(&pose(&a), &cuboid(&a), &pose(&c), &cuboid(&c)).unwrap().distance;
+            assert!((obb_gap(&a, &c) - d).abs() <= 1e-12, "box pair {k}: {} against {d}", obb_gap(&a, &c));
+            tight += 1;
+        }
+        assert!(apart > 1000 && tight == 4000, "{apart} pairs apart");
     }
 }

@@ -9,7 +9,7 @@ use parry3d_f64::shape::{SharedShape, SupportMap};
 use super::geometry::{obstacle_shape, parry_pose, robot_shapes, RobotShape};
 use super::bvh::ObstacleTree;
 use super::climb::ClimbingHull;
-use super::obb::{obb_overlap, Obb};
+use super::obb::{obb_gap, obb_overlap, Obb};
 use super::{CollisionError, CollisionSettings};
 use crate::kinematics::{body_placements_into, forward_kinematics_from};
 use crate::math::Pose;
@@ -425,21 +425,33 @@ impl CollisionWorld {
                 _ => 0.0,
             }
         };
-        // The exact distance of a pair, or infinity for a hull and a box apart by a gap along a
-        // face normal no smaller than `best`: such a pair cannot be the nearest (GJK's distance,
-        // between points of the two, is never below the gap).
+        // The exact distance of a pair, or infinity for a pair apart by a gap no smaller than
+        // `best` along a face normal of their bounding boxes (or, for a hull and a box, of the
+        // box, measured on the hull): such a pair cannot be the nearest (GJK's distance, between
+        // points of the two, is never below the gap).
+        let beyond = |gap: f64, best: f64| gap - FACE_GAP_SLACK >= best.max(0.0);
         let exact = |i: usize, other: Result<usize, usize>, best: f64| -> f64 {
             let (s, p) = (&self.shapes[i], &placed[i]);
             match other {
                 Ok(o) => {
-                    if let (Some(obb), Some(hull)) = (&self.obstacles[o].obb, &self.climbing[i])
-                        && hull_box_face_gap(&p.world_from_body.compose(&s.body_from_shape), hull, obb) - FACE_GAP_SLACK >= best.max(0.0)
-                    {
-                        return f64::INFINITY;
+                    if let Some(obb) = &self.obstacles[o].obb {
+                        if beyond(obb_gap(&p.obb, obb), best) {
+                            return f64::INFINITY;
+                        }
+                        if let Some(hull) = &self.climbing[i]
+                            && beyond(hull_box_face_gap(&p.world_from_body.compose(&s.body_from_shape), hull, obb), best)
+                        {
+                            return f64::INFINITY;
+                        }
                     }
                     signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &self.obstacles[o].pose, &self.obstacles[o].shape, None)
                 }
-                Err(b) => signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &placed[b].pose(&self.shapes[b]), &self.shapes[b].shape, self.climbing[b].as_ref()),
+                Err(b) => {
+                    if beyond(obb_gap(&p.obb, &placed[b].obb), best) {
+                        return f64::INFINITY;
+                    }
+                    signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &placed[b].pose(&self.shapes[b]), &self.shapes[b].shape, self.climbing[b].as_ref())
+                }
             }
         };
         let pair = |i: usize, other: Result<usize, usize>| -> [String; 2] {
@@ -938,12 +950,12 @@ mod tests {
         let world = CollisionWorld::new(&task.robot, &task.scene, &task.collision).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let mut colliding = 0;
-        for _ in 0..60 {
+        for _ in 0..200 {
             let q: Vec<f64> = task.robot.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
             let c = world.clearance(&task.robot, &q);
             assert_eq!(c.distance, brute_force(&world, &task.robot, &q), "at {q:?}");
             colliding += usize::from(c.distance <= 0.0);
         }
-        assert!(colliding > 0 && colliding < 60, "{colliding} of 60 in contact: both cases must be met");
+        assert!(colliding > 0 && colliding < 200, "{colliding} of 200 in contact: both cases must be met");
     }
 }
