@@ -14,7 +14,7 @@
 use parry3d_f64::query;
 use parry3d_f64::shape::SupportMap;
 
-use super::world::CollisionWorld;
+use super::world::{CollisionWorld, ShapePose};
 use crate::model::Robot;
 
 /// Certified free when every pair stays this far (m) beyond the margin; closer counts as touching.
@@ -73,11 +73,13 @@ const SPHERE_SHORTCUT: f64 = 0.05;
 ///
 /// Over the obstacles checked against robot shape `i` (bounding sphere `c`, `r`), the least of
 /// each one's distance less `margin`: its box's gap to the sphere when that exceeds
-/// [`SPHERE_SHORTCUT`], else the exact distance `exact(o)`; with the obstacle (the first in
+/// [`SPHERE_SHORTCUT`], else the exact distance `exact(o, above)` (which may answer ∞ for an
+/// obstacle it shows to lie more than `above` away, the least so far plus `margin`); with the
+/// obstacle (the first in
 /// order of gap, then index, among those at the least; `usize::MAX` when none is checked).
 /// Obstacles come from the tree, nearer first, and those whose box is beyond the least so far
 /// are never asked for.
-fn nearest_obstacle(world: &CollisionWorld, i: usize, c: &nalgebra::Vector3<f64>, r: f64, margin: f64, exact: &dyn Fn(usize) -> f64) -> (f64, usize) {
+fn nearest_obstacle(world: &CollisionWorld, i: usize, c: &nalgebra::Vector3<f64>, r: f64, margin: f64, exact: &dyn Fn(usize, f64) -> f64) -> (f64, usize) {
     let mut best = (f64::INFINITY, (f64::INFINITY, usize::MAX));
     let mut bound = f64::INFINITY;
     world.checked_within_bound(i, c, r, margin, &mut bound, &mut |o, bound| {
@@ -85,7 +87,7 @@ fn nearest_obstacle(world: &CollisionWorld, i: usize, c: &nalgebra::Vector3<f64>
         if gap > best.0 {
             return;
         }
-        let d = if gap > SPHERE_SHORTCUT { gap } else { exact(o) - margin };
+        let d = if gap > SPHERE_SHORTCUT { gap } else { exact(o, best.0 + margin) - margin };
         if d < best.0 || (d == best.0 && (gap, o) < best.1) {
             best = (d, (gap, o));
             *bound = d;
@@ -96,7 +98,7 @@ fn nearest_obstacle(world: &CollisionWorld, i: usize, c: &nalgebra::Vector3<f64>
 
 /// [`nearest_obstacle`] by a scan of every checked obstacle in order of gap: its slow twin.
 #[cfg(test)]
-fn nearest_obstacle_by_scan(world: &CollisionWorld, i: usize, c: &nalgebra::Vector3<f64>, r: f64, margin: f64, exact: &dyn Fn(usize) -> f64) -> (f64, usize) {
+fn nearest_obstacle_by_scan(world: &CollisionWorld, i: usize, c: &nalgebra::Vector3<f64>, r: f64, margin: f64, exact: &dyn Fn(usize, f64) -> f64) -> (f64, usize) {
     let mut gaps: Vec<(f64, usize)> = world.checked_obstacles(i).map(|o| (world.obstacle_sphere_distance(o, c, r) - margin, o)).collect();
     gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut best = (f64::INFINITY, usize::MAX);
@@ -104,7 +106,7 @@ fn nearest_obstacle_by_scan(world: &CollisionWorld, i: usize, c: &nalgebra::Vect
         if gap >= best.0 {
             break;
         }
-        let d = if gap > SPHERE_SHORTCUT { gap } else { exact(o) - margin };
+        let d = if gap > SPHERE_SHORTCUT { gap } else { exact(o, f64::INFINITY) - margin };
         if d < best.0 {
             best = (d, o);
         }
@@ -151,7 +153,7 @@ pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[
     }
     // Shape poses at the time last asked for (items due at one time share them).
     #[allow(clippy::type_complexity)]
-    let mut at: Option<(f64, (Vec<(parry3d_f64::math::Pose, nalgebra::Vector3<f64>, f64)>, Vec<crate::math::Motion>))> = None;
+    let mut at: Option<(f64, (Vec<ShapePose>, Vec<crate::math::Motion>))> = None;
     let mut evaluations = 0usize;
     while let Some(Due { t, item }) = queue.pop() {
         if at.as_ref().is_none_or(|(ta, _)| *ta != t) {
@@ -164,7 +166,7 @@ pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[
         // The speed bound of shape i over the rest of the motion, from its distances to the
         // joints' axes now (each can grow by the later joints' motion only).
         let speed_now = |i: usize| -> f64 {
-            let (c, r) = (&poses[i].1, poses[i].2);
+            let (c, r) = (&poses[i].center, poses[i].radius);
             (0..world.shape_body(i).min(dq.len()))
                 .map(|k| {
                     let axis_distance = if prismatic[k] { 1.0 } else { (c.cross(&twists[k].angular) - twists[k].linear).norm() + r };
@@ -176,22 +178,26 @@ pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[
         // over its vertex graph (the same support points as a scan of its vertices).
         let exact = |i: usize, pose: &parry3d_f64::math::Pose, shape: &parry3d_f64::shape::SharedShape, other: Option<&dyn SupportMap>| {
             match (world.shape_support(i), other.or_else(|| shape.as_support_map())) {
-                (Some(a), Some(b)) => query::details::distance_support_map_support_map(&poses[i].0.inv_mul(pose), a, b),
-                _ => query::distance(&poses[i].0, &**world.shape(i), pose, &**shape).map(|d| d.distance).unwrap_or(0.0),
+                (Some(a), Some(b)) => query::details::distance_support_map_support_map(&poses[i].pose.inv_mul(pose), a, b),
+                _ => query::distance(&poses[i].pose, &**world.shape(i), pose, &**shape).map(|d| d.distance).unwrap_or(0.0),
             }
         };
         // (rate, smallest distance less the margin, the other side: obstacle or robot shape)
         let (rate, distance, other) = match item {
             Item::Shape(i) => {
-                let (d, o) = nearest_obstacle(world, i, &poses[i].1, poses[i].2, margin, &|o| {
+                // An obstacle shown beyond the nearest so far by a face-normal gap is not asked.
+                let (d, o) = nearest_obstacle(world, i, &poses[i].center, poses[i].radius, margin, &|o, above| {
+                    if world.obstacle_beyond(i, &poses[i].world_from_body, o, above) {
+                        return f64::INFINITY;
+                    }
                     let (pose_o, shape_o, _) = world.obstacle(o);
                     exact(i, pose_o, shape_o, None)
                 });
                 (speed_now(i), d, Ok(o))
             }
             Item::SelfPair(i, j) => {
-                let gap = (poses[i].1 - poses[j].1).norm() - poses[i].2 - poses[j].2;
-                let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, &poses[j].0, world.shape(j), world.shape_support(j)) } - margin;
+                let gap = (poses[i].center - poses[j].center).norm() - poses[i].radius - poses[j].radius;
+                let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, &poses[j].pose, world.shape(j), world.shape_support(j)) } - margin;
                 (speed_now(i) + speed_now(j), d, Err(j))
             }
         };
@@ -239,24 +245,32 @@ mod tests {
             }
         }
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let mut compared = 0;
+        let (mut compared, skipped) = (0, std::cell::Cell::new(0));
         for (t, margin) in [(&task, 0.0), (&task, 0.01), (&long, 0.0)] {
             let world = CollisionWorld::new(&t.robot, &t.scene, &t.collision).unwrap();
             for _ in 0..300 {
                 let q = crate::ik::random_configuration(&t.robot, &mut rng);
                 let (poses, _) = world.shape_poses(&t.robot, &q);
                 for i in 0..poses.len() {
-                    let exact = |o: usize| {
+                    let exact = |o: usize, _: f64| {
                         let (pose_o, shape_o, _) = world.obstacle(o);
-                        query::distance(&poses[i].0, &**world.shape(i), pose_o, &**shape_o).map(|d| d.distance).unwrap_or(0.0)
+                        query::distance(&poses[i].pose, &**world.shape(i), pose_o, &**shape_o).map(|d| d.distance).unwrap_or(0.0)
                     };
-                    let fast = nearest_obstacle(&world, i, &poses[i].1, poses[i].2, margin, &exact);
-                    let slow = nearest_obstacle_by_scan(&world, i, &poses[i].1, poses[i].2, margin, &exact);
+                    // The fast search with the validation's face-normal gaps, the scan without.
+                    let pruned = |o: usize, above: f64| {
+                        if world.obstacle_beyond(i, &poses[i].world_from_body, o, above) {
+                            skipped.set(skipped.get() + 1);
+                            return f64::INFINITY;
+                        }
+                        exact(o, above)
+                    };
+                    let fast = nearest_obstacle(&world, i, &poses[i].center, poses[i].radius, margin, &pruned);
+                    let slow = nearest_obstacle_by_scan(&world, i, &poses[i].center, poses[i].radius, margin, &exact);
                     assert_eq!((fast.0.to_bits(), fast.1), (slow.0.to_bits(), slow.1), "shape {i} at {q:?}");
                     compared += 1;
                 }
             }
         }
-        assert!(compared > 5000, "{compared}");
+        assert!(compared > 5000 && skipped.get() > 100, "{compared} compared, {} exact queries skipped", skipped.get());
     }
 }

@@ -58,6 +58,15 @@ struct Placed {
     obb: Obb,
 }
 
+/// A robot shape placed in the world for the motion validation: its `parry3d` pose, its
+/// bounding sphere's centre and radius, and its body's pose.
+pub(super) struct ShapePose {
+    pub pose: ParryPose,
+    pub center: Vector3<f64>,
+    pub radius: f64,
+    pub world_from_body: Pose,
+}
+
 /// Room for the placements of one configuration, reused from step to step of a motion.
 #[derive(Default)]
 struct Scratch {
@@ -429,25 +438,17 @@ impl CollisionWorld {
         // `best` along a face normal of their bounding boxes (or, for a hull and a box, of the
         // box, measured on the hull): such a pair cannot be the nearest (GJK's distance, between
         // points of the two, is never below the gap).
-        let beyond = |gap: f64, best: f64| gap - FACE_GAP_SLACK >= best.max(0.0);
         let exact = |i: usize, other: Result<usize, usize>, best: f64| -> f64 {
             let (s, p) = (&self.shapes[i], &placed[i]);
             match other {
                 Ok(o) => {
-                    if let Some(obb) = &self.obstacles[o].obb {
-                        if beyond(obb_gap(&p.obb, obb), best) {
-                            return f64::INFINITY;
-                        }
-                        if let Some(hull) = &self.climbing[i]
-                            && beyond(hull_box_face_gap(&p.world_from_body.compose(&s.body_from_shape), hull, obb), best)
-                        {
-                            return f64::INFINITY;
-                        }
+                    if self.obstacle_beyond(i, &p.world_from_body, o, best.max(0.0)) {
+                        return f64::INFINITY;
                     }
                     signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &self.obstacles[o].pose, &self.obstacles[o].shape, None)
                 }
                 Err(b) => {
-                    if beyond(obb_gap(&p.obb, &placed[b].obb), best) {
+                    if obb_gap(&p.obb, &placed[b].obb) - FACE_GAP_SLACK >= best.max(0.0) {
                         return f64::INFINITY;
                     }
                     signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &placed[b].pose(&self.shapes[b]), &self.shapes[b].shape, self.climbing[b].as_ref())
@@ -690,17 +691,30 @@ impl CollisionWorld {
 
     /// Every robot shape's world pose, bounding-sphere centre (world) and radius at `q`, and the
     /// joints' unit twists there.
-    pub(super) fn shape_poses(&self, robot: &Robot, q: &[f64]) -> (Vec<(ParryPose, Vector3<f64>, f64)>, Vec<crate::math::Motion>) {
+    pub(super) fn shape_poses(&self, robot: &Robot, q: &[f64]) -> (Vec<ShapePose>, Vec<crate::math::Motion>) {
         let kin = forward_kinematics_from(robot, q, &self.world_from_base);
         let poses = self
             .shapes
             .iter()
             .map(|s| {
-                let world_from_body = &kin.world_from_body[s.body];
-                (parry_pose(&world_from_body.compose(&s.body_from_shape)), world_from_body.transform_point(&s.center), s.radius)
+                let world_from_body = kin.world_from_body[s.body];
+                ShapePose { pose: parry_pose(&world_from_body.compose(&s.body_from_shape)), center: world_from_body.transform_point(&s.center), radius: s.radius, world_from_body }
             })
             .collect();
         (poses, kin.joint_motion)
+    }
+
+    /// Whether robot shape `i`, its body at `world_from_body`, is shown to lie more than
+    /// `threshold` (≥ 0) from obstacle `o`, a box: by a gap along a face normal of the shape's
+    /// bounding box or of the obstacle, or, for a hull, along the obstacle's normals measured
+    /// on the hull (less [`FACE_GAP_SLACK`] for rounding). GJK's distance, between points of
+    /// the two shapes, is never below such a gap. `false` proves nothing.
+    pub(super) fn obstacle_beyond(&self, i: usize, world_from_body: &Pose, o: usize, threshold: f64) -> bool {
+        let Some(obb) = &self.obstacles[o].obb else { return false };
+        let s = &self.shapes[i];
+        let beyond = |gap: f64| gap - FACE_GAP_SLACK >= threshold.max(0.0);
+        let shape_box = Obb { center: world_from_body.transform_point(&s.box_center), rotation: world_from_body.rotation, half: s.box_half };
+        beyond(obb_gap(&shape_box, obb)) || self.climbing[i].as_ref().is_some_and(|hull| beyond(hull_box_face_gap(&world_from_body.compose(&s.body_from_shape), hull, obb)))
     }
 
     /// The body robot shape `i` is on.
