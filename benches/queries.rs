@@ -110,6 +110,7 @@ fn benches(c: &mut Criterion) {
         })
     });
     group.bench_function("motion_check_final_edges", |b| b.iter(|| edges.iter().filter(|(a, b)| world.motion_valid(robot, black_box(a), b)).count()));
+    group.bench_function("validate_final_edges", |b| b.iter(|| edges.iter().filter(|(a, b)| validate_motion(world, robot, black_box(a), b).valid).count()));
     group.finish();
 }
 
