@@ -1,6 +1,5 @@
 //! The per-hole pipeline (Before population, After by mode) and the run over all holes.
 
-use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -108,7 +107,7 @@ pub fn optimize_hole(problem: &Problem, index: usize, hole: &Hole, run: &RunSett
 pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: &RunSettings) -> Vec<HoleResult> {
     let started = Instant::now();
     let problem = problems[0];
-    let hp = HoleProblem { problem, hole: hole.contact(problem.rivet_tail), evaluations: Cell::new(0) };
+    let hp = HoleProblem::new(problem, hole.contact(problem.rivet_tail));
     let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
     rng.set_stream(index as u64);
     let m = run.configs_per_hole;
@@ -178,7 +177,7 @@ pub fn optimize_hole_for(problems: &[&Problem], index: usize, hole: &Hole, run: 
 #[allow(clippy::too_many_arguments)]
 fn after_for(problem: &Problem, hole: &Hole, run: &RunSettings, before_q: &[Vec<f64>], cover: &[Vec<f64>], starts: usize, mut result: HoleResult, population_s: f64) -> HoleResult {
     let started = Instant::now();
-    let hp = HoleProblem { problem, hole: hole.contact(problem.rivet_tail), evaluations: Cell::new(0) };
+    let hp = HoleProblem::new(problem, hole.contact(problem.rivet_tail));
     let m = run.configs_per_hole;
     for &omega in &run.omegas {
         // A configuration whose d cannot be computed is dropped (JSON has no infinity).
@@ -195,7 +194,7 @@ fn after_for(problem: &Problem, hole: &Hole, run: &RunSettings, before_q: &[Vec<
                 let (position_error, axis_error) = hp.errors(&q);
                 let clearance = problem.world.clearance(problem.robot, &q).distance;
                 let before_index = (origin.kind == OriginKind::Before).then_some(origin.index);
-                let robust = problem.robustness(&q, omega);
+                let robust = hp.robustness(&q, omega);
                 After {
                     q,
                     d,

@@ -1,7 +1,9 @@
 //! One hole's optimisation problem: the robot, the collision world, the vibration model, and
 //! the evaluations of `d` (counted).
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
+
+use rustc_hash::FxHashMap;
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 
@@ -13,7 +15,7 @@ use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobia
 use crate::math::Pose;
 use crate::model::{Robot, Wrap};
 use crate::task::Hole;
-use crate::vibration::{band_gradient, band_gradient_with_kernel, band_value, band_value_by, band_value_with_kernel, displacement, force_direction, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, Simd, VibrationModel};
+use crate::vibration::{band_gradient, band_gradient_with_kernel_given, band_value, band_value_by, band_value_given, band_value_with_kernel_given, displacement, BandValue, VibrationError, force_direction, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, Simd, VibrationModel};
 
 /// Everything shared by the holes of a run.
 pub struct Problem<'a> {
@@ -57,6 +59,48 @@ pub struct HoleProblem<'a, 'p> {
     /// The hole's contact target (the surface hole moved out by the rivet's tail).
     pub hole: Hole,
     pub evaluations: Cell<u64>,
+    /// The band's worst ω' found for each configuration, ω and band (their bits) by the
+    /// kernel's path: a configuration met again (its value, then its gradient; an After
+    /// entry's sensitivity) is not searched again. The search is a function of those alone.
+    worst: RefCell<FxHashMap<WorstKey, f64>>,
+}
+
+/// A configuration's bits, with ω's and the band's.
+type WorstKey = (Vec<u64>, u64, u64);
+
+impl<'a, 'p> HoleProblem<'a, 'p> {
+    pub fn new(problem: &'p Problem<'a>, hole: Hole) -> HoleProblem<'a, 'p> {
+        HoleProblem { problem, hole, evaluations: Cell::new(0), worst: RefCell::new(FxHashMap::default()) }
+    }
+
+    fn worst_key(q: &[f64], omega: f64, band: f64) -> WorstKey {
+        (q.iter().map(|x| x.to_bits()).collect(), omega.to_bits(), band.to_bits())
+    }
+
+    /// The band value of `q` by `kernel`, through the worst ω' memo.
+    fn band_value_memo(&self, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64) -> Result<BandValue, VibrationError> {
+        let p = self.problem;
+        let key = Self::worst_key(q, omega, band);
+        let known = self.worst.borrow().get(&key).copied();
+        let (value, w) = band_value_with_kernel_given(&p.model, kernel, q, omega, band, p.metric, known)?;
+        self.worst.borrow_mut().insert(key, w);
+        Ok(value)
+    }
+
+    /// [`Problem::robustness`] through the worst ω' memo.
+    pub fn robustness(&self, q: &[f64], omega: f64) -> Option<Robustness> {
+        let p = self.problem;
+        let Some(kernel) = &p.kernel else { return p.robustness(q, omega) };
+        // As `Problem::robustness` by the kernel.
+        let configuration = kernel.configuration(q);
+        let (u, jac, mass) = (configuration.force_direction(), configuration.jacobian(), configuration.mass_matrix());
+        let key = Self::worst_key(q, omega, p.sensitivity_band);
+        let known = self.worst.borrow().get(&key).copied();
+        let (band, w) = band_value_given(&p.model, u, &jac, &mass, Some(&configuration), omega, p.sensitivity_band, p.metric, known).ok()?;
+        self.worst.borrow_mut().insert(key, w);
+        let natural = natural_frequencies(&mass, &p.model.stiffness).ok()?;
+        Some(Robustness { sensitivity: band.sensitivity(), worst_omega: band.worst_omega, resonance_margin: resonance_margin(omega, p.model.coefficients.len(), &natural) })
+    }
 }
 
 impl<'a> Problem<'a> {
@@ -217,7 +261,7 @@ impl HoleProblem<'_, '_> {
         let p = self.problem;
         if p.band > 0.0 {
             let value = match &p.kernel {
-                Some(kernel) => band_value_with_kernel(&p.model, kernel, q, omega, p.band, p.metric),
+                Some(kernel) => self.band_value_memo(kernel, q, omega, p.band),
                 None => band_value(p.robot, &p.model, q, omega, p.band, p.metric),
             };
             return value.map_or(f64::INFINITY, |b| b.value);
@@ -243,7 +287,15 @@ impl HoleProblem<'_, '_> {
         let p = self.problem;
         if p.band > 0.0 {
             let gradient = match &p.kernel {
-                Some(kernel) => band_gradient_with_kernel(p.robot, &p.model, kernel, q, omega, p.band, p.metric),
+                Some(kernel) => {
+                    let key = Self::worst_key(q, omega, p.band);
+                    let known = self.worst.borrow().get(&key).copied();
+                    let gradient = band_gradient_with_kernel_given(p.robot, &p.model, kernel, q, omega, p.band, p.metric, known);
+                    if let Ok((_, w)) = &gradient {
+                        self.worst.borrow_mut().insert(key, *w);
+                    }
+                    gradient
+                }
                 None => band_gradient(p.robot, &p.model, q, omega, p.band, p.metric),
             };
             return gradient.ok().map(|(g, _)| (g.value, g.gradient));
@@ -336,5 +388,51 @@ impl HoleProblem<'_, '_> {
         // I − Aᵀ X with X = (A Aᵀ)⁻¹ A, each entry summed over the rows in order.
         let x = c.solve(&a);
         DMatrix::from_fn(n, n, |i, j| f64::from(u8::from(i == j)) - (0..6).fold(0.0, |s, r| s + a[(r, i)] * x[(r, j)]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+
+    /// Under the band metric, a configuration's value, gradient and robustness met again (the
+    /// memo's worst ω') are those of a hole problem that meets it for the first time, bit for
+    /// bit, in either order, at two ω and two bands.
+    #[test]
+    fn the_worst_omega_memo_gives_the_searchs_bits() {
+        let cell = crate::pipeline::Cell::new(crate::task::default_task()).unwrap();
+        let task = &cell.task;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut compared, mut off_omega) = (0, 0);
+        for band in [0.05, 0.2] {
+            let problem = Problem::new(&task.robot, &cell.world, task.scene.world_from_base, &cell.model, Metric::Impact, band, task.collision.rivet_tail);
+            let hole = task.scene.holes[0].contact(task.collision.rivet_tail);
+            let memo = HoleProblem::new(&problem, hole.clone());
+            for k in 0..40 {
+                let q = crate::ik::random_configuration(&task.robot, &mut rng);
+                for omega in [70.0, 150.0] {
+                    let fresh = || HoleProblem::new(&problem, hole.clone());
+                    let (d, gradient, robust) = (fresh().point_d(&q, omega), fresh().point_gradient(&q, omega), fresh().robustness(&q, omega));
+                    // Value first, then gradient, on even turns; the other way round on odd ones.
+                    let (d_memo, gradient_memo) = if k % 2 == 0 {
+                        let d = memo.point_d(&q, omega);
+                        (d, memo.point_gradient(&q, omega))
+                    } else {
+                        let g = memo.point_gradient(&q, omega);
+                        (memo.point_d(&q, omega), g)
+                    };
+                    assert_eq!(d.to_bits(), d_memo.to_bits(), "d at {q:?}");
+                    assert_eq!(gradient, gradient_memo, "gradient at {q:?}");
+                    assert_eq!(robust, memo.robustness(&q, omega), "robustness at {q:?}");
+                    assert_eq!(robust, problem.robustness(&q, omega));
+                    off_omega += usize::from(robust.is_some_and(|r| r.worst_omega != omega));
+                    compared += 1;
+                }
+            }
+            assert!(memo.worst.borrow().len() >= 80, "the memo holds every configuration met");
+        }
+        assert!(compared == 160 && off_omega > 20, "{off_omega} of {compared} with the worst ω' off ω");
     }
 }

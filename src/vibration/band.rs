@@ -390,15 +390,29 @@ pub fn band_value_at(model: &VibrationModel, kin: &Kinematics, jac: &Matrix6xX<f
 /// and `d` at ω and at the worst ω' (the impact metric), the same bits as the general model's,
 /// which decides what the kernel hands back.
 pub fn band_value_with_kernel(model: &VibrationModel, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64, metric: Metric) -> Result<BandValue, VibrationError> {
+    band_value_with_kernel_given(model, kernel, q, omega, band, metric, None).map(|(value, _)| value)
+}
+
+/// [`band_value_with_kernel`] with the search's worst ω' for this configuration given when
+/// known (what an earlier call returned for the same `q`, ω and band: the search is not run
+/// again), and returned: the same value.
+pub(crate) fn band_value_with_kernel_given(model: &VibrationModel, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64, metric: Metric, known: Option<f64>) -> Result<(BandValue, f64), VibrationError> {
     let configuration = kernel.configuration(q);
     let (jac, mass) = (configuration.jacobian(), configuration.mass_matrix());
-    band_value_by(model, configuration.force_direction(), &jac, &mass, Some(&configuration), omega, band, metric)
+    band_value_given(model, configuration.force_direction(), &jac, &mass, Some(&configuration), omega, band, metric, known)
 }
 
 /// [`band_value_at`] for force direction `u`, `d` at one ω' by `kernel` (the configuration's)
 /// where one is given.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn band_value_by(model: &VibrationModel, u: Vector3<f64>, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, kernel: Option<&KernelConfiguration>, omega: f64, band: f64, metric: Metric) -> Result<BandValue, VibrationError> {
+    band_value_given(model, u, jac, mass, kernel, omega, band, metric, None).map(|(value, _)| value)
+}
+
+/// [`band_value_by`] with the search's worst ω' given when `known` (see
+/// [`band_value_with_kernel_given`]), and returned (ω when `band` is 0).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn band_value_given(model: &VibrationModel, u: Vector3<f64>, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, kernel: Option<&KernelConfiguration>, omega: f64, band: f64, metric: Metric, known: Option<f64>) -> Result<(BandValue, f64), VibrationError> {
     let exact = |w: f64| -> Result<f64, VibrationError> {
         if metric == Metric::Impact
             && let Some(d) = kernel.and_then(|k| k.value(w))
@@ -413,11 +427,12 @@ pub(crate) fn band_value_by(model: &VibrationModel, u: Vector3<f64>, jac: &Matri
     };
     let nominal = exact(omega)?;
     if band == 0.0 {
-        return Ok(BandValue { value: nominal, nominal, worst_omega: omega });
+        return Ok((BandValue { value: nominal, nominal, worst_omega: omega }, omega));
     }
-    let w = worst_omega(model, &u, jac, mass, omega, band, metric);
+    let w = known.unwrap_or_else(|| worst_omega(model, &u, jac, mass, omega, band, metric));
     let worst = if w == omega { nominal } else { exact(w)? };
-    Ok(if worst > nominal { BandValue { value: worst, nominal, worst_omega: w } } else { BandValue { value: nominal, nominal, worst_omega: omega } })
+    let value = if worst > nominal { BandValue { value: worst, nominal, worst_omega: w } } else { BandValue { value: nominal, nominal, worst_omega: omega } };
+    Ok((value, w))
 }
 
 /// The band metric's value and gradient at `q`: those of `d` at the worst ω' of the band.
@@ -436,12 +451,21 @@ pub fn band_gradient(robot: &Robot, model: &VibrationModel, q: &[f64], omega: f6
 /// direction, and `d` with its gradient at the worst ω' (the impact metric), the same bits as
 /// the general model's, which decides what the kernel hands back.
 pub fn band_gradient_with_kernel(robot: &Robot, model: &VibrationModel, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64, metric: Metric) -> Result<(Gradient, f64), VibrationError> {
+    band_gradient_with_kernel_given(robot, model, kernel, q, omega, band, metric, None)
+}
+
+/// [`band_gradient_with_kernel`] with the search's worst ω' given when `known` (see
+/// [`band_value_with_kernel_given`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn band_gradient_with_kernel_given(robot: &Robot, model: &VibrationModel, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64, metric: Metric, known: Option<f64>) -> Result<(Gradient, f64), VibrationError> {
     let configuration = kernel.configuration(q);
-    let w = if band == 0.0 {
-        omega
-    } else {
-        let (jac, mass) = (configuration.jacobian(), configuration.mass_matrix());
-        worst_omega(model, &configuration.force_direction(), &jac, &mass, omega, band, metric)
+    let w = match known {
+        _ if band == 0.0 => omega,
+        Some(w) => w,
+        None => {
+            let (jac, mass) = (configuration.jacobian(), configuration.mass_matrix());
+            worst_omega(model, &configuration.force_direction(), &jac, &mass, omega, band, metric)
+        }
     };
     let by_kernel = if metric == Metric::Impact { configuration.evaluate(w) } else { None };
     let gradient = match by_kernel {

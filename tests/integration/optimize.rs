@@ -318,7 +318,7 @@ fn faithful_adam_advances_all_starts_together_as_each_would_alone() {
     let problem = Problem::new(&task.robot, &world, task.scene.world_from_base, &model, Metric::Impact, 0.0, task.collision.rivet_tail);
     assert!(problem.point_kernel().is_some(), "the default model is the kernel's");
     let hole = task.scene.holes.iter().find(|h| h.id == "R-T05").unwrap().contact(task.collision.rivet_tail);
-    let hp = rivet::ik::HoleProblem { problem: &problem, hole, evaluations: std::cell::Cell::new(0) };
+    let hp = rivet::ik::HoleProblem::new(&problem, hole);
     // 11 starts: one batch of 8 lanes and a short one.
     let starts = common::random_configurations(&task.robot, 11, 3);
     let refs: Vec<&[f64]> = starts.iter().map(Vec::as_slice).collect();

@@ -183,7 +183,7 @@ fn the_joint_space_robust_metric_prefers_broad_floors() {
         let mut out = Vec::new();
         for h in &lib.holes {
             let hole = cell.task.scene.holes.iter().find(|x| x.id == h.id).unwrap().contact(cell.task.collision.rivet_tail);
-            let hp = rivet::ik::HoleProblem { problem: &problem, hole, evaluations: std::cell::Cell::new(0) };
+            let hp = rivet::ik::HoleProblem::new(&problem, hole);
             for a in &h.solutions[0].after {
                 let neighbours = hp.neighbours(&a.q);
                 assert!(neighbours.len() >= 4, "a 7-axis arm's 2-D manifold gives 8 neighbours, found {}", neighbours.len());
