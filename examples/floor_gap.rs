@@ -49,7 +49,7 @@ fn main() {
         println!("  along joint 7 (0.04 rad, upper limit {:.3}): {}", robot.joints[6].upper, roll.join(" "));
         let mut near: Vec<(f64, usize)> = after.iter().enumerate().map(|(i, (q, _))| (distance(q, &qf), i)).collect();
         near.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let hp = HoleProblem { problem: &problem, hole: contact.clone(), evaluations: std::cell::Cell::new(0) };
+        let hp = HoleProblem::new(&problem, contact.clone());
         for &(dist, i) in near.iter().take(8) {
             let (q, d0) = &after[i];
             let path = descend(&hp, q, *d0, omega);
