@@ -100,34 +100,45 @@ pub(crate) fn to_json_lines_with_laid_out_objects(head: &serde_json::Value, key:
     out
 }
 
-/// An object whose fields hold no list of objects, written as [`write_value`] writes it at
-/// `indent` without building its value: each field serialised once, then the pieces joined on
-/// one line when the whole fits, else one field per line.
+/// An object written as [`write_value`] writes it at `indent`, without building its value: each
+/// field serialised once (or laid out already, [`FlatObject::piece`]), then the pieces joined on
+/// one line when every one is a line and the whole fits, else one field per line.
 pub(crate) struct FlatObject {
     indent: usize,
-    /// Per field: its quoted name, and its one-line form (`Ok`) or, longer than a line, its
-    /// layout at the fields' depth (`Err`).
-    fields: Vec<(String, Result<String, String>)>,
+    /// Per field: its quoted name, and its one-line form (`Ok`) or its layout over lines at the
+    /// fields' depth (`Err`).
+    fields: Vec<(String, Piece)>,
 }
+
+/// A field's value: its one-line form (`Ok`), or its layout over lines (`Err`: longer than a
+/// line, or holding a list of objects).
+pub(crate) type Piece = Result<String, String>;
 
 impl FlatObject {
     pub(crate) fn new(indent: usize) -> FlatObject {
         FlatObject { indent, fields: Vec::new() }
     }
 
-    /// The next field (`value` holds no list of objects).
+    /// The next field, `value` holding no list of objects.
     pub(crate) fn field<T: serde::Serialize + ?Sized>(&mut self, name: &str, value: &T) {
         let piece = within_line(value).ok_or_else(|| {
             let mut laid_out = String::new();
             write_value(&mut laid_out, &serde_json::to_value(value).expect("a field serialises"), self.indent + 1);
             laid_out
         });
+        self.piece(name, piece);
+    }
+
+    /// The next field, its value already written for the fields' depth (`indent + 1`).
+    pub(crate) fn piece(&mut self, name: &str, piece: Piece) {
         self.fields.push((serde_json::Value::from(name).to_string(), piece));
     }
 
-    pub(crate) fn write(self, out: &mut String) {
+    /// The object's one-line form, or its layout over lines.
+    pub(crate) fn finish(self) -> Piece {
         // The compact form: `{"a":1,"b":2}`.
         let compact: Option<usize> = self.fields.iter().try_fold(1 + self.fields.len().max(1), |n, (name, piece)| piece.as_ref().ok().map(|p| n + name.len() + 1 + p.len()));
+        let mut out = String::new();
         if let Some(length) = compact.filter(|&n| n <= LINE) {
             out.reserve(length);
             out.push('{');
@@ -140,7 +151,7 @@ impl FlatObject {
                 out.push_str(piece.as_ref().expect("every field fits a line"));
             }
             out.push('}');
-            return;
+            return Ok(out);
         }
         let pad = "  ".repeat(self.indent + 1);
         out.push_str("{\n");
@@ -155,6 +166,13 @@ impl FlatObject {
         }
         out.push_str(&"  ".repeat(self.indent));
         out.push('}');
+        Err(out)
+    }
+
+    pub(crate) fn write(self, out: &mut String) {
+        out.push_str(match &self.finish() {
+            Ok(p) | Err(p) => p,
+        });
     }
 }
 

@@ -186,97 +186,67 @@ impl HoleResult {
                 }),
             );
         }
-        let mut hole = self.head_json();
-        hole["solutions"] = Value::Object(solutions);
-        hole
-    }
-
-    /// The document without its solutions (`null` in their place).
-    fn head_json(&self) -> Value {
         json!({
             "id": self.id, "group": self.group, "cluster": self.cluster, "status": self.status, "reason": self.reason,
-            "solutions": null,
-            "dropped": {"collision": self.dropped.collision, "joint_limits": self.dropped.joint_limits,
-                        "not_converged": self.dropped.not_converged, "duplicate": self.dropped.duplicate,
-                        "no_displacement": self.dropped.no_displacement},
+            "solutions": solutions,
+            "dropped": self.dropped_json(),
             "evaluations": self.evaluations,
             "seconds": self.seconds,
         })
+    }
+
+    fn dropped_json(&self) -> Value {
+        let d = &self.dropped;
+        json!({"collision": d.collision, "joint_limits": d.joint_limits, "not_converged": d.not_converged, "duplicate": d.duplicate, "no_displacement": d.no_displacement})
     }
 
     /// Writes what [`crate::output::write_value`] writes for [`HoleResult::to_json`] at
     /// `indent`, without building the entries' values: each entry is serialised once, straight
     /// to its line.
     pub(crate) fn write_lines(&self, out: &mut String, indent: usize) {
-        use crate::output::write_value;
+        use crate::output::FlatObject;
         let keys: Vec<String> = self.solutions.iter().map(|s| omega_key(s.omega)).collect();
-        let distinct = keys.iter().enumerate().all(|(k, key)| !keys[..k].contains(key));
-        // A hole without entries (small, maybe one line) or with two solutions at one ω (the
-        // map keeps the last): the general layout.
-        if !distinct || self.solutions.iter().all(|s| s.before.is_empty() && s.after.is_empty()) {
-            return write_value(out, &self.to_json(), indent);
+        // Two solutions at one ω (the value's map keeps the last): the general layout.
+        if keys.iter().enumerate().any(|(k, key)| keys[..k].contains(key)) {
+            return crate::output::write_value(out, &self.to_json(), indent);
         }
-        // A list of entries is a list of objects: the hole, its solutions and each ω with an
-        // entry are laid out over lines, their fields one per line.
-        let pad = |n: usize| "  ".repeat(n);
-        let head = self.head_json();
-        let Value::Object(fields) = &head else { unreachable!("a hole is an object") };
-        out.push_str("{\n");
-        for (f, (name, value)) in fields.iter().enumerate() {
-            out.push_str(&pad(indent + 1));
-            out.push_str(&Value::String(name.clone()).to_string());
-            out.push_str(": ");
-            if name != "solutions" {
-                write_value(out, value, indent + 1);
-            } else {
-                out.push_str("{\n");
-                for (k, (s, key)) in self.solutions.iter().zip(&keys).enumerate() {
-                    out.push_str(&pad(indent + 2));
-                    out.push_str(&Value::String(key.clone()).to_string());
-                    out.push_str(": ");
-                    if s.before.is_empty() && s.after.is_empty() {
-                        write_value(out, &json!({"before": [], "after": []}), indent + 2);
-                    } else {
-                        out.push_str("{\n");
-                        out.push_str(&pad(indent + 3));
-                        out.push_str("\"before\": ");
-                        write_entries(out, &s.before, indent + 3, Solution::write_lines);
-                        out.push_str(",\n");
-                        out.push_str(&pad(indent + 3));
-                        out.push_str("\"after\": ");
-                        write_entries(out, &s.after, indent + 3, After::write_lines);
-                        out.push('\n');
-                        out.push_str(&pad(indent + 2));
-                        out.push('}');
-                    }
-                    out.push_str(if k + 1 < keys.len() { ",\n" } else { "\n" });
-                }
-                out.push_str(&pad(indent + 1));
-                out.push('}');
-            }
-            out.push_str(if f + 1 < fields.len() { ",\n" } else { "\n" });
+        let mut hole = FlatObject::new(indent);
+        hole.field("id", &self.id);
+        hole.field("group", &self.group);
+        hole.field("cluster", &self.cluster);
+        hole.field("status", &self.status);
+        hole.field("reason", &self.reason);
+        let mut solutions = FlatObject::new(indent + 1);
+        for (s, key) in self.solutions.iter().zip(&keys) {
+            let mut at = FlatObject::new(indent + 2);
+            at.piece("before", entries(&s.before, indent + 3, Solution::write_lines));
+            at.piece("after", entries(&s.after, indent + 3, After::write_lines));
+            solutions.piece(key, at.finish());
         }
-        out.push_str(&pad(indent));
-        out.push('}');
+        hole.piece("solutions", solutions.finish());
+        hole.field("dropped", &self.dropped_json());
+        hole.field("evaluations", &self.evaluations);
+        hole.field("seconds", &self.seconds);
+        hole.write(out);
     }
 }
 
-/// A list of entries (objects) at `indent`: `[]`, or one entry per line, each written by
-/// `entry` at the depth below.
-fn write_entries<T>(out: &mut String, entries: &[T], indent: usize, entry: impl Fn(&T, &mut String, usize)) {
-    if entries.is_empty() {
-        out.push_str("[]");
-        return;
+/// A list of entries (objects) at `indent`: `[]` on its line, or laid out one entry per line
+/// (a list of objects always is), each written by `entry` at the depth below.
+fn entries<T>(list: &[T], indent: usize, entry: impl Fn(&T, &mut String, usize)) -> crate::output::Piece {
+    if list.is_empty() {
+        return Ok("[]".into());
     }
     let pad = "  ".repeat(indent + 1);
-    out.push_str("[\n");
-    for (k, e) in entries.iter().enumerate() {
+    let mut out = String::from("[\n");
+    for (k, e) in list.iter().enumerate() {
         out.push_str(&pad);
-        entry(e, out, indent + 1);
-        out.push_str(if k + 1 < entries.len() { ",\n" } else { "\n" });
+        entry(e, &mut out, indent + 1);
+        out.push_str(if k + 1 < list.len() { ",\n" } else { "\n" });
     }
     out.push_str(&"  ".repeat(indent));
     out.push(']');
+    Err(out)
 }
 
 /// A hole as `LIBRARY.json` holds it; `S`: what is read of its solutions at each ω.

@@ -15,7 +15,7 @@ use crate::kinematics::{forward_kinematics, forward_kinematics_from, tip_jacobia
 use crate::math::Pose;
 use crate::model::{Robot, Wrap};
 use crate::task::Hole;
-use crate::vibration::{band_gradient, band_gradient_with_kernel_given, band_value, band_value_by, band_value_given, band_value_with_kernel_given, displacement, BandValue, VibrationError, force_direction, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, Simd, VibrationModel};
+use crate::vibration::{band_gradient, band_gradient_with_kernel_given, band_value, band_value_given, band_value_with_kernel_given, displacement, force_direction, displacement_gradient, impact, natural_frequencies, resonance_margin, ImpactKernel, Metric, Simd, VibrationModel};
 
 /// Everything shared by the holes of a run.
 pub struct Problem<'a> {
@@ -59,47 +59,36 @@ pub struct HoleProblem<'a, 'p> {
     /// The hole's contact target (the surface hole moved out by the rivet's tail).
     pub hole: Hole,
     pub evaluations: Cell<u64>,
-    /// The band's worst ω' found for each configuration, ω and band (their bits) by the
-    /// kernel's path: a configuration met again (its value, then its gradient; an After
-    /// entry's sensitivity) is not searched again. The search is a function of those alone.
-    worst: RefCell<FxHashMap<WorstKey, f64>>,
+    /// The band's worst ω' found per configuration (see [`WorstMemo`]).
+    worst: WorstMemo,
 }
 
-/// A configuration's bits, with ω's and the band's.
-type WorstKey = (Vec<u64>, u64, u64);
+/// The band's worst ω' found for each configuration, ω and band (their bits) of one problem: a
+/// configuration met again (its value, then its gradient; an After entry's sensitivity) is not
+/// searched again. The search is a function of those alone.
+#[derive(Default)]
+struct WorstMemo(RefCell<FxHashMap<(Vec<u64>, u64, u64), f64>>);
+
+impl WorstMemo {
+    /// `search(known)`, given the worst ω' kept for `q`, ω and `band` (`None` when not met
+    /// yet); keeps the one it returns.
+    fn through<T, E>(&self, q: &[f64], omega: f64, band: f64, search: impl FnOnce(Option<f64>) -> Result<(T, f64), E>) -> Result<T, E> {
+        let key = (q.iter().map(|x| x.to_bits()).collect(), omega.to_bits(), band.to_bits());
+        let known = self.0.borrow().get(&key).copied();
+        let (value, w) = search(known)?;
+        self.0.borrow_mut().insert(key, w);
+        Ok(value)
+    }
+}
 
 impl<'a, 'p> HoleProblem<'a, 'p> {
     pub fn new(problem: &'p Problem<'a>, hole: Hole) -> HoleProblem<'a, 'p> {
-        HoleProblem { problem, hole, evaluations: Cell::new(0), worst: RefCell::new(FxHashMap::default()) }
+        HoleProblem { problem, hole, evaluations: Cell::new(0), worst: WorstMemo::default() }
     }
 
-    fn worst_key(q: &[f64], omega: f64, band: f64) -> WorstKey {
-        (q.iter().map(|x| x.to_bits()).collect(), omega.to_bits(), band.to_bits())
-    }
-
-    /// The band value of `q` by `kernel`, through the worst ω' memo.
-    fn band_value_memo(&self, kernel: &ImpactKernel, q: &[f64], omega: f64, band: f64) -> Result<BandValue, VibrationError> {
-        let p = self.problem;
-        let key = Self::worst_key(q, omega, band);
-        let known = self.worst.borrow().get(&key).copied();
-        let (value, w) = band_value_with_kernel_given(&p.model, kernel, q, omega, band, p.metric, known)?;
-        self.worst.borrow_mut().insert(key, w);
-        Ok(value)
-    }
-
-    /// [`Problem::robustness`] through the worst ω' memo.
+    /// [`Problem::robustness`], through this hole's worst ω' memo.
     pub fn robustness(&self, q: &[f64], omega: f64) -> Option<Robustness> {
-        let p = self.problem;
-        let Some(kernel) = &p.kernel else { return p.robustness(q, omega) };
-        // As `Problem::robustness` by the kernel.
-        let configuration = kernel.configuration(q);
-        let (u, jac, mass) = (configuration.force_direction(), configuration.jacobian(), configuration.mass_matrix());
-        let key = Self::worst_key(q, omega, p.sensitivity_band);
-        let known = self.worst.borrow().get(&key).copied();
-        let (band, w) = band_value_given(&p.model, u, &jac, &mass, Some(&configuration), omega, p.sensitivity_band, p.metric, known).ok()?;
-        self.worst.borrow_mut().insert(key, w);
-        let natural = natural_frequencies(&mass, &p.model.stiffness).ok()?;
-        Some(Robustness { sensitivity: band.sensitivity(), worst_omega: band.worst_omega, resonance_margin: resonance_margin(omega, p.model.coefficients.len(), &natural) })
+        self.problem.robustness_through(q, omega, Some(&self.worst))
     }
 }
 
@@ -140,6 +129,11 @@ impl Problem<'_> {
     /// The sensitivity (at [`Problem::sensitivity_band`]), its worst ω' and the resonance margin
     /// of `q` at ω.
     pub fn robustness(&self, q: &[f64], omega: f64) -> Option<Robustness> {
+        self.robustness_through(q, omega, None)
+    }
+
+    /// [`Problem::robustness`] through a hole's worst ω' memo when one is given.
+    fn robustness_through(&self, q: &[f64], omega: f64, memo: Option<&WorstMemo>) -> Option<Robustness> {
         let configuration = self.kernel.as_ref().map(|k| k.configuration(q));
         let (u, jac, mass) = match &configuration {
             Some(c) => (c.force_direction(), c.jacobian(), c.mass_matrix()),
@@ -148,7 +142,12 @@ impl Problem<'_> {
                 (force_direction(&self.model, &kin), tip_jacobian(&kin), mass_matrix(self.robot, &kin))
             }
         };
-        let band = band_value_by(&self.model, u, &jac, &mass, configuration.as_ref(), omega, self.sensitivity_band, self.metric).ok()?;
+        let search = |known| band_value_given(&self.model, u, &jac, &mass, configuration.as_ref(), omega, self.sensitivity_band, self.metric, known);
+        let band = match memo {
+            Some(memo) => memo.through(q, omega, self.sensitivity_band, search),
+            None => search(None).map(|(band, _)| band),
+        }
+        .ok()?;
         let natural = natural_frequencies(&mass, &self.model.stiffness).ok()?;
         Some(Robustness { sensitivity: band.sensitivity(), worst_omega: band.worst_omega, resonance_margin: resonance_margin(omega, self.model.coefficients.len(), &natural) })
     }
@@ -261,7 +260,7 @@ impl HoleProblem<'_, '_> {
         let p = self.problem;
         if p.band > 0.0 {
             let value = match &p.kernel {
-                Some(kernel) => self.band_value_memo(kernel, q, omega, p.band),
+                Some(kernel) => self.worst.through(q, omega, p.band, |known| band_value_with_kernel_given(&p.model, kernel, q, omega, p.band, p.metric, known)),
                 None => band_value(p.robot, &p.model, q, omega, p.band, p.metric),
             };
             return value.map_or(f64::INFINITY, |b| b.value);
@@ -287,15 +286,7 @@ impl HoleProblem<'_, '_> {
         let p = self.problem;
         if p.band > 0.0 {
             let gradient = match &p.kernel {
-                Some(kernel) => {
-                    let key = Self::worst_key(q, omega, p.band);
-                    let known = self.worst.borrow().get(&key).copied();
-                    let gradient = band_gradient_with_kernel_given(p.robot, &p.model, kernel, q, omega, p.band, p.metric, known);
-                    if let Ok((_, w)) = &gradient {
-                        self.worst.borrow_mut().insert(key, *w);
-                    }
-                    gradient
-                }
+                Some(kernel) => self.worst.through(q, omega, p.band, |known| band_gradient_with_kernel_given(p.robot, &p.model, kernel, q, omega, p.band, p.metric, known).map(|(g, w)| ((g, w), w))),
                 None => band_gradient(p.robot, &p.model, q, omega, p.band, p.metric),
             };
             return gradient.ok().map(|(g, _)| (g.value, g.gradient));
@@ -431,7 +422,7 @@ mod tests {
                     compared += 1;
                 }
             }
-            assert!(memo.worst.borrow().len() >= 80, "the memo holds every configuration met");
+            assert!(memo.worst.0.borrow().len() >= 80, "the memo holds every configuration met");
         }
         assert!(compared == 160 && off_omega > 20, "{off_omega} of {compared} with the worst ω' off ω");
     }

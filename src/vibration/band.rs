@@ -383,7 +383,7 @@ pub fn band_value(robot: &Robot, model: &VibrationModel, q: &[f64], omega: f64, 
 
 /// [`band_value`] for a configuration's kinematics, Jacobian and mass matrix.
 pub fn band_value_at(model: &VibrationModel, kin: &Kinematics, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, omega: f64, band: f64, metric: Metric) -> Result<BandValue, VibrationError> {
-    band_value_by(model, force_direction(model, kin), jac, mass, None, omega, band, metric)
+    band_value_given(model, force_direction(model, kin), jac, mass, None, omega, band, metric, None).map(|(value, _)| value)
 }
 
 /// [`band_value`] by `kernel`: the configuration's Jacobian, mass matrix and force direction,
@@ -403,13 +403,7 @@ pub(crate) fn band_value_with_kernel_given(model: &VibrationModel, kernel: &Impa
 }
 
 /// [`band_value_at`] for force direction `u`, `d` at one ω' by `kernel` (the configuration's)
-/// where one is given.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn band_value_by(model: &VibrationModel, u: Vector3<f64>, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, kernel: Option<&KernelConfiguration>, omega: f64, band: f64, metric: Metric) -> Result<BandValue, VibrationError> {
-    band_value_given(model, u, jac, mass, kernel, omega, band, metric, None).map(|(value, _)| value)
-}
-
-/// [`band_value_by`] with the search's worst ω' given when `known` (see
+/// where one is given; with the search's worst ω' given when `known` (see
 /// [`band_value_with_kernel_given`]), and returned (ω when `band` is 0).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn band_value_given(model: &VibrationModel, u: Vector3<f64>, jac: &Matrix6xX<f64>, mass: &DMatrix<f64>, kernel: Option<&KernelConfiguration>, omega: f64, band: f64, metric: Metric, known: Option<f64>) -> Result<(BandValue, f64), VibrationError> {

@@ -15,7 +15,7 @@ mod modes;
 mod response;
 mod settings;
 
-pub(crate) use band::{band_gradient_with_kernel_given, band_value_by, band_value_given, band_value_with_kernel_given};
+pub(crate) use band::{band_gradient_with_kernel_given, band_value_given, band_value_with_kernel_given};
 pub(crate) use response::force_direction;
 pub use band::{band_gradient, band_gradient_with_kernel, band_limits, band_value, band_value_at, band_value_with_kernel, response_curve, response_frequencies, BandValue};
 pub use gradient::{displacement_gradient, displacement_gradient_general, Gradient};
