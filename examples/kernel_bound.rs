@@ -4,11 +4,15 @@
 //!
 //! `cargo run --release --example kernel_bound`
 //!
-//! A core of this kind (Intel Golden Cove / Sapphire Rapids) issues scalar double-precision
-//! additions, multiplications and FMAs on three ports (0, 1, 5) and divides on one divider
-//! (`divsd`/`sqrtsd` one per 4 cycles at best), so that a run of `a` additions and multiplications
-//! and `v` divisions and square roots takes at least `max((a + v) / 3, 4 v)` cycles whatever the
-//! schedule. The clock is measured with a loop of dependent decrements (one per cycle).
+//! The issue model depends on the core, read from CPUID:
+//! - Intel Golden Cove / Sapphire Rapids issues scalar double additions, multiplications and FMAs
+//!   on three ports (0, 1, 5): `a` additions and `m` multiplications take at least
+//!   `(a + m + v) / 3` cycles with `v` divisions and square roots.
+//! - AMD Zen 3, 4 and 5 (families 19h and 1Ah) issue additions on two pipes (FP2, FP3) and
+//!   multiplications on two others (FP0, FP1): at least `max(a, m) / 2` cycles.
+//! - On both, the divider takes `divsd`/`sqrtsd` one per 4 cycles at best: at least `4 v`.
+//!
+//! The clock is measured with a loop of dependent decrements (one per cycle).
 
 use std::time::Instant;
 
@@ -52,12 +56,36 @@ fn main() {
         }
     }
     let c = least.unwrap();
-    let arithmetic = (c.add + c.mul) as f64;
-    let divider = (c.div + c.sqrt) as f64;
-    let cycles = ((arithmetic + divider) / 3.0).max(4.0 * divider);
+    let (add, mul, divider) = (c.add as f64, c.mul as f64, (c.div + c.sqrt) as f64);
     let clock = cycles_per_second();
     println!("operations of one evaluation (the fewest over {} configurations): {c:?}", qs.len());
-    println!("issue bound: max(({arithmetic} + {divider}) / 3, 4 × {divider}) = {cycles:.0} cycles");
     println!("clock (dependent decrements): {:.3} GHz", clock / 1e9);
-    println!("lower bound per scalar evaluation: {:.3} µs (sin_cos calls and loads not counted)", cycles / clock * 1e6);
+    let core = core();
+    let bounds: Vec<(&str, f64)> = vec![
+        ("Intel Golden Cove: max((a + m + v) / 3, 4 v)", ((add + mul + divider) / 3.0).max(4.0 * divider)),
+        ("AMD Zen 3–5: max(a / 2, m / 2, 4 v)", (add / 2.0).max(mul / 2.0).max(4.0 * divider)),
+    ];
+    for (name, cycles) in &bounds {
+        let here = if name.starts_with(core) { "  <- this processor" } else { "" };
+        println!("{name}: {cycles:.0} cycles, {:.3} µs at this clock{here}", cycles / clock * 1e6);
+    }
+    println!("(sin_cos calls, loads and stores not counted)");
+}
+
+/// The first word of the matching bound's name for this processor, from CPUID.
+#[cfg(target_arch = "x86_64")]
+fn core() -> &'static str {
+    // SAFETY: CPUID leaves 0 and 1 exist on every x86-64 processor.
+    let (vendor, signature) = unsafe { (std::arch::x86_64::__cpuid(0), std::arch::x86_64::__cpuid(1).eax) };
+    let family = ((signature >> 8) & 0xf) + if (signature >> 8) & 0xf == 0xf { (signature >> 20) & 0xff } else { 0 };
+    match (vendor.ebx, family) {
+        (0x6874_7541, 0x19 | 0x1a) => "AMD",   // "Auth": AuthenticAMD
+        (0x756e_6547, _) => "Intel",           // "Genu": GenuineIntel
+        _ => "unknown",
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn core() -> &'static str {
+    "unknown"
 }
