@@ -166,7 +166,7 @@ pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[
         // The speed bound of shape i over the rest of the motion, from its distances to the
         // joints' axes now (each can grow by the later joints' motion only).
         let speed_now = |i: usize| -> f64 {
-            let (c, r) = (&poses[i].center, poses[i].radius);
+            let (c, r) = (&poses[i].placed.center, poses[i].radius);
             (0..world.shape_body(i).min(dq.len()))
                 .map(|k| {
                     let axis_distance = if prismatic[k] { 1.0 } else { (c.cross(&twists[k].angular) - twists[k].linear).norm() + r };
@@ -186,8 +186,8 @@ pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[
         let (rate, distance, other) = match item {
             Item::Shape(i) => {
                 // An obstacle shown beyond the nearest so far by a face-normal gap is not asked.
-                let (d, o) = nearest_obstacle(world, i, &poses[i].center, poses[i].radius, margin, &|o, above| {
-                    if world.obstacle_beyond(i, &poses[i].world_from_body, o, above) {
+                let (d, o) = nearest_obstacle(world, i, &poses[i].placed.center, poses[i].radius, margin, &|o, above| {
+                    if world.obstacle_beyond(i, &poses[i].placed, o, above) {
                         return f64::INFINITY;
                     }
                     let (pose_o, shape_o, _) = world.obstacle(o);
@@ -196,7 +196,7 @@ pub fn validate_motion_with_margin(world: &CollisionWorld, robot: &Robot, q0: &[
                 (speed_now(i), d, Ok(o))
             }
             Item::SelfPair(i, j) => {
-                let gap = (poses[i].center - poses[j].center).norm() - poses[i].radius - poses[j].radius;
+                let gap = (poses[i].placed.center - poses[j].placed.center).norm() - poses[i].radius - poses[j].radius;
                 let d = if gap - margin > SPHERE_SHORTCUT { gap } else { exact(i, &poses[j].pose, world.shape(j), world.shape_support(j)) } - margin;
                 (speed_now(i) + speed_now(j), d, Err(j))
             }
@@ -258,14 +258,14 @@ mod tests {
                     };
                     // The fast search with the validation's face-normal gaps, the scan without.
                     let pruned = |o: usize, above: f64| {
-                        if world.obstacle_beyond(i, &poses[i].world_from_body, o, above) {
+                        if world.obstacle_beyond(i, &poses[i].placed, o, above) {
                             skipped.set(skipped.get() + 1);
                             return f64::INFINITY;
                         }
                         exact(o, above)
                     };
-                    let fast = nearest_obstacle(&world, i, &poses[i].center, poses[i].radius, margin, &pruned);
-                    let slow = nearest_obstacle_by_scan(&world, i, &poses[i].center, poses[i].radius, margin, &exact);
+                    let fast = nearest_obstacle(&world, i, &poses[i].placed.center, poses[i].radius, margin, &pruned);
+                    let slow = nearest_obstacle_by_scan(&world, i, &poses[i].placed.center, poses[i].radius, margin, &exact);
                     assert_eq!((fast.0.to_bits(), fast.1), (slow.0.to_bits(), slow.1), "shape {i} at {q:?}");
                     compared += 1;
                 }

@@ -52,19 +52,29 @@ struct WorldObstacle {
 /// A robot shape placed in the world: its body's pose, bounding-sphere centre and bounding box.
 /// The shape's own pose (and `parry3d`'s) is made only for the exact queries (most shapes never
 /// reach one).
-struct Placed {
-    world_from_body: Pose,
-    center: Vector3<f64>,
-    obb: Obb,
+pub(super) struct Placed {
+    pub world_from_body: Pose,
+    pub center: Vector3<f64>,
+    pub obb: Obb,
+}
+
+impl Placed {
+    /// `shape` on its body at `world_from_body`.
+    fn new(shape: &RobotShape, world_from_body: &Pose) -> Placed {
+        Placed {
+            world_from_body: *world_from_body,
+            center: world_from_body.transform_point(&shape.center),
+            obb: Obb { center: world_from_body.transform_point(&shape.box_center), rotation: world_from_body.rotation, half: shape.box_half },
+        }
+    }
 }
 
 /// A robot shape placed in the world for the motion validation: its `parry3d` pose, its
-/// bounding sphere's centre and radius, and its body's pose.
+/// bounding sphere's radius, and its placement.
 pub(super) struct ShapePose {
     pub pose: ParryPose,
-    pub center: Vector3<f64>,
     pub radius: f64,
-    pub world_from_body: Pose,
+    pub placed: Placed,
 }
 
 /// Room for the placements of one configuration, reused from step to step of a motion.
@@ -275,14 +285,7 @@ impl CollisionWorld {
     fn place(&self, robot: &Robot, q: &[f64], scratch: &mut Scratch) {
         body_placements_into(robot, q, &self.world_from_base, &mut scratch.bodies);
         scratch.placed.clear();
-        scratch.placed.extend(self.shapes.iter().map(|s| {
-            let world_from_body = &scratch.bodies[s.body];
-            Placed {
-                world_from_body: *world_from_body,
-                center: world_from_body.transform_point(&s.center),
-                obb: Obb { center: world_from_body.transform_point(&s.box_center), rotation: world_from_body.rotation, half: s.box_half },
-            }
-        }));
+        scratch.placed.extend(self.shapes.iter().map(|s| Placed::new(s, &scratch.bodies[s.body])));
     }
 
     /// Whether two placed shapes touch (or come within the margin); robot hulls answer GJK's
@@ -442,7 +445,7 @@ impl CollisionWorld {
             let (s, p) = (&self.shapes[i], &placed[i]);
             match other {
                 Ok(o) => {
-                    if self.obstacle_beyond(i, &p.world_from_body, o, best.max(0.0)) {
+                    if self.obstacle_beyond(i, p, o, best) {
                         return f64::INFINITY;
                     }
                     signed(&p.pose(s), &s.shape, self.climbing[i].as_ref(), &self.obstacles[o].pose, &self.obstacles[o].shape, None)
@@ -697,24 +700,23 @@ impl CollisionWorld {
             .shapes
             .iter()
             .map(|s| {
-                let world_from_body = kin.world_from_body[s.body];
-                ShapePose { pose: parry_pose(&world_from_body.compose(&s.body_from_shape)), center: world_from_body.transform_point(&s.center), radius: s.radius, world_from_body }
+                let world_from_body = &kin.world_from_body[s.body];
+                ShapePose { pose: parry_pose(&world_from_body.compose(&s.body_from_shape)), radius: s.radius, placed: Placed::new(s, world_from_body) }
             })
             .collect();
         (poses, kin.joint_motion)
     }
 
-    /// Whether robot shape `i`, its body at `world_from_body`, is shown to lie more than
-    /// `threshold` (≥ 0) from obstacle `o`, a box: by a gap along a face normal of the shape's
-    /// bounding box or of the obstacle, or, for a hull, along the obstacle's normals measured
-    /// on the hull (less [`FACE_GAP_SLACK`] for rounding). GJK's distance, between points of
-    /// the two shapes, is never below such a gap. `false` proves nothing.
-    pub(super) fn obstacle_beyond(&self, i: usize, world_from_body: &Pose, o: usize, threshold: f64) -> bool {
+    /// Whether robot shape `i`, placed at `placed`, is shown to lie more than `threshold`
+    /// (negative counts as 0) from obstacle `o`, a box: by a gap along a face normal of the
+    /// shape's bounding box or of the obstacle, or, for a hull, along the obstacle's normals
+    /// measured on the hull (less [`FACE_GAP_SLACK`] for rounding). GJK's distance, between
+    /// points of the two shapes, is never below such a gap. `false` proves nothing.
+    pub(super) fn obstacle_beyond(&self, i: usize, placed: &Placed, o: usize, threshold: f64) -> bool {
         let Some(obb) = &self.obstacles[o].obb else { return false };
-        let s = &self.shapes[i];
         let beyond = |gap: f64| gap - FACE_GAP_SLACK >= threshold.max(0.0);
-        let shape_box = Obb { center: world_from_body.transform_point(&s.box_center), rotation: world_from_body.rotation, half: s.box_half };
-        beyond(obb_gap(&shape_box, obb)) || self.climbing[i].as_ref().is_some_and(|hull| beyond(hull_box_face_gap(&world_from_body.compose(&s.body_from_shape), hull, obb)))
+        beyond(obb_gap(&placed.obb, obb))
+            || self.climbing[i].as_ref().is_some_and(|hull| beyond(hull_box_face_gap(&placed.world_from_body.compose(&self.shapes[i].body_from_shape), hull, obb)))
     }
 
     /// The body robot shape `i` is on.
