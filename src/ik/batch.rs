@@ -284,7 +284,7 @@ fn iterate<T: Wide, const N: usize>(arm: &Arm<N>, hole: &Hole, damping: f64, q: 
         *x = T::load(column);
     }
     let root = Pose3 { r: m3(&arm.world_from_base.rotation), t: v3(&arm.world_from_base.translation) };
-    let placement = place(&arm.joints, &arm.body_from_tip, root, &lanes);
+    let placement = place::<T, N, true>(&arm.joints, &arm.body_from_tip, root, &lanes);
     let tip = placement.tip;
     let z: V3<T> = [tip.r[0][2], tip.r[1][2], tip.r[2][2]];
     let dp: V3<T> = [tip.t[0] - T::splat(hole.position.x), tip.t[1] - T::splat(hole.position.y), tip.t[2] - T::splat(hole.position.z)];

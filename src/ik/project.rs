@@ -7,7 +7,7 @@
 
 use nalgebra::{Matrix6, Matrix6xX, Vector3, Vector6};
 
-use crate::kinematics::{forward_kinematics_from, tip_and_motions_into, tip_jacobian, Kinematics};
+use crate::kinematics::{forward_kinematics_from, tip_and_motions_by, tip_jacobian, trig, Kinematics};
 use crate::math::{skew, Motion, Pose};
 use crate::model::Robot;
 use crate::vibration::lanes::Lane;
@@ -159,7 +159,7 @@ pub fn project_holding(robot: &Robot, world_from_base: &Pose, hole: &Hole, q0: &
         (&mut motions_heap, &mut columns_heap, &mut step_heap)
     };
     for iteration in 0..settings.max_iterations {
-        let tip = tip_and_motions_into(robot, &q, world_from_base, motions);
+        let tip = tip_and_motions_by(robot, &q, world_from_base, trig::sin_cos, motions);
         let z: Vector3<f64> = tip.rotation.column(2).into_owned();
         let dp = tip.translation - hole.position;
         let dz = z - target_axis;
@@ -213,7 +213,7 @@ mod tests {
         let mut q = q0.to_vec();
         let mut checkpoint = f64::INFINITY;
         for iteration in 0..settings.max_iterations {
-            let kin = forward_kinematics_from(robot, &q, world_from_base);
+            let kin = crate::kinematics::forward_kinematics_by(robot, &q, world_from_base, trig::sin_cos);
             let z = kin.tool_axis();
             let dp = kin.tip_position() - hole.position;
             let dz = z - target_axis;

@@ -37,11 +37,16 @@ pub fn forward_kinematics(robot: &Robot, q: &[f64]) -> Kinematics {
 
 /// As [`forward_kinematics`], with the root link placed at `world_from_root`.
 pub fn forward_kinematics_from(robot: &Robot, q: &[f64], world_from_root: &Pose) -> Kinematics {
+    forward_kinematics_by(robot, q, world_from_root, f64::sin_cos)
+}
+
+/// As [`forward_kinematics_from`], with the joints' sines and cosines by `sin_cos`.
+pub fn forward_kinematics_by(robot: &Robot, q: &[f64], world_from_root: &Pose, sin_cos: fn(f64) -> (f64, f64)) -> Kinematics {
     let n = robot.dof();
     let mut world_from_body = Vec::with_capacity(n + 1);
     let mut joint_motion = Vec::with_capacity(n);
     world_from_body.push(*world_from_root);
-    let world_from_tip = walk(robot, q, world_from_root, |_, child, motion| {
+    let world_from_tip = walk(robot, q, world_from_root, sin_cos, |_, child, motion| {
         world_from_body.push(*child);
         joint_motion.push(motion);
     });
@@ -51,13 +56,19 @@ pub fn forward_kinematics_from(robot: &Robot, q: &[f64], world_from_root: &Pose)
 /// The tip frame at `q`, the joints' unit twists written into `motions` (at least `dof` long):
 /// the operations of [`forward_kinematics_from`], so the same bits, without allocation.
 pub fn tip_and_motions_into(robot: &Robot, q: &[f64], world_from_root: &Pose, motions: &mut [Motion]) -> Pose {
-    walk(robot, q, world_from_root, |i, _, motion| motions[i] = motion)
+    tip_and_motions_by(robot, q, world_from_root, f64::sin_cos, motions)
+}
+
+/// As [`tip_and_motions_into`], with the joints' sines and cosines by `sin_cos`: the operations
+/// of [`forward_kinematics_by`].
+pub fn tip_and_motions_by(robot: &Robot, q: &[f64], world_from_root: &Pose, sin_cos: fn(f64) -> (f64, f64), motions: &mut [Motion]) -> Pose {
+    walk(robot, q, world_from_root, sin_cos, |i, _, motion| motions[i] = motion)
 }
 
 /// Places the bodies in order from `world_from_root`, handing each joint's index, its child
 /// body placed and its unit twist to `visit`; returns the tip frame.
 #[inline(always)]
-fn walk(robot: &Robot, q: &[f64], world_from_root: &Pose, mut visit: impl FnMut(usize, &Pose, Motion)) -> Pose {
+fn walk(robot: &Robot, q: &[f64], world_from_root: &Pose, sin_cos: fn(f64) -> (f64, f64), mut visit: impl FnMut(usize, &Pose, Motion)) -> Pose {
     assert_eq!(q.len(), robot.dof(), "joint vector length must equal the robot's dof");
     // The body placed last, kept at hand rather than read back from a list.
     let mut current = *world_from_root;
@@ -68,7 +79,7 @@ fn walk(robot: &Robot, q: &[f64], world_from_root: &Pose, mut visit: impl FnMut(
             JointKind::Prismatic => Motion { angular: Vector3::zeros(), linear: axis },
             JointKind::Revolute | JointKind::Continuous => Motion { angular: axis, linear: world_from_joint.translation.cross(&axis) },
         };
-        current = child_placement(joint, &world_from_joint, q[i], q[i].sin_cos());
+        current = child_placement(joint, &world_from_joint, q[i], sin_cos(q[i]));
         visit(i, &current, motion);
     }
     current.compose(&robot.body_from_tip)

@@ -7,6 +7,9 @@
 
 mod derivatives;
 mod forward;
+pub mod trig;
 
 pub use derivatives::{tip_jacobian_contraction, tip_jacobian_derivatives, tip_pose_derivative};
-pub use forward::{body_placements_into, forward_kinematics, forward_kinematics_from, tip_and_motions_into, tip_jacobian, Kinematics};
+pub use forward::{
+    body_placements_into, forward_kinematics, forward_kinematics_by, forward_kinematics_from, tip_and_motions_by, tip_and_motions_into, tip_jacobian, Kinematics,
+};

@@ -187,10 +187,12 @@ pub(crate) fn joint_data<const N: usize>(robot: &Robot) -> [JointData; N] {
     })
 }
 
-/// Forward kinematics over lanes: the operations of `kinematics::forward_kinematics_from`, one for
-/// one, so a lane's bits are those of the scalar path.
+/// Forward kinematics over lanes: the operations of `kinematics::forward_kinematics_by`, one for
+/// one, so a lane's bits are those of the scalar path with the same sines and cosines: libm's,
+/// or [`crate::kinematics::trig::sin_cos`]'s when `REDUCED` (called here, not passed in as a
+/// function, so that it is inlined into a caller compiled for wider registers).
 #[inline(always)]
-pub(crate) fn place<T: Lane, const N: usize>(joints: &[JointData; N], body_from_tip: &Pose, root: Pose3<T>, q: &[T; N]) -> Placement<T, N> {
+pub(crate) fn place<T: Lane, const N: usize, const REDUCED: bool>(joints: &[JointData; N], body_from_tip: &Pose, root: Pose3<T>, q: &[T; N]) -> Placement<T, N> {
     let zero = T::splat(0.0);
     let one = T::splat(1.0);
     let identity: M3<T> = build!(3, [zero; 3], |i| build!(3, zero, |j| if i == j { one } else { zero }));
@@ -209,7 +211,7 @@ pub(crate) fn place<T: Lane, const N: usize>(joints: &[JointData; N], body_from_
             }
             Turn::Aligned(k, positive) => {
                 motion[i] = Twist { w: axis, v: cross(at.t, axis) };
-                let (s, c) = q[i].sin_cos();
+                let (s, c) = if REDUCED { crate::kinematics::trig::sin_cos(q[i]) } else { q[i].sin_cos() };
                 let (u, v) = ((k + 1) % 3, (k + 2) % 3);
                 let s = if positive { s } else { -s };
                 let mut r = [[zero; 3]; 3];
@@ -223,7 +225,7 @@ pub(crate) fn place<T: Lane, const N: usize>(joints: &[JointData; N], body_from_
             }
             Turn::General => {
                 motion[i] = Twist { w: axis, v: cross(at.t, axis) };
-                let (s, c) = q[i].sin_cos();
+                let (s, c) = if REDUCED { crate::kinematics::trig::sin_cos(q[i]) } else { q[i].sin_cos() };
                 let t = one - c;
                 let [x, y, z] = axis_local;
                 let turn = [
@@ -367,7 +369,7 @@ impl<const N: usize> Plan<N> {
 
         // Forward kinematics (`kinematics::forward_kinematics` from the identity).
         let identity: M3<T> = build!(3, [zero; 3], |i| build!(3, zero, |j| if i == j { one } else { zero }));
-        let Placement { motion, placed, tip } = place(&self.joints, &self.body_from_tip, Pose3 { r: identity, t: [zero; 3] }, q);
+        let Placement { motion, placed, tip } = place::<T, N, false>(&self.joints, &self.body_from_tip, Pose3 { r: identity, t: [zero; 3] }, q);
         let p = tip.t;
 
         // The Jacobian, rows 0–2 linear and 3–5 angular.
