@@ -63,6 +63,12 @@ fn benches(c: &mut Criterion) {
     // The fixed-size kernel: one configuration, and 64 in SIMD lanes (per configuration: / 64).
     let kernel = rivet::vibration::ImpactKernel::new(&robot, &model).unwrap();
     c.bench_function("vibration/kernel_impact_and_gradient_from_q", |b| b.iter(|| kernel.evaluate(black_box(&Q), 70.0).unwrap()));
+    // The same with the harmonics in 2 and 8 lanes (the one above takes 4 where it can).
+    for simd in [rivet::vibration::Simd::Baseline, rivet::vibration::Simd::Avx512] {
+        c.bench_function(&format!("vibration/kernel_impact_and_gradient_from_q_harmonics_in_{}_lanes", simd.lanes()), |b| {
+            b.iter(|| kernel.evaluate_with(simd, black_box(&Q), 70.0).unwrap())
+        });
+    }
     c.bench_function("vibration/kernel_impact_and_gradient_64_configurations", |b| {
         b.iter(|| random.iter().map(|q| kernel.evaluate(black_box(q), 70.0).unwrap().value).sum::<f64>())
     });

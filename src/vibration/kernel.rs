@@ -345,13 +345,13 @@ impl<const N: usize> Plan<N> {
 
     /// The kernel over lanes `T`, `q[i]` joint `i` of every lane.
     #[inline(always)]
-    fn evaluate<T: Lane, const GRADIENT: bool>(&self, q: &[T; N], omega: f64, work: &mut Workspace<T, N>) -> LaneOutput<T, N> {
-        self.answer::<T, GRADIENT>(&self.prepare(q), omega, work)
+    fn evaluate<T: Lane, F: Harmonics<T, N>, const GRADIENT: bool>(&self, q: &[T; N], omega: f64, work: &mut Workspace<T, N, F>) -> LaneOutput<T, N> {
+        self.answer::<T, F, GRADIENT>(&self.prepare(q), omega, work)
     }
 
     /// [`Plan::evaluate`] of a configuration already prepared.
     #[inline(always)]
-    fn answer<T: Lane, const GRADIENT: bool>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N>) -> LaneOutput<T, N> {
+    fn answer<T: Lane, F: Harmonics<T, N>, const GRADIENT: bool>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N, F>) -> LaneOutput<T, N> {
         let (value, impact, redo) = self.respond(prepared, omega, work);
         if !GRADIENT {
             return LaneOutput { value, gradient: [T::splat(0.0); N], impact, redo };
@@ -513,27 +513,15 @@ impl<const N: usize> Plan<N> {
     /// `d` and `x(0)` at ω from a prepared configuration, the harmonics' factorisations and
     /// solutions left in `work`; with the lanes the general path must decide.
     #[inline(always)]
-    fn respond<T: Lane>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N>) -> (T, [T; 6], T::Mask) {
+    fn respond<T: Lane, F: Harmonics<T, N>>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N, F>) -> (T, [T; 6], T::Mask) {
         let zero = T::splat(0.0);
-        let one = T::splat(1.0);
         let Prepared { a, gamma, b, .. } = prepared;
         let mut redo = prepared.redo;
         // T_k = (1 + j kω c) I − (kω)² T, factorised together (`linalg::TridiagonalFamily`).
         let h = self.harmonics;
-        let Workspace { family, y_hat, buffer, .. } = work;
-        for m in 0..h {
-            let wk = (m + 1) as f64 * omega;
-            for i in 0..N - 1 {
-                let off = Cx::real(T::splat(-wk * wk) * a[i + 1][i]);
-                family.lower[i][m] = off;
-                family.upper[i][m] = off;
-            }
-            for i in 0..N {
-                family.diagonal[i][m] = Cx::new(one - T::splat(wk * wk) * a[i][i], T::splat(wk * self.ratio));
-            }
-        }
-        redo = T::or(redo, family.factorise(h));
-        family.solve_shared(h, gamma, buffer, y_hat);
+        let Workspace { family, y_hat, .. } = work;
+        redo = T::or(redo, family.factorise_all(h, omega, self.ratio, a));
+        family.solve_all(h, gamma, y_hat);
 
         // Tip phasors c_k = a_k B ŷ_k.
         let rows = self.rows;
@@ -558,14 +546,14 @@ impl<const N: usize> Plan<N> {
     /// `d`'s gradient at ω by the adjoint pass (`gradient::displacement_gradient`), after
     /// [`Plan::respond`] left the harmonics in `work`.
     #[inline(always)]
-    fn adjoint<T: Lane>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N>, value: T, impact: [T; 6], mut redo: T::Mask) -> LaneOutput<T, N> {
+    fn adjoint<T: Lane, F: Harmonics<T, N>>(&self, prepared: &Prepared<T, N>, omega: f64, work: &mut Workspace<T, N, F>, value: T, impact: [T; 6], mut redo: T::Mask) -> LaneOutput<T, N> {
         let zero = T::splat(0.0);
         let Prepared { motion, composite, momentum, jac, pm, .. } = prepared;
         let (p, u) = (prepared.p, prepared.u);
         let h = self.harmonics;
         let rows = self.rows;
         let no_wrench = Wrench { n: [zero; 3], f: [zero; 3] };
-        let Workspace { family, y_hat, lambda, buffer } = work;
+        let Workspace { family, y_hat, lambda } = work;
         let z = self.weighted_p_sum(&pm, &y_hat[..h]);
         let mut x = [zero; 6];
         for r in 0..rows {
@@ -596,7 +584,7 @@ impl<const N: usize> Plan<N> {
             }
             Cx::real(t)
         });
-        family.solve_shared(h, &sigma, buffer, lambda);
+        family.solve_all(h, &sigma, lambda);
         // Ŵ = Σ_k (kω)² Re(w_k λ̂_k ŷ_kᵀ), column-major as `w[column][row]`.
         let mut w_hat = [[zero; N]; N];
         for m in 0..h {
@@ -721,18 +709,123 @@ fn identity_n<T: Lane, const N: usize>() -> [[T; N]; N] {
 
 /// The harmonics' storage, set up once and reused by every evaluation that shares it: each
 /// entry an evaluation reads, it has written before.
-struct Workspace<T: Lane, const N: usize> {
-    family: Family<T, N>,
+struct Workspace<T: Lane, const N: usize, F> {
+    family: F,
     y_hat: [[Cx<T>; N]; MAX_HARMONICS],
     lambda: [[Cx<T>; N]; MAX_HARMONICS],
+}
+
+impl<T: Lane, const N: usize, F: Harmonics<T, N>> Workspace<T, N, F> {
+    #[inline(always)]
+    fn new() -> Workspace<T, N, F> {
+        let z = Cx::zero();
+        Workspace { family: F::new(), y_hat: [[z; N]; MAX_HARMONICS], lambda: [[z; N]; MAX_HARMONICS] }
+    }
+}
+
+/// The harmonics' systems `T_k = (1 + j kω c) I − (kω)² T`, k = 1 … h, of the lanes `T`:
+/// factorised, then solved against shared right-hand sides.
+trait Harmonics<T: Lane, const N: usize>: 'static {
+    fn new() -> Self;
+    /// Sets up and factorises every `T_k` from `a` (the reduced `T` in its diagonal and
+    /// subdiagonal); returns the lanes where one is singular.
+    fn factorise_all(&mut self, h: usize, omega: f64, ratio: f64, a: &[[T; N]; N]) -> T::Mask;
+    /// `T_k⁻¹ rhs` for every k, harmonic-major in `out`.
+    fn solve_all(&mut self, h: usize, rhs: &[Cx<T>; N], out: &mut [[Cx<T>; N]; MAX_HARMONICS]);
+}
+
+/// One harmonic after the other, each member of the family a harmonic (any lanes: one
+/// configuration or several).
+struct ByHarmonic<T: Lane, const N: usize> {
+    family: Family<T, N>,
     buffer: [[Cx<T>; MAX_HARMONICS]; N],
 }
 
-impl<T: Lane, const N: usize> Workspace<T, N> {
+impl<T: Lane, const N: usize> Harmonics<T, N> for ByHarmonic<T, N> {
     #[inline(always)]
-    fn new() -> Workspace<T, N> {
-        let z = Cx::zero();
-        Workspace { family: Family::new(), y_hat: [[z; N]; MAX_HARMONICS], lambda: [[z; N]; MAX_HARMONICS], buffer: [[z; MAX_HARMONICS]; N] }
+    fn new() -> Self {
+        ByHarmonic { family: Family::new(), buffer: [[Cx::zero(); MAX_HARMONICS]; N] }
+    }
+
+    #[inline(always)]
+    fn factorise_all(&mut self, h: usize, omega: f64, ratio: f64, a: &[[T; N]; N]) -> T::Mask {
+        let family = &mut self.family;
+        for m in 0..h {
+            let wk = (m + 1) as f64 * omega;
+            for i in 0..N - 1 {
+                let off = Cx::real(T::splat(-wk * wk) * a[i + 1][i]);
+                family.lower[i][m] = off;
+                family.upper[i][m] = off;
+            }
+            for i in 0..N {
+                family.diagonal[i][m] = Cx::new(T::splat(1.0) - T::splat(wk * wk) * a[i][i], T::splat(wk * ratio));
+            }
+        }
+        family.factorise(h)
+    }
+
+    #[inline(always)]
+    fn solve_all(&mut self, h: usize, rhs: &[Cx<T>; N], out: &mut [[Cx<T>; N]; MAX_HARMONICS]) {
+        self.family.solve_shared(h, rhs, &mut self.buffer, out);
+    }
+}
+
+/// One configuration's harmonics side by side in the lanes of `H`, `H::LANES` to a member of
+/// the family: the operations of [`ByHarmonic`] on `f64`, lane by lane, so the same bits. The
+/// lanes past the last harmonic repeat it (and are not read back).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+struct HarmonicLanes<H: Wide, const N: usize> {
+    family: Family<H, N>,
+    buffer: [[Cx<H>; MAX_HARMONICS]; N],
+    out: [[Cx<H>; N]; MAX_HARMONICS],
+}
+
+impl<H: Wide, const N: usize> Harmonics<f64, N> for HarmonicLanes<H, N> {
+    #[inline(always)]
+    fn new() -> Self {
+        HarmonicLanes { family: Family::new(), buffer: [[Cx::zero(); MAX_HARMONICS]; N], out: [[Cx::zero(); N]; MAX_HARMONICS] }
+    }
+
+    #[inline(always)]
+    fn factorise_all(&mut self, h: usize, omega: f64, ratio: f64, a: &[[f64; N]; N]) -> bool {
+        let lanes = H::LANES;
+        let members = h.div_ceil(lanes);
+        let family = &mut self.family;
+        for c in 0..members {
+            let (mut minus_square, mut square, mut damping) = ([0.0; 8], [0.0; 8], [0.0; 8]);
+            for l in 0..lanes {
+                let wk = ((c * lanes + l).min(h - 1) + 1) as f64 * omega;
+                (minus_square[l], square[l], damping[l]) = (-wk * wk, wk * wk, wk * ratio);
+            }
+            let (minus_square, square, damping) = (H::load(&minus_square), H::load(&square), H::load(&damping));
+            for i in 0..N - 1 {
+                let off = Cx::real(minus_square * H::splat(a[i + 1][i]));
+                family.lower[i][c] = off;
+                family.upper[i][c] = off;
+            }
+            for i in 0..N {
+                family.diagonal[i][c] = Cx::new(H::splat(1.0) - square * H::splat(a[i][i]), damping);
+            }
+        }
+        !H::all(H::not(family.factorise(members)))
+    }
+
+    #[inline(always)]
+    fn solve_all(&mut self, h: usize, rhs: &[Cx<f64>; N], out: &mut [[Cx<f64>; N]; MAX_HARMONICS]) {
+        let lanes = H::LANES;
+        let members = h.div_ceil(lanes);
+        let shared: [Cx<H>; N] = std::array::from_fn(|i| Cx::new(H::splat(rhs[i].re), H::splat(rhs[i].im)));
+        self.family.solve_shared(members, &shared, &mut self.buffer, &mut self.out);
+        let (mut re, mut im) = ([0.0; 8], [0.0; 8]);
+        for (c, solution) in self.out[..members].iter().enumerate() {
+            for (i, x) in solution.iter().enumerate() {
+                x.re.store(&mut re);
+                x.im.store(&mut im);
+                for l in 0..lanes.min(h - c * lanes) {
+                    out[c * lanes + l][i] = Cx::new(re[l], im[l]);
+                }
+            }
+        }
     }
 }
 
@@ -743,18 +836,18 @@ thread_local! {
         std::cell::RefCell::new(rustc_hash::FxHashMap::default());
 }
 
-impl<T: Lane, const N: usize> Workspace<T, N> {
+impl<T: Lane, const N: usize, F: Harmonics<T, N>> Workspace<T, N, F> {
     /// The thread's workspace of this type, or a new one: a call does not set up the storage of
     /// all [`MAX_HARMONICS`] harmonics again (tens of kilobytes with wide lanes, the cost of
     /// several evaluations for a small batch).
-    fn take() -> Box<Workspace<T, N>> {
-        let kept = KEPT.with(|k| k.borrow_mut().remove(&std::any::TypeId::of::<Workspace<T, N>>()));
+    fn take() -> Box<Workspace<T, N, F>> {
+        let kept = KEPT.with(|k| k.borrow_mut().remove(&std::any::TypeId::of::<Workspace<T, N, F>>()));
         kept.and_then(|w| w.downcast().ok()).unwrap_or_else(|| Box::new(Workspace::new()))
     }
 
     /// Gives the workspace back to the thread.
-    fn put(self: Box<Workspace<T, N>>) {
-        KEPT.with(|k| k.borrow_mut().insert(std::any::TypeId::of::<Workspace<T, N>>(), self));
+    fn put(self: Box<Workspace<T, N, F>>) {
+        KEPT.with(|k| k.borrow_mut().insert(std::any::TypeId::of::<Workspace<T, N, F>>(), self));
     }
 }
 
@@ -1041,6 +1134,15 @@ impl ImpactKernel {
         }
     }
 
+    /// [`ImpactKernel::evaluate`] with the harmonics side by side in the lanes of `simd` (at most
+    /// what the processor offers): the same bits whatever the lanes.
+    pub fn evaluate_with(&self, simd: Simd, q: &[f64], omega: f64) -> Option<Evaluation> {
+        match &self.plan {
+            Dof::Six(plan) => one::<6, true>(simd, plan, Start::Q(dof_sized(q)), omega),
+            Dof::Seven(plan) => one::<7, true>(simd, plan, Start::Q(dof_sized(q)), omega),
+        }
+    }
+
     /// [`ImpactKernel::evaluate`] for the configurations `qs` (flat, [`ImpactKernel::dof`]
     /// values each), [`Simd::detected`]'s lanes at a time; one entry each in `out` (cleared
     /// first). Equal to [`ImpactKernel::evaluate`] of each, to the bit.
@@ -1117,7 +1219,7 @@ fn counted<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> (OperationC
         *xi = Counted(qi);
     }
     Counted::take();
-    let r = plan.evaluate::<Counted, true>(&x, omega, &mut Workspace::new());
+    let r = plan.evaluate::<Counted, ByHarmonic<Counted, N>, true>(&x, omega, &mut Workspace::new());
     let counts = Counted::take();
     let mut gradient = [0.0; 7];
     for (g, x) in gradient.iter_mut().zip(&r.gradient) {
@@ -1135,17 +1237,66 @@ fn dof_sized<const N: usize>(q: &[f64]) -> &[f64; N] {
     q.try_into().expect("the configuration's length must equal the kernel's dof")
 }
 
+/// Where one configuration's evaluation starts.
+#[derive(Clone, Copy)]
+enum Start<'a, const N: usize> {
+    Q(&'a [f64; N]),
+    Prepared(&'a Prepared<f64, N>),
+}
+
+/// The lanes one configuration's harmonics take: AVX2's 4 where the processor has them (on
+/// AVX-512 too: with 9 harmonics 8 lanes leave 7 of 16 idle, and measured slower).
+fn harmonic_lanes() -> Simd {
+    Simd::Avx2.supported()
+}
+
 fn scalar<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, q: &[f64], omega: f64) -> Option<Evaluation> {
-    let mut work = Workspace::<f64, N>::take();
-    let r = plan.evaluate::<f64, GRADIENT>(dof_sized(q), omega, &mut work);
-    work.put();
-    evaluation(r)
+    one::<N, GRADIENT>(harmonic_lanes(), plan, Start::Q(dof_sized(q)), omega)
 }
 
 /// [`scalar`] of a configuration already prepared.
 fn answer<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, prepared: &Prepared<f64, N>, omega: f64) -> Option<Evaluation> {
-    let mut work = Workspace::<f64, N>::take();
-    let r = plan.answer::<f64, GRADIENT>(prepared, omega, &mut work);
+    one::<N, GRADIENT>(harmonic_lanes(), plan, Start::Prepared(prepared), omega)
+}
+
+/// One configuration, its harmonics in the lanes of `simd` (at most what the processor
+/// offers).
+fn one<const N: usize, const GRADIENT: bool>(simd: Simd, plan: &Plan<N>, start: Start<N>, omega: f64) -> Option<Evaluation> {
+    #[cfg(target_arch = "x86_64")]
+    match simd.supported() {
+        // SAFETY: the features were detected on this processor (`Simd::supported`).
+        Simd::Avx512 => unsafe { one_avx512::<N, GRADIENT>(plan, start, omega) },
+        Simd::Avx2 => unsafe { one_avx2::<N, GRADIENT>(plan, start, omega) },
+        // SSE2 is part of x86-64.
+        Simd::Baseline => one_by::<HarmonicLanes<super::lanes::F64x2, N>, N, GRADIENT>(plan, start, omega),
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = simd;
+        one_by::<ByHarmonic<f64, N>, N, GRADIENT>(plan, start, omega)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn one_avx512<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, start: Start<N>, omega: f64) -> Option<Evaluation> {
+    one_by::<HarmonicLanes<super::lanes::F64x8, N>, N, GRADIENT>(plan, start, omega)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn one_avx2<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, start: Start<N>, omega: f64) -> Option<Evaluation> {
+    one_by::<HarmonicLanes<super::lanes::F64x4, N>, N, GRADIENT>(plan, start, omega)
+}
+
+/// One configuration with the harmonics' systems `F`.
+#[inline(always)]
+fn one_by<F: Harmonics<f64, N>, const N: usize, const GRADIENT: bool>(plan: &Plan<N>, start: Start<N>, omega: f64) -> Option<Evaluation> {
+    let mut work = Workspace::<f64, N, F>::take();
+    let r = match start {
+        Start::Q(q) => plan.evaluate::<f64, F, GRADIENT>(q, omega, &mut work),
+        Start::Prepared(prepared) => plan.answer::<f64, F, GRADIENT>(prepared, omega, &mut work),
+    };
     work.put();
     evaluation(r)
 }
@@ -1195,7 +1346,7 @@ unsafe fn batch_avx2<const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs: &
 fn batch_wide<T: Wide, const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs: &[f64], omega: f64, out: &mut Vec<Option<Evaluation>>) {
     let lanes = T::LANES;
     let mut buffer = [0.0; 8];
-    let mut work = Workspace::<T, N>::take();
+    let mut work = Workspace::<T, N, ByHarmonic<T, N>>::take();
     for chunk in qs.chunks(lanes * N) {
         let count = chunk.len() / N;
         // A short last chunk repeats its last configuration in the spare lanes.
@@ -1206,7 +1357,7 @@ fn batch_wide<T: Wide, const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs:
             }
             *qj = T::load(&buffer);
         }
-        let r = plan.evaluate::<T, GRADIENT>(&q, omega, &mut work);
+        let r = plan.evaluate::<T, ByHarmonic<T, N>, GRADIENT>(&q, omega, &mut work);
         let redo = T::bits(r.redo);
         let mut value = [0.0; 8];
         r.value.store(&mut value);
@@ -1233,4 +1384,46 @@ fn batch_wide<T: Wide, const N: usize, const GRADIENT: bool>(plan: &Plan<N>, qs:
         }
     }
     work.put();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The harmonics in lanes (every width the processor offers) against one harmonic after the
+    /// other, to the bit: value, gradient and impact vector, and which configurations are handed
+    /// back. Arms of 6 and 7 joints, models of 1 to 16 harmonics (every filling of the last
+    /// register), ω from far below the first resonance to far above it.
+    #[test]
+    fn harmonics_in_lanes_give_the_bits_of_one_harmonic_after_the_other() {
+        use crate::vibration::VibrationSettings;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let ur5e = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/robots/ur5e_bar.urdf");
+        let arms = [crate::model::panda("bar_tip").unwrap(), crate::model::load_urdf_file(&ur5e, "bar_tip").unwrap()];
+        let (mut compared, mut handed_back) = (0, 0);
+        for robot in &arms {
+            for harmonics in [1, 2, 3, 4, 5, 7, 8, 9, 12, 16] {
+                let model = VibrationSettings { harmonics, ..VibrationSettings::default() }.resolve(robot.dof()).unwrap();
+                let kernel = ImpactKernel::new(robot, &model).unwrap();
+                for _ in 0..40 {
+                    let q = crate::ik::random_configuration(robot, &mut rng);
+                    for omega in [3.0, 70.0, 150.0, 900.0] {
+                        let slow = match &kernel.plan {
+                            Dof::Six(plan) => one_by::<ByHarmonic<f64, 6>, 6, true>(plan, Start::Q(dof_sized(&q)), omega),
+                            Dof::Seven(plan) => one_by::<ByHarmonic<f64, 7>, 7, true>(plan, Start::Q(dof_sized(&q)), omega),
+                        };
+                        for simd in [Simd::Baseline, Simd::Avx2, Simd::Avx512] {
+                            let fast = kernel.evaluate_with(simd, &q, omega);
+                            let bits = |e: &Option<Evaluation>| e.map(|e| (e.value.to_bits(), e.gradient.map(f64::to_bits), e.impact_vector.map(f64::to_bits)));
+                            assert_eq!(bits(&fast), bits(&slow), "{harmonics} harmonics, ω = {omega}, {simd:?}, q = {q:?}");
+                            compared += 1;
+                        }
+                        handed_back += usize::from(slow.is_none());
+                    }
+                }
+            }
+        }
+        assert!(compared > 9000 && handed_back < compared / 10, "{compared} compared, {handed_back} handed back");
+    }
 }
