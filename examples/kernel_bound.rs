@@ -12,6 +12,10 @@
 //!   multiplications on two others (FP0, FP1): at least `max(a, m) / 2` cycles.
 //! - On both, the divider takes `divsd`/`sqrtsd` one per 4 cycles at best: at least `4 v`.
 //!
+//! The scalar kernel runs the harmonics' systems (their set-up, factorisation and solves) with 4
+//! harmonics to an AVX2 register: `⌈h/4⌉` instructions for the operations of `h` harmonics. The
+//! second pair of bounds counts them so.
+//!
 //! The clock is measured with a loop of dependent decrements (one per cycle).
 
 use std::time::Instant;
@@ -46,16 +50,16 @@ fn main() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut qs: Vec<Vec<f64>> = vec![vec![0.1, -0.7, 0.2, -2.3, 0.1, 1.6, 0.8]];
     qs.extend((0..64).map(|_| rivet::ik::random_configuration(&robot, &mut rng)));
-    let mut least: Option<OperationCounts> = None;
+    let mut least: Option<(OperationCounts, OperationCounts)> = None;
     for q in &qs {
         let (counts, evaluation) = kernel.operation_counts(q, 70.0);
         assert_eq!(evaluation, kernel.evaluate(q, 70.0), "the counting run gives the kernel's bits");
         let total = |c: &OperationCounts| c.add + c.mul + c.div + c.sqrt;
-        if least.is_none_or(|l| total(&counts) < total(&l)) {
-            least = Some(counts);
+        if least.is_none_or(|l| total(&counts) < total(&l.0)) {
+            least = Some((counts, kernel.harmonic_system_counts(q, 70.0)));
         }
     }
-    let c = least.unwrap();
+    let (c, systems) = least.unwrap();
     let (add, mul, divider) = (c.add as f64, c.mul as f64, (c.div + c.sqrt) as f64);
     let clock = cycles_per_second();
     println!("operations of one evaluation (the fewest over {} configurations): {c:?}", qs.len());
@@ -68,6 +72,19 @@ fn main() {
     for (name, cycles) in &bounds {
         let here = if name.starts_with(core) { "  <- this processor" } else { "" };
         println!("{name}: {cycles:.0} cycles, {:.3} µs at this clock{here}", cycles / clock * 1e6);
+    }
+    // The harmonics' systems run with 4 harmonics to an AVX2 register: ⌈h/4⌉ instructions for
+    // the h harmonics' operations.
+    let h = model.coefficients.len() as f64;
+    let share = (h / 4.0).ceil() / h;
+    let lanes = |all: u64, of_systems: u64| (all - of_systems) as f64 + of_systems as f64 * share;
+    let (add4, mul4, divider4) = (lanes(c.add, systems.add), lanes(c.mul, systems.mul), lanes(c.div + c.sqrt, systems.div + systems.sqrt));
+    println!("of these, the harmonics' systems (in 4 lanes in the scalar kernel): {systems:?}");
+    let zen = (add4 / 2.0).max(mul4 / 2.0).max(4.0 * divider4);
+    let golden_cove = ((add4 + mul4 + divider4) / 3.0).max(4.0 * divider4);
+    for (name, cycles) in [("Intel Golden Cove", golden_cove), ("AMD Zen 3–5", zen)] {
+        let here = if name.starts_with(core) { "  <- this processor" } else { "" };
+        println!("{name}, the systems in 4 lanes: {cycles:.0} cycles, {:.3} µs at this clock{here}", cycles / clock * 1e6);
     }
     println!("(sin_cos calls, loads and stores not counted)");
 }

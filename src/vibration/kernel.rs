@@ -11,7 +11,7 @@
 //! zero displacement, a column the reduction skips in some lanes only) is handed to the general
 //! path, which decides it.
 
-use super::lanes::{Cx, Lane, OperationCounts, Wide};
+use super::lanes::{Counted, Cx, Lane, OperationCounts, Wide};
 use super::VibrationModel;
 use crate::math::Pose;
 use crate::model::{JointKind, Robot};
@@ -1194,6 +1194,18 @@ impl ImpactKernel {
     /// the data but its pivoting and skips, so the count is nearly the same at every
     /// configuration), with the evaluation the counting run gave (equal to `evaluate`'s).
     pub fn operation_counts(&self, q: &[f64], omega: f64) -> (OperationCounts, Option<Evaluation>) {
+        let (total, _, evaluation) = self.counted(q, omega);
+        (total, evaluation)
+    }
+
+    /// Of [`ImpactKernel::operation_counts`], those of the harmonics' systems (set up,
+    /// factorised and solved for `d` and for the adjoint): what one configuration runs with its
+    /// harmonics side by side in vector lanes.
+    pub fn harmonic_system_counts(&self, q: &[f64], omega: f64) -> OperationCounts {
+        self.counted(q, omega).1
+    }
+
+    fn counted(&self, q: &[f64], omega: f64) -> (OperationCounts, OperationCounts, Option<Evaluation>) {
         match &self.plan {
             Dof::Six(plan) => counted(plan, q, omega),
             Dof::Seven(plan) => counted(plan, q, omega),
@@ -1212,14 +1224,14 @@ impl ImpactKernel {
 
 /// The kernel run once at `q` on [`super::lanes::Counted`] numbers: its operations, and whether
 /// it gives the scalar kernel's answer (it must: the same operations on the same values).
-fn counted<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> (OperationCounts, Option<Evaluation>) {
-    use super::lanes::Counted;
+fn counted<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> (OperationCounts, OperationCounts, Option<Evaluation>) {
     let mut x = [Counted(0.0); N];
     for (xi, &qi) in x.iter_mut().zip(q) {
         *xi = Counted(qi);
     }
     Counted::take();
-    let r = plan.evaluate::<Counted, ByHarmonic<Counted, N>, true>(&x, omega, &mut Workspace::new());
+    let mut work = Workspace::new();
+    let r = plan.evaluate::<Counted, Tallied<N>, true>(&x, omega, &mut work);
     let counts = Counted::take();
     let mut gradient = [0.0; 7];
     for (g, x) in gradient.iter_mut().zip(&r.gradient) {
@@ -1229,7 +1241,38 @@ fn counted<const N: usize>(plan: &Plan<N>, q: &[f64], omega: f64) -> (OperationC
     for (v, x) in impact.iter_mut().zip(&r.impact) {
         *v = x.0;
     }
-    (counts, (!r.redo).then_some(Evaluation { value: r.value.0, gradient, impact_vector: impact }))
+    (counts, work.family.tally, (!r.redo).then_some(Evaluation { value: r.value.0, gradient, impact_vector: impact }))
+}
+
+/// [`ByHarmonic`] on counting numbers, keeping apart the operations of its own calls.
+struct Tallied<const N: usize> {
+    inner: ByHarmonic<Counted, N>,
+    tally: OperationCounts,
+}
+
+impl<const N: usize> Tallied<N> {
+    fn tallied<R>(&mut self, f: impl FnOnce(&mut ByHarmonic<Counted, N>) -> R) -> R {
+        let before = Counted::take();
+        let r = f(&mut self.inner);
+        let own = Counted::take();
+        self.tally = self.tally.plus(&own);
+        Counted::add(before.plus(&own));
+        r
+    }
+}
+
+impl<const N: usize> Harmonics<Counted, N> for Tallied<N> {
+    fn new() -> Self {
+        Tallied { inner: ByHarmonic::new(), tally: OperationCounts::default() }
+    }
+
+    fn factorise_all(&mut self, h: usize, omega: f64, ratio: f64, a: &[[Counted; N]; N]) -> bool {
+        self.tallied(|f| f.factorise_all(h, omega, ratio, a))
+    }
+
+    fn solve_all(&mut self, h: usize, rhs: &[Cx<Counted>; N], out: &mut [[Cx<Counted>; N]; MAX_HARMONICS]) {
+        self.tallied(|f| f.solve_all(h, rhs, out))
+    }
 }
 
 /// `q` as an array of the kernel's dof.

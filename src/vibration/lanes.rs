@@ -484,6 +484,25 @@ impl Counted {
     pub fn take() -> OperationCounts {
         COUNTS.with(|c| c.replace(OperationCounts::default()))
     }
+
+    /// Adds `counts` to the running ones.
+    pub(crate) fn add(counts: OperationCounts) {
+        Counted::count(|c| *c = c.plus(&counts));
+    }
+}
+
+impl OperationCounts {
+    /// Both counts together.
+    pub fn plus(&self, o: &OperationCounts) -> OperationCounts {
+        OperationCounts {
+            add: self.add + o.add,
+            mul: self.mul + o.mul,
+            div: self.div + o.div,
+            sqrt: self.sqrt + o.sqrt,
+            sin_cos: self.sin_cos + o.sin_cos,
+            other: self.other + o.other,
+        }
+    }
 }
 
 macro_rules! counted {
