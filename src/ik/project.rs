@@ -4,6 +4,10 @@
 //! axis `−n`), Jacobian `[J_v; −[z]× J_ω]` (rank 5: rotation about the axis is free). Steps
 //! `Δq = −Jᵀ (J Jᵀ + μ² I)⁻¹ f`, at most `max_step` long, clamped to the joint limits. A start
 //! that stops converging (its residual not halved over 10 iterations) is given up early.
+//!
+//! The iterations take the joints' sines and cosines from [`crate::kinematics::trig`] (within 1
+//! ulp of libm's, several lanes at once); the configuration they end at is measured again with
+//! libm by everything downstream.
 
 use nalgebra::{Matrix6, Matrix6xX, Vector3, Vector6};
 
