@@ -591,30 +591,34 @@ impl<const N: usize> Plan<N> {
             let (wr, wi) = self.weights[m];
             let square = ((m + 1) as f64 * omega).powi(2);
             let scale = Cx::splat((wr * square, wi * square));
+            // μ's real and imaginary parts apart, so a column's update runs down contiguous rows.
             let mu: [Cx<T>; N] = build!(N, Cx::zero(), |i| lambda[m][i].mul(scale));
+            let (mu_re, mu_im): ([T; N], [T; N]) = (mu.map(|x| x.re), mu.map(|x| x.im));
             for (column, yj) in w_hat.iter_mut().zip(&y_hat[m]) {
-                for (x, mi) in column.iter_mut().zip(&mu) {
-                    *x = *x + (mi.re * yj.re - mi.im * yj.im);
+                for ((x, &re), &im) in column.iter_mut().zip(&mu_re).zip(&mu_im) {
+                    *x = *x + (re * yj.re - im * yj.im);
                 }
             }
         }
         let rho = self.weighted_p_sum(&pm, &lambda[..h]);
-        // W = P Ŵ Pᵀ (`gradient::congruence`), entries `[row][column]`.
+        // W = P Ŵ Pᵀ (`gradient::congruence`), kept by columns (`[column][row]`, as `t = Ŵ Pᵀ`)
+        // so that every sum runs down contiguous rows.
         let mut t = [[zero; N]; N];
         for j in 0..N {
             for k in 0..N {
                 let pjk = pm[j][k];
                 for i in 0..N {
-                    t[i][j] = t[i][j] + w_hat[k][i] * pjk;
+                    t[j][i] = t[j][i] + w_hat[k][i] * pjk;
                 }
             }
         }
+        let pt: [[T; N]; N] = build!(N, [zero; N], |k| build!(N, zero, |i| pm[i][k]));
         let mut wm = [[zero; N]; N];
         for j in 0..N {
             for k in 0..N {
-                let tkj = t[k][j];
+                let tkj = t[j][k];
                 for i in 0..N {
-                    wm[i][j] = wm[i][j] + pm[i][k] * tkj;
+                    wm[j][i] = wm[j][i] + pt[k][i] * tkj;
                 }
             }
         }
@@ -641,7 +645,7 @@ impl<const N: usize> Plan<N> {
         let mut gs: [Wrench<T>; N] = build!(N, no_wrench, |i| {
             let mut acc = Wrench { n: [zero; 3], f: [zero; 3] };
             for (j, f) in momentum.iter().enumerate() {
-                let c = wm[i][j] + wm[j][i];
+                let c = wm[j][i] + wm[i][j];
                 acc = Wrench { n: add3(acc.n, scale3(f.n, c)), f: add3(acc.f, scale3(f.f, c)) };
             }
             acc
@@ -657,7 +661,7 @@ impl<const N: usize> Plan<N> {
             }
             mass_part[m] = total;
             for i in 0..N {
-                let c = wm[i][m] + wm[m][i];
+                let c = wm[m][i] + wm[i][m];
                 for e in 0..3 {
                     gs[i].n[e] = gs[i].n[e] - momentum[m].n[e] * c;
                     gs[i].f[e] = gs[i].f[e] - momentum[m].f[e] * c;
