@@ -65,27 +65,23 @@ fn main() {
     println!("operations of one evaluation (the fewest over {} configurations): {c:?}", qs.len());
     println!("clock (dependent decrements): {:.3} GHz", clock / 1e9);
     let core = core();
-    let bounds: Vec<(&str, f64)> = vec![
-        ("Intel Golden Cove: max((a + m + v) / 3, 4 v)", ((add + mul + divider) / 3.0).max(4.0 * divider)),
-        ("AMD Zen 3–5: max(a / 2, m / 2, 4 v)", (add / 2.0).max(mul / 2.0).max(4.0 * divider)),
-    ];
-    for (name, cycles) in &bounds {
-        let here = if name.starts_with(core) { "  <- this processor" } else { "" };
-        println!("{name}: {cycles:.0} cycles, {:.3} µs at this clock{here}", cycles / clock * 1e6);
-    }
+    // Each core model's bound, in cycles, for `a` additions, `m` multiplications and `v` divider operations.
+    let bounds = |a: f64, m: f64, v: f64| [("Intel Golden Cove", ": max((a + m + v) / 3, 4 v)", ((a + m + v) / 3.0).max(4.0 * v)), ("AMD Zen 3–5", ": max(a / 2, m / 2, 4 v)", (a / 2.0).max(m / 2.0).max(4.0 * v))];
+    let print = |rows: [(&str, &str, f64); 2], what: &str| {
+        for (name, formula, cycles) in rows {
+            let here = if name.starts_with(core) { "  <- this processor" } else { "" };
+            let formula = if what.is_empty() { formula } else { "" };
+            println!("{name}{what}{formula}: {cycles:.0} cycles, {:.3} µs at this clock{here}", cycles / clock * 1e6);
+        }
+    };
+    print(bounds(add, mul, divider), "");
     // The harmonics' systems run with 4 harmonics to an AVX2 register: ⌈h/4⌉ instructions for
     // the h harmonics' operations.
     let h = model.coefficients.len() as f64;
     let share = (h / 4.0).ceil() / h;
     let lanes = |all: u64, of_systems: u64| (all - of_systems) as f64 + of_systems as f64 * share;
-    let (add4, mul4, divider4) = (lanes(c.add, systems.add), lanes(c.mul, systems.mul), lanes(c.div + c.sqrt, systems.div + systems.sqrt));
     println!("of these, the harmonics' systems (in 4 lanes in the scalar kernel): {systems:?}");
-    let zen = (add4 / 2.0).max(mul4 / 2.0).max(4.0 * divider4);
-    let golden_cove = ((add4 + mul4 + divider4) / 3.0).max(4.0 * divider4);
-    for (name, cycles) in [("Intel Golden Cove", golden_cove), ("AMD Zen 3–5", zen)] {
-        let here = if name.starts_with(core) { "  <- this processor" } else { "" };
-        println!("{name}, the systems in 4 lanes: {cycles:.0} cycles, {:.3} µs at this clock{here}", cycles / clock * 1e6);
-    }
+    print(bounds(lanes(c.add, systems.add), lanes(c.mul, systems.mul), lanes(c.div + c.sqrt, systems.div + systems.sqrt)), ", the systems in 4 lanes");
     println!("(sin_cos calls, loads and stores not counted)");
 }
 
