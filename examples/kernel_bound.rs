@@ -88,7 +88,9 @@ fn main() {
 /// The first word of the matching bound's name for this processor, from CPUID.
 #[cfg(target_arch = "x86_64")]
 fn core() -> &'static str {
-    // SAFETY: CPUID leaves 0 and 1 exist on every x86-64 processor.
+    // SAFETY: CPUID leaves 0 and 1 exist on every x86-64 processor (newer toolchains call the
+    // intrinsic safe, older ones do not).
+    #[allow(unused_unsafe)]
     let (vendor, signature) = unsafe { (std::arch::x86_64::__cpuid(0), std::arch::x86_64::__cpuid(1).eax) };
     let family = ((signature >> 8) & 0xf) + if (signature >> 8) & 0xf == 0xf { (signature >> 20) & 0xff } else { 0 };
     match (vendor.ebx, family) {

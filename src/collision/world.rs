@@ -11,6 +11,7 @@ use super::bvh::ObstacleTree;
 use super::climb::ClimbingHull;
 use super::obb::{obb_gap, obb_overlap, Obb};
 use super::{CollisionError, CollisionSettings};
+use crate::kinematics::lanes::{PlacementLanes, MAX_LANES};
 use crate::kinematics::{body_placements_into, forward_kinematics_from};
 use crate::math::Pose;
 use crate::model::{JointKind, Robot};
@@ -106,6 +107,8 @@ pub struct CollisionWorld {
     tree: ObstacleTree,
     /// Pairs of robot shapes checked against each other.
     self_pairs: Vec<(usize, usize)>,
+    /// The bodies of several steps of a motion placed at once, for an arm of 6 or 7 joints.
+    lanes: Option<PlacementLanes>,
     world_from_base: Pose,
     margin: f64,
     resolution: f64,
@@ -267,6 +270,7 @@ impl CollisionWorld {
             meets_obstacles,
             tree,
             self_pairs,
+            lanes: PlacementLanes::new(robot),
             world_from_base: scene.world_from_base,
             margin: settings.margin,
             resolution: settings.motion_resolution,
@@ -284,8 +288,13 @@ impl CollisionWorld {
     /// World placement of every robot shape into `scratch.placed`, reusing its room.
     fn place(&self, robot: &Robot, q: &[f64], scratch: &mut Scratch) {
         body_placements_into(robot, q, &self.world_from_base, &mut scratch.bodies);
-        scratch.placed.clear();
-        scratch.placed.extend(self.shapes.iter().map(|s| Placed::new(s, &scratch.bodies[s.body])));
+        self.place_shapes(&scratch.bodies, &mut scratch.placed);
+    }
+
+    /// Every robot shape placed on its body, the bodies placed (`bodies[0]` the root).
+    fn place_shapes(&self, bodies: &[Pose], placed: &mut Vec<Placed>) {
+        placed.clear();
+        placed.extend(self.shapes.iter().map(|s| Placed::new(s, &bodies[s.body])));
     }
 
     /// Whether two placed shapes touch (or come within the margin); robot hulls answer GJK's
@@ -619,37 +628,49 @@ impl CollisionWorld {
         visited[steps] = true;
         let widen = Self::chunk_widening(&sweeps, steps);
         let mut nearby: Vec<Option<Nearby>> = vec![None; steps / CHUNK_STEPS + 1];
-        let mut scratch = Scratch::default();
-        let mut q = Vec::with_capacity(q0.len());
-        // Whether step k collides; each step is checked once.
-        let mut collides = |k: usize| -> bool {
-            if visited[k] {
-                return false;
+        // First the steps next to each end: a motion out of contact (the bar at a hole, a few
+        // millimetres off the skin) that turns into the structure collides there. Then van der
+        // Corput order over the rest of 1 … steps−1. Each step once.
+        let ends = (1..=END_STEPS.min(steps - 1)).flat_map(|k| [k, steps - k]);
+        let strides = std::iter::successors(Some(steps.next_power_of_two()), |&s| (s > 1).then_some(s / 2));
+        let mut order = ends.chain(strides.flat_map(|stride| (stride..steps).step_by(stride))).filter(|&k| !std::mem::replace(&mut visited[k], true));
+        // The steps are taken in that order, as many at a time as the lanes place together, and
+        // checked one by one: the first that collides ends the motion.
+        let width = self.lanes.as_ref().map_or(1, PlacementLanes::lanes);
+        let mut qs: [Vec<f64>; MAX_LANES] = std::array::from_fn(|_| Vec::with_capacity(q0.len()));
+        let mut bodies: [Vec<Pose>; MAX_LANES] = std::array::from_fn(|_| Vec::with_capacity(q0.len() + 1));
+        let mut placed = Vec::with_capacity(self.shapes.len());
+        let mut ks = [0; MAX_LANES];
+        loop {
+            let mut count = 0;
+            while count < width
+                && let Some(k) = order.next()
+            {
+                ks[count] = k;
+                Self::interpolate_into(q0, q1, k as f64 / steps as f64, &mut qs[count]);
+                count += 1;
             }
-            visited[k] = true;
-            Self::interpolate_into(q0, q1, k as f64 / steps as f64, &mut q);
-            if !robot.within_limits(&q) {
+            if count == 0 {
                 return true;
             }
-            self.place(robot, &q, &mut scratch);
-            let placed = &scratch.placed;
-            let chunk = nearby[k / CHUNK_STEPS].get_or_insert_with(|| self.nearby(placed, &widen));
-            !self.free(placed, Some(chunk))
-        };
-        // First the steps next to each end: a motion out of contact (the bar at a hole, a
-        // few millimetres off the skin) that turns into the structure collides there.
-        if (1..=END_STEPS.min(steps - 1)).flat_map(|k| [k, steps - k]).any(&mut collides) {
-            return false;
-        }
-        // Then van der Corput order over the rest of 1 … steps−1.
-        let mut stride = steps.next_power_of_two();
-        while stride >= 1 {
-            if (stride..steps).step_by(stride).any(&mut collides) {
-                return false;
+            match &self.lanes {
+                Some(lanes) if count > 1 => {
+                    let refs: [&[f64]; MAX_LANES] = std::array::from_fn(|c| qs[c].as_slice());
+                    lanes.place_into(&refs[..count], &self.world_from_base, &mut bodies);
+                }
+                _ => body_placements_into(robot, &qs[0], &self.world_from_base, &mut bodies[0]),
             }
-            stride /= 2;
+            for c in 0..count {
+                if !robot.within_limits(&qs[c]) {
+                    return false;
+                }
+                self.place_shapes(&bodies[c], &mut placed);
+                let chunk = nearby[ks[c] / CHUNK_STEPS].get_or_insert_with(|| self.nearby(&placed, &widen));
+                if !self.free(&placed, Some(chunk)) {
+                    return false;
+                }
+            }
         }
-        true
     }
 
     /// Per robot shape, how far its bounding sphere's centre can be from where it is at another

@@ -95,9 +95,10 @@ fn child_placement(joint: &crate::model::Joint, world_from_joint: &Pose, q: f64,
     }
 }
 
-/// The bodies' placements of [`forward_kinematics_from`] (the same operations, so the same
-/// bits) into `out` (cleared first; `out[0]` is the root), without the joints' twists or the
-/// tip: what a collision check needs, with no allocation once `out` has room.
+/// The bodies' placements of [`forward_kinematics_by`] with the sines and cosines of
+/// [`super::trig::sin_cos`] (the same operations, so the same bits) into `out` (cleared first;
+/// `out[0]` is the root), without the joints' twists or the tip: what a collision check needs,
+/// with no allocation once `out` has room.
 pub fn body_placements_into(robot: &Robot, q: &[f64], world_from_root: &Pose, out: &mut Vec<Pose>) {
     assert_eq!(q.len(), robot.dof(), "joint vector length must equal the robot's dof");
     out.clear();
@@ -105,7 +106,7 @@ pub fn body_placements_into(robot: &Robot, q: &[f64], world_from_root: &Pose, ou
     let mut current = *world_from_root;
     for (joint, &x) in robot.joints.iter().zip(q) {
         let world_from_joint = current.compose(&joint.parent_from_joint);
-        let trig = if joint.kind == JointKind::Prismatic { (0.0, 1.0) } else { x.sin_cos() };
+        let trig = if joint.kind == JointKind::Prismatic { (0.0, 1.0) } else { super::trig::sin_cos(x) };
         current = child_placement(joint, &world_from_joint, x, trig);
         out.push(current);
     }
@@ -188,8 +189,9 @@ mod tests {
         }
     }
 
-    /// The placements alone are those of the full forward kinematics, to the bit, for revolute
-    /// and prismatic joints, into a buffer reused from call to call.
+    /// The placements alone are those of the full forward kinematics with the same sines and
+    /// cosines, to the bit, for revolute and prismatic joints, into a buffer reused from call to
+    /// call.
     #[test]
     fn body_placements_alone_are_the_forward_kinematics_placements() {
         let robot = crate::model::panda("bar_tip").unwrap();
@@ -204,7 +206,7 @@ mod tests {
             for _ in 0..200 {
                 let q: Vec<f64> = r.joints.iter().map(|j| rng.random_range(j.lower..=j.upper)).collect();
                 body_placements_into(r, &q, &root, &mut out);
-                let full = forward_kinematics_from(r, &q, &root).world_from_body;
+                let full = forward_kinematics_by(r, &q, &root, crate::kinematics::trig::sin_cos).world_from_body;
                 assert_eq!(out.len(), full.len());
                 for (a, b) in out.iter().zip(&full) {
                     assert_eq!(a.rotation, b.rotation, "at {q:?}");

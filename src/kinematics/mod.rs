@@ -7,6 +7,7 @@
 
 mod derivatives;
 mod forward;
+pub mod lanes;
 pub mod trig;
 
 pub use derivatives::{tip_jacobian_contraction, tip_jacobian_derivatives, tip_pose_derivative};
