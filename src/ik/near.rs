@@ -78,7 +78,16 @@ mod tests {
             for step in 0..3000 {
                 // Points clustered along a curve, so that many queries fall near the limit.
                 let t = rng.random_range(0.0..1.0f64);
-                let q: Vec<f64> = (0..7).map(|j| (t * (j + 1) as f64).sin() + rng.random_range(-0.15..0.15)).collect();
+                let mut q: Vec<f64> = (0..7).map(|j| (t * (j + 1) as f64).sin() + rng.random_range(-0.15..0.15)).collect();
+                // Now and then a point of the set again, or one `r` from it along a grid joint
+                // (across a cell's face): the answers at the edge of the radius.
+                if step % 7 == 3 && !points.is_empty() {
+                    q = points[rng.random_range(0..points.len())].clone();
+                    if step % 2 == 1 {
+                        let j = set.joints[rng.random_range(0..set.joints.len())];
+                        q[j] += if rng.random_bool(0.5) { r } else { -r };
+                    }
+                }
                 let scan = points.iter().any(|p| wrap.distance(p, &q) <= r);
                 assert_eq!(set.any_within(&q), scan, "r = {r}, step {step}");
                 if scan { near += 1 } else { far += 1 }
@@ -87,7 +96,7 @@ mod tests {
                     points.push(q);
                 }
             }
-            assert!(far > 0 && (r == 0.0 || near > 0), "r = {r}: {near} near, {far} far");
+            assert!(far > 0 && near > 100, "r = {r}: {near} near, {far} far");
         }
     }
 }
