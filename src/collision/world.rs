@@ -621,6 +621,15 @@ impl CollisionWorld {
     /// the joint's step, so the list holds all the tree would find at each step, and in its
     /// order: the answers are those of [`CollisionWorld::is_valid`] at each step.
     pub fn steps_valid(&self, robot: &Robot, q0: &[f64], q1: &[f64]) -> bool {
+        self.invalid_step(robot, q0, q1, None).is_none()
+    }
+
+    /// [`CollisionWorld::steps_valid`], with where it failed: `None` when every step is valid,
+    /// else the fraction along `q0 → q1` of the invalid step it found. The step nearest the
+    /// fraction `hint` is checked first (the rest in the usual order): the answer is the same
+    /// whatever the hint, as every step must be valid, but a hint where a neighbouring motion
+    /// failed often finds this one's collision at once.
+    pub fn invalid_step(&self, robot: &Robot, q0: &[f64], q1: &[f64], hint: Option<f64>) -> Option<f64> {
         let sweeps = self.shape_sweeps(robot, q0, q1);
         let steps = self.steps_for(&sweeps);
         let mut visited = vec![false; steps + 1];
@@ -631,7 +640,8 @@ impl CollisionWorld {
         // First the steps next to each end: a motion out of contact (the bar at a hole, a few
         // millimetres off the skin) that turns into the structure collides there. Then van der
         // Corput order over the rest of 1 … steps−1. Each step once.
-        let ends = (1..=END_STEPS.min(steps - 1)).flat_map(|k| [k, steps - k]);
+        let hinted = hint.filter(|h| h.is_finite() && steps > 1).map(|h| ((h * steps as f64).round() as usize).clamp(1, steps - 1));
+        let ends = hinted.into_iter().chain((1..=END_STEPS.min(steps - 1)).flat_map(|k| [k, steps - k]));
         let strides = std::iter::successors(Some(steps.next_power_of_two()), |&s| (s > 1).then_some(s / 2));
         let mut order = ends.chain(strides.flat_map(|stride| (stride..steps).step_by(stride))).filter(|&k| !std::mem::replace(&mut visited[k], true));
         // The steps are taken in that order, as many at a time as the lanes place together, and
@@ -651,7 +661,7 @@ impl CollisionWorld {
                 count += 1;
             }
             if count == 0 {
-                return true;
+                return None;
             }
             match &self.lanes {
                 Some(lanes) if count > 1 => {
@@ -661,13 +671,14 @@ impl CollisionWorld {
                 _ => body_placements_into(robot, &qs[0], &self.world_from_base, &mut bodies[0]),
             }
             for c in 0..count {
+                let fraction = ks[c] as f64 / steps as f64;
                 if !robot.within_limits(&qs[c]) {
-                    return false;
+                    return Some(fraction);
                 }
                 self.place_shapes(&bodies[c], &mut placed);
                 let chunk = nearby[ks[c] / CHUNK_STEPS].get_or_insert_with(|| self.nearby(&placed, &widen));
                 if !self.free(&placed, Some(chunk)) {
-                    return false;
+                    return Some(fraction);
                 }
             }
         }

@@ -330,7 +330,7 @@ pub fn shortcut(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>, roun
     greedy(robot, world, path)
 }
 
-/// From each waypoint, the farthest later one reachable straight.
+/// From each waypoint, the farthest later one reachable straight (tried from the last back).
 fn greedy(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
     if path.len() <= 2 {
         return path;
@@ -339,7 +339,13 @@ fn greedy(robot: &Robot, world: &CollisionWorld, path: Vec<Vec<f64>>) -> Vec<Vec
     let mut i = 0;
     while i < path.len() - 1 {
         let mut j = path.len() - 1;
-        while j > i + 1 && !world.steps_valid(robot, &path[i], &path[j]) {
+        // Where the motion to the waypoint after failed, the one to this waypoint is checked
+        // first: the motions share their start and their ends are neighbours.
+        let mut hint = None;
+        while j > i + 1
+            && let Some(failed) = world.invalid_step(robot, &path[i], &path[j], hint)
+        {
+            hint = Some(failed);
             j -= 1;
         }
         out.push(path[j].clone());

@@ -159,7 +159,7 @@ fn a_motion_through_the_rib_between_free_ends_is_rejected() {
 
 /// The planner's check of a motion between valid ends (the steps between only, coarse to fine)
 /// against the scan of every step, ends included: the same answer on motions that collide and
-/// on motions that do not.
+/// on motions that do not, whichever step it is told to check first.
 #[test]
 fn the_steps_between_valid_ends_answer_as_the_scan_of_the_whole_motion() {
     let task = default_task();
@@ -176,6 +176,18 @@ fn the_steps_between_valid_ends_answer_as_the_scan_of_the_whole_motion() {
         for y in &ends[i + 1..] {
             let scan = w.first_motion_collision(robot, x, y).is_none();
             assert_eq!(w.steps_valid(robot, x, y), scan);
+            // Whatever step is checked first, the same answer, and a step it names invalid is.
+            let steps = w.motion_steps(robot, x, y);
+            for hint in [None, Some(0.0), Some(0.37), Some(0.5), Some(1.0), Some(f64::NAN)] {
+                let found = w.invalid_step(robot, x, y, hint);
+                assert_eq!(found.is_none(), scan, "hint {hint:?}");
+                if let Some(fraction) = found {
+                    let k = (fraction * steps as f64).round();
+                    assert!(k >= 1.0 && k < steps as f64 && k / steps as f64 == fraction, "step {k} of {steps}");
+                    let q: Vec<f64> = x.iter().zip(y).map(|(a, b)| a + (b - a) * fraction).collect();
+                    assert!(!w.is_valid(robot, &q), "hint {hint:?}: the step at {fraction} is valid");
+                }
+            }
             if scan { valid += 1 } else { invalid += 1 }
         }
     }
