@@ -15,9 +15,14 @@
 //! the value is at least 2⁻³⁰, and within 2⁻⁷⁰ of it where it is smaller (next to a multiple of
 //! π/2, where the reduction's absolute error is what remains); the tests check both.
 //!
-//! These are not libm's bits, so only the projection onto a hole uses them: its iterations stop
-//! at a tolerance of 0.1 mm, and what is reported of the configuration it ends at (the hole's
-//! error, `d`, the checks) is computed again with libm.
+//! These are not libm's bits, so two places use them, where a last bit decides nothing:
+//! - the projection onto a hole, whose iterations stop at a tolerance of 0.1 mm; what is
+//!   reported of the configuration it ends at (the hole's error, `d`) is computed again with
+//!   libm;
+//! - the collision checks' placements of the bodies ([`super::body_placements_into`], and the
+//!   steps of a motion placed in lanes, [`super::lanes`]), whose answers move only where a pair
+//!   is within a rounding error of the margin; the final validation of a motion places the
+//!   shapes with libm's.
 
 use crate::vibration::lanes::Lane;
 
