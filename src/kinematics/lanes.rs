@@ -3,7 +3,7 @@
 //! collision check visits one after the other.
 //!
 //! Every lane runs [`super::body_placements_into`]'s operations in its order (the kernels' forward
-//! kinematics over [`crate::vibration::lanes::Lane`], with [`super::trig::sin_cos`]), so each
+//! kinematics over `Lane`, with [`super::trig::sin_cos`]), so each
 //! configuration's placements are that function's, to the bit.
 
 use crate::math::Pose;
