@@ -69,7 +69,7 @@ impl ProjectionKernel {
     }
 
     /// [`ProjectionKernel::project_all`] with the lanes of `simd` (at most what the processor
-    /// offers).
+    /// offers, and fewer for four starts or fewer: [`project_starts`]).
     pub fn project_all_with(&self, simd: Simd, robot: &Robot, hole: &Hole, starts: &[Vec<f64>], settings: &ProjectSettings) -> Vec<Option<Vec<f64>>> {
         let base = match &self.arm {
             Dof::Six(arm) => arm.world_from_base,
@@ -81,7 +81,12 @@ impl ProjectionKernel {
 
 /// [`project_to_hole`] of every start (in order): by `kernel` (made for `robot` at
 /// `world_from_base`) in the lanes of `simd` when there is one, else one by one.
+///
+/// Fewer starts take fewer lanes: one goes alone, up to four take at most four lanes (on a Zen 5
+/// core an iteration in 8 lanes costs 1.7 times one start's, in 4 lanes 1.6 times).
 pub fn project_starts(kernel: Option<&ProjectionKernel>, simd: Simd, robot: &Robot, world_from_base: &Pose, hole: &Hole, starts: &[Vec<f64>], settings: &ProjectSettings) -> Vec<Option<Vec<f64>>> {
+    let kernel = kernel.filter(|_| starts.len() > 1);
+    let simd = if starts.len() <= 4 && simd.supported() == Simd::Avx512 { Simd::Avx2 } else { simd };
     let mut next = starts.iter().cloned();
     let mut stream = Projections::new(kernel, simd, robot, world_from_base, hole, settings, move || next.next());
     std::iter::from_fn(|| stream.next()).collect()

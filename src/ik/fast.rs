@@ -63,50 +63,135 @@ pub fn descend(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64) -> Vec<(Vec<f6
 /// Polak–Ribière (PR+) conjugate of the projected gradient, projected onto the null space at the
 /// new point (steepest descent where that is not a descent direction).
 pub fn descend_with(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64, iterations: usize, conjugate: bool) -> Vec<(Vec<f64>, f64)> {
-    let mut path = Vec::new();
-    let (mut q, mut d) = (q0.to_vec(), d0);
-    let mut step = 0.05;
-    let mut previous: Option<(nalgebra::DVector<f64>, nalgebra::DVector<f64>)> = None;
+    let mut s = Descent::new(q0, d0);
     for _ in 0..iterations {
-        let Some((_, g)) = hp.d_gradient(&q, omega) else { break };
-        let projector = hp.null_space(&q);
+        let Some((_, g)) = hp.d_gradient(&s.q, omega) else { break };
+        let Some((dir, norm)) = s.direction(hp, g, conjugate) else { break };
+        let mut accepted = false;
+        for _ in 0..LINE_TRIALS {
+            if let Ok(qn) = hp.accept(&s.trial(&dir, norm)) {
+                let dn = hp.d(&qn, omega);
+                if s.offer(qn, dn) {
+                    accepted = true;
+                    break;
+                }
+            }
+            s.step *= 0.5;
+        }
+        if !accepted || s.step < MIN_STEP {
+            break;
+        }
+    }
+    s.path
+}
+
+/// [`descend_with`] from each of `starts`, the descents advanced together: each iteration's
+/// gradients in the kernel's lanes, then the line searches round by round, each round's trials
+/// projected in the projection's lanes and their `d` taken in the kernel's. Each path is
+/// [`descend_with`]'s from its start, to the bit (the same evaluations, in another order).
+pub fn descend_all(hp: &HoleProblem, starts: &[(&[f64], f64)], omega: f64, iterations: usize, conjugate: bool) -> Vec<Vec<(Vec<f64>, f64)>> {
+    let mut all: Vec<(Descent, bool)> = starts.iter().map(|(q, d)| (Descent::new(q, *d), true)).collect();
+    for _ in 0..iterations {
+        let running: Vec<usize> = (0..all.len()).filter(|&i| all[i].1).collect();
+        if running.is_empty() {
+            break;
+        }
+        let gradients = hp.d_gradient_all(&running.iter().map(|&i| all[i].0.q.clone()).collect::<Vec<_>>(), omega);
+        // The descents searching along their direction: (which, direction, its norm).
+        let mut searching = Vec::with_capacity(running.len());
+        for (&i, gradient) in running.iter().zip(gradients) {
+            let (s, on) = &mut all[i];
+            match gradient.and_then(|(_, g)| s.direction(hp, g, conjugate)) {
+                Some((dir, norm)) => searching.push((i, dir, norm)),
+                None => *on = false,
+            }
+        }
+        for _ in 0..LINE_TRIALS {
+            if searching.is_empty() {
+                break;
+            }
+            let trials: Vec<Vec<f64>> = searching.iter().map(|(i, dir, norm)| all[*i].0.trial(dir, *norm)).collect();
+            let free: Vec<Option<Vec<f64>>> = hp.project_all(&trials).into_iter().map(|p| p.ok().filter(|q| hp.is_free(q))).collect();
+            let reached: Vec<Vec<f64>> = free.iter().flatten().cloned().collect();
+            let mut values = hp.d_all(&reached, omega).into_iter();
+            let mut next = Vec::with_capacity(searching.len());
+            for ((i, dir, norm), qn) in searching.into_iter().zip(free) {
+                let (s, on) = &mut all[i];
+                if let Some(qn) = qn
+                    && s.offer(qn, values.next().expect("a value per free trial"))
+                {
+                    *on = s.step >= MIN_STEP;
+                    continue;
+                }
+                s.step *= 0.5;
+                next.push((i, dir, norm));
+            }
+            searching = next;
+        }
+        // No trial accepted.
+        for (i, _, _) in searching {
+            all[i].1 = false;
+        }
+    }
+    all.into_iter().map(|(s, _)| s.path).collect()
+}
+
+/// Trials of a line search: the step halves after each refused one.
+const LINE_TRIALS: usize = 8;
+/// A descent stops when its step falls below this (rad).
+const MIN_STEP: f64 = 1e-4;
+
+/// A descent's state from one iteration to the next.
+struct Descent {
+    q: Vec<f64>,
+    d: f64,
+    /// rad along the direction.
+    step: f64,
+    /// The last projected gradient and direction (conjugate descents).
+    previous: Option<(nalgebra::DVector<f64>, nalgebra::DVector<f64>)>,
+    /// The accepted iterates.
+    path: Vec<(Vec<f64>, f64)>,
+}
+
+impl Descent {
+    fn new(q0: &[f64], d0: f64) -> Descent {
+        Descent { q: q0.to_vec(), d: d0, step: 0.05, previous: None, path: Vec::new() }
+    }
+
+    /// The direction from the gradient `g` at `q` and its norm; `None` where there is none.
+    fn direction(&mut self, hp: &HoleProblem, g: nalgebra::DVector<f64>, conjugate: bool) -> Option<(nalgebra::DVector<f64>, f64)> {
+        let projector = hp.null_space(&self.q);
         let g = &projector * g;
         let mut dir = -&g;
         if conjugate {
-            if let Some((g0, p0)) = &previous {
+            if let Some((g0, p0)) = &self.previous {
                 let beta = (g.dot(&(&g - g0)) / g0.dot(g0)).max(0.0);
                 let p = &projector * (&dir + p0 * beta);
                 if p.dot(&g) < 0.0 {
                     dir = p;
                 }
             }
-            previous = Some((g.clone(), dir.clone()));
+            self.previous = Some((g.clone(), dir.clone()));
         }
         let norm = dir.norm();
-        if norm.is_nan() || norm <= 1e-12 {
-            break;
-        }
-        let mut accepted = false;
-        for _ in 0..8 {
-            let trial: Vec<f64> = q.iter().zip(dir.iter()).map(|(qi, di)| qi + di * (step / norm)).collect();
-            if let Ok(qn) = hp.accept(&trial) {
-                let dn = hp.d(&qn, omega);
-                if dn < d {
-                    q = qn;
-                    d = dn;
-                    path.push((q.clone(), d));
-                    step = (step * 1.5).min(0.3);
-                    accepted = true;
-                    break;
-                }
-            }
-            step *= 0.5;
-        }
-        if !accepted || step < 1e-4 {
-            break;
-        }
+        (!norm.is_nan() && norm > 1e-12).then_some((dir, norm))
     }
-    path
+
+    /// The configuration one step along `dir` (of norm `norm`), before its projection.
+    fn trial(&self, dir: &nalgebra::DVector<f64>, norm: f64) -> Vec<f64> {
+        self.q.iter().zip(dir.iter()).map(|(qi, di)| qi + di * (self.step / norm)).collect()
+    }
+
+    /// Moves to the valid trial `qn` when its `dn` is lower, the step growing; whether it did.
+    fn offer(&mut self, qn: Vec<f64>, dn: f64) -> bool {
+        if !(dn < self.d) {
+            return false;
+        }
+        self.path.push((qn.clone(), dn));
+        (self.q, self.d) = (qn, dn);
+        self.step = (self.step * 1.5).min(0.3);
+        true
+    }
 }
 
 /// A candidate in the best-first expansion, ordered by `d` (lowest first), with the origin of
@@ -220,16 +305,19 @@ pub fn after_set(
             scouts.push(p.clone());
         }
     }
+    // The scouts and the seeds descend together.
+    let starts: Vec<(&[f64], f64)> = scouts.iter().chain(&seeds).map(|(q, d, _)| (q.as_slice(), *d)).collect();
+    let mut paths = descend_all(hp, &starts, omega, DESCENT_ITERATIONS, false).into_iter();
     let offers: Vec<Point> = scouts
         .iter()
-        .filter_map(|(q, d, o)| {
-            let steps = descend(hp, q, *d, omega);
+        .zip(paths.by_ref())
+        .filter_map(|((_, _, o), steps)| {
             let chain = steps.len();
             steps.into_iter().last().map(|(q, d)| (q, d, Origin { chain: o.chain + chain, ..*o }))
         })
         .collect();
-    for (q, d, o) in &seeds {
-        pool.extend(descend(hp, q, *d, omega).into_iter().enumerate().map(|(k, (q, d))| (q, d, Origin { chain: o.chain + k + 1, ..*o })));
+    for ((_, _, o), steps) in seeds.iter().zip(paths) {
+        pool.extend(steps.into_iter().enumerate().map(|(k, (q, d))| (q, d, Origin { chain: o.chain + k + 1, ..*o })));
     }
     let n = hp.problem.robot.dof();
     let mut generated = NearSet::new(wrap, n, 0.5 * distinct);
@@ -272,9 +360,11 @@ pub fn after_set(
             picks.push(k);
         }
     }
-    for k in picks {
-        let (qk, dk, ok) = lattice.chosen[k].clone();
-        let steps = descend_with(hp, &qk, dk, omega, POLISH_ITERATIONS, true);
+    // The picks descend together: each from its own point, which no other pick's floor replaces.
+    let starts: Vec<(&[f64], f64)> = picks.iter().map(|&k| (lattice.chosen[k].0.as_slice(), lattice.chosen[k].1)).collect();
+    let polished = descend_all(hp, &starts, omega, POLISH_ITERATIONS, true);
+    for (k, steps) in picks.into_iter().zip(polished) {
+        let ok = lattice.chosen[k].2;
         let Some((q, d)) = steps.last() else { continue };
         let floor = (q.clone(), *d, Origin { chain: ok.chain + steps.len(), ..ok });
         floors.push(floor.clone());
@@ -508,5 +598,54 @@ impl Lattice<'_, '_, '_> {
             }
             self.chosen.push((q, d, origin));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::ik::problem::Problem;
+    use crate::vibration::Metric;
+
+    /// Descents advanced together give each start's lone descent, to the bit, with the same
+    /// number of evaluations: the plain metric (the kernel's lanes) and the band metric (one by
+    /// one), steepest and conjugate, from eleven valid configurations on each of two holes.
+    #[test]
+    fn descents_together_are_each_descent_alone() {
+        let cell = crate::pipeline::Cell::new(crate::task::default_task()).unwrap();
+        let task = &cell.task;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let mut compared = 0;
+        for band in [0.0, 0.05] {
+            let problem = Problem::new(&task.robot, &cell.world, task.scene.world_from_base, &cell.model, Metric::Impact, band, task.collision.rivet_tail);
+            for index in [5, 40] {
+                let hole = task.scene.holes[index].contact(task.collision.rivet_tail);
+                let setup = HoleProblem::new(&problem, hole.clone());
+                let mut starts: Vec<(Vec<f64>, f64)> = Vec::new();
+                while starts.len() < 11 {
+                    if let Ok(q) = setup.accept(&crate::ik::random_configuration(&task.robot, &mut rng)) {
+                        let d = setup.d(&q, 70.0);
+                        starts.push((q, d));
+                    }
+                }
+                for (iterations, conjugate) in [(40, false), (60, true)] {
+                    let alone = HoleProblem::new(&problem, hole.clone());
+                    let each: Vec<Vec<(Vec<f64>, f64)>> = starts.iter().map(|(q, d)| descend_with(&alone, q, *d, 70.0, iterations, conjugate)).collect();
+                    let together = HoleProblem::new(&problem, hole.clone());
+                    let refs: Vec<(&[f64], f64)> = starts.iter().map(|(q, d)| (q.as_slice(), *d)).collect();
+                    let all = descend_all(&together, &refs, 70.0, iterations, conjugate);
+                    let bits = |paths: &[Vec<(Vec<f64>, f64)>]| -> Vec<Vec<(Vec<u64>, u64)>> {
+                        paths.iter().map(|p| p.iter().map(|(q, d)| (q.iter().map(|x| x.to_bits()).collect(), d.to_bits())).collect()).collect()
+                    };
+                    assert_eq!(bits(&all), bits(&each), "band {band}, hole {index}, conjugate {conjugate}");
+                    assert_eq!(together.evaluations.get(), alone.evaluations.get(), "band {band}, hole {index}: the same evaluations");
+                    assert!(each.iter().filter(|p| p.len() > 3).count() >= 5, "most starts descend: {:?}", each.iter().map(Vec::len).collect::<Vec<_>>());
+                    compared += each.len();
+                }
+            }
+        }
+        assert_eq!(compared, 88);
     }
 }

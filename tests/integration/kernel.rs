@@ -97,6 +97,13 @@ fn the_kernel_gives_the_general_paths_bits_and_its_lanes_the_kernels() {
                         assert!(b.value.to_bits() == s.value.to_bits() && b.gradient.map(f64::to_bits) == s.gradient.map(f64::to_bits) && b.impact_vector.map(f64::to_bits) == s.impact_vector.map(f64::to_bits),
                             "{name}, model {index}, {simd:?}, configuration {i}: {b:?} vs {s:?}");
                     }
+                    // Every short batch: its tail goes to narrower lanes or alone.
+                    for count in 1..=9 {
+                        kernel.evaluate_batch_with(simd, &flat[..count * dof], omega, &mut batch);
+                        assert_eq!(batch.len(), count);
+                        let bits = |e: &Evaluation| (e.value.to_bits(), e.gradient.map(f64::to_bits), e.impact_vector.map(f64::to_bits));
+                        assert!(batch.iter().zip(&scalar).all(|(b, s)| b.as_ref().map(bits) == Some(bits(s))), "{name}, model {index}, {simd:?}, {count} configurations");
+                    }
                 }
                 compared += qs.len();
             }
