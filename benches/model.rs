@@ -102,6 +102,31 @@ fn benches(c: &mut Criterion) {
             b.iter(|| projection.project_all_with(simd, &robot, &hole, black_box(&random), &settings).iter().filter(|q| q.is_some()).count())
         });
     }
+    // Fast mode's descents: 24 valid configurations of that hole, 40 steepest steps each (the
+    // scouts' and seeds' descents), one after the other and advanced together.
+    let cell = rivet::pipeline::Cell::new(rivet::task::default_task()).unwrap();
+    let t = &cell.task;
+    let problem = rivet::ik::Problem::new(&t.robot, &cell.world, t.scene.world_from_base, &cell.model, Metric::Impact, 0.0, t.collision.rivet_tail);
+    let hp = rivet::ik::HoleProblem::new(&problem, t.scene.holes[27].contact(t.collision.rivet_tail));
+    let starts: Vec<(Vec<f64>, f64)> = {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut starts = Vec::new();
+        while starts.len() < 24 {
+            if let Ok(q) = hp.accept(&rivet::ik::random_configuration(&robot, &mut rng)) {
+                let d = hp.d(&q, 70.0);
+                starts.push((q, d));
+            }
+        }
+        starts
+    };
+    c.bench_function("ik/descend_24_one_after_the_other", |b| {
+        b.iter(|| starts.iter().map(|(q, d)| rivet::ik::descend_with(&hp, black_box(q), *d, 70.0, 40, false).len()).sum::<usize>())
+    });
+    let refs: Vec<(&[f64], f64)> = starts.iter().map(|(q, d)| (q.as_slice(), *d)).collect();
+    c.bench_function("ik/descend_24_together", |b| {
+        b.iter(|| rivet::ik::descend_all(&hp, black_box(&refs), 70.0, 40, false).iter().map(Vec::len).sum::<usize>())
+    });
     c.bench_function("vibration/general_impact_value_64_configurations", |b| {
         b.iter(|| random.iter().map(|q| displacement_gradient_free_impact(&robot, &model, black_box(q))).sum::<f64>())
     });

@@ -16,7 +16,7 @@ mod table;
 
 pub use batch::{ProjectionKernel, Projections};
 pub use faithful::{adam_after, adam_after_all, cost_gradient};
-pub use fast::{descend, distance};
+pub use fast::{descend, descend_all, descend_with, distance};
 pub use library::{omega_key, parse_library, parse_library_for_planning, After, Dropped, HoleResult, HoleStatus, LibraryError, OmegaSolutions, ParsedLibrary, Origin, OriginKind, Solution};
 pub use optimize::{optimize_hole, optimize_hole_for, optimize_holes, optimize_holes_for, random_configuration, Mode, RunSettings};
 pub use problem::{check_radius, sensitivity_band, HoleProblem, Problem, Rejection, Robustness};

@@ -1,6 +1,6 @@
 //! Natural frequencies of the impedance-controlled arm and the resonance margin.
 
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector};
 
 use super::VibrationError;
 
@@ -15,11 +15,15 @@ pub fn natural_frequencies(mass: &DMatrix<f64>, stiffness: &DVector<f64>) -> Res
     };
     let chol = mass.clone().cholesky().ok_or_else(singular)?;
     let l_inv = chol.l().solve_lower_triangular(&DMatrix::identity(n, n)).ok_or_else(singular)?;
-    let mut a = &l_inv * DMatrix::from_diagonal(stiffness) * l_inv.transpose();
-    a = (&a + a.transpose()) * 0.5;
-    let mut freqs: Vec<f64> = SymmetricEigen::new(a).eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
+    let mut freqs: Vec<f64> = reduced(&l_inv, stiffness).symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt()).collect();
     freqs.sort_by(f64::total_cmp);
     Ok(freqs)
+}
+
+/// The symmetric `L⁻¹ K L⁻ᵀ` (symmetrised to rounding).
+fn reduced(l_inv: &DMatrix<f64>, stiffness: &DVector<f64>) -> DMatrix<f64> {
+    let a = l_inv * DMatrix::from_diagonal(stiffness) * l_inv.transpose();
+    (&a + a.transpose()) * 0.5
 }
 
 /// `min_{k,i} |kω − ω_i| / ω_i` over harmonics `k = 1 … h` and modes `i`.
@@ -27,4 +31,30 @@ pub fn resonance_margin(omega: f64, harmonics: usize, natural: &[f64]) -> f64 {
     (1..=harmonics)
         .flat_map(|k| natural.iter().map(move |&wi| (k as f64 * omega - wi).abs() / wi))
         .fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+
+    /// The eigenvalues alone are those of the full decomposition (with its eigenvectors), to the
+    /// bit: the same rotations on the diagonal, without accumulating them.
+    #[test]
+    fn the_eigenvalues_alone_are_those_of_the_full_decomposition() {
+        let robot = crate::model::panda("bar_tip").unwrap();
+        let model = crate::vibration::VibrationSettings::default().resolve(7).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..300 {
+            let q = crate::ik::random_configuration(&robot, &mut rng);
+            let mass = crate::dynamics::mass_matrix(&robot, &crate::kinematics::forward_kinematics(&robot, &q));
+            let l_inv = mass.clone().cholesky().unwrap().l().solve_lower_triangular(&DMatrix::identity(7, 7)).unwrap();
+            let mut full: Vec<f64> = nalgebra::SymmetricEigen::new(reduced(&l_inv, &model.stiffness)).eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
+            full.sort_by(f64::total_cmp);
+            let ours = natural_frequencies(&mass, &model.stiffness).unwrap();
+            assert_eq!(ours.iter().map(|w| w.to_bits()).collect::<Vec<_>>(), full.iter().map(|w| w.to_bits()).collect::<Vec<_>>(), "at {q:?}");
+            assert!(ours.windows(2).all(|w| w[0] <= w[1]) && ours[0] > 0.0);
+        }
+    }
 }
