@@ -373,6 +373,28 @@ impl CollisionWorld {
         self.free(&self.placements(robot, q), None)
     }
 
+    /// [`CollisionWorld::is_valid`] of each of `qs`, in order: the bodies placed in lanes as many
+    /// at a time as they take, the same placements, so the same answers.
+    pub fn are_valid(&self, robot: &Robot, qs: &[&[f64]]) -> Vec<bool> {
+        let width = self.lanes.as_ref().map_or(1, PlacementLanes::lanes);
+        let mut bodies: [Vec<Pose>; MAX_LANES] = std::array::from_fn(|_| Vec::with_capacity(robot.dof() + 1));
+        let mut placed = Vec::with_capacity(self.shapes.len());
+        let mut out = Vec::with_capacity(qs.len());
+        for chunk in qs.chunks(width) {
+            match &self.lanes {
+                Some(lanes) if chunk.len() > 1 => lanes.place_into(chunk, &self.world_from_base, &mut bodies),
+                _ => body_placements_into(robot, chunk[0], &self.world_from_base, &mut bodies[0]),
+            }
+            for (q, bodies) in chunk.iter().zip(&bodies) {
+                out.push(robot.within_limits(q) && {
+                    self.place_shapes(bodies, &mut placed);
+                    self.free(&placed, None)
+                });
+            }
+        }
+        out
+    }
+
     /// Whether no checked pair collides at these placements.
     fn free(&self, placed: &[Placed], nearby: Option<&Nearby>) -> bool {
         let mut free = true;

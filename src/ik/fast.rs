@@ -111,7 +111,9 @@ pub fn descend_all(hp: &HoleProblem, starts: &[(&[f64], f64)], omega: f64, itera
                 break;
             }
             let trials: Vec<Vec<f64>> = searching.iter().map(|(i, dir, norm)| all[*i].0.trial(dir, *norm)).collect();
-            let free: Vec<Option<Vec<f64>>> = hp.project_all(&trials).into_iter().map(|p| p.ok().filter(|q| hp.is_free(q))).collect();
+            let projected: Vec<Option<Vec<f64>>> = hp.project_all(&trials).into_iter().map(Result::ok).collect();
+            let mut checks = hp.are_free(&projected.iter().flatten().map(Vec::as_slice).collect::<Vec<_>>()).into_iter();
+            let free: Vec<Option<Vec<f64>>> = projected.into_iter().map(|p| p.filter(|_| checks.next().expect("a check per projection"))).collect();
             let reached: Vec<Vec<f64>> = free.iter().flatten().cloned().collect();
             let mut values = hp.d_all(&reached, omega).into_iter();
             let mut next = Vec::with_capacity(searching.len());
@@ -566,26 +568,37 @@ impl Lattice<'_, '_, '_> {
             let step_out = |direction: &nalgebra::DVector<f64>, length: f64| -> Vec<f64> { q.iter().zip(direction.iter()).map(|(qi, di)| qi + length * di).collect() };
             // The neighbours' first projections together (the projection's lanes).
             let first = hp.project_all(&directions.iter().map(|direction| step_out(direction, self.step)).collect::<Vec<_>>());
-            for (direction, first) in directions.iter().zip(first) {
-                let trial = |length: f64| step_out(direction, length);
-                // A curved manifold brings a projected neighbour nearer than the step: one that
-                // falls within `distinct` of its point is sent out again, in proportion.
-                // One that does not reach the manifold within the limits is brought onto its
-                // edge, where the lowest `d` often lies (it falls toward a limit).
-                let projected = first
-                    .and_then(|qn| {
-                        let reached = hp.problem.wrap.distance(&q, &qn);
-                        if reached > self.distinct || !(reached > 0.0) { Ok(qn) } else { hp.project(&trial(self.step * self.step / reached)) }
-                    })
-                    .or_else(|_| hp.project_to_limits(&trial(self.step)));
-                // Near a point already generated, a neighbour is dropped whether it collides or
-                // not: the collision check comes last.
-                if let Ok(qn) = projected
-                    && !self.generated.any_within(&qn)
-                    && hp.is_free(&qn) {
-                        self.generated.insert(&qn);
-                        fresh.push(qn);
-                    }
+            let projected: Vec<Option<Vec<f64>>> = directions
+                .iter()
+                .zip(first)
+                .map(|(direction, first)| {
+                    let trial = |length: f64| step_out(direction, length);
+                    // A curved manifold brings a projected neighbour nearer than the step: one that
+                    // falls within `distinct` of its point is sent out again, in proportion.
+                    // One that does not reach the manifold within the limits is brought onto its
+                    // edge, where the lowest `d` often lies (it falls toward a limit).
+                    first
+                        .and_then(|qn| {
+                            let reached = hp.problem.wrap.distance(&q, &qn);
+                            if reached > self.distinct || !(reached > 0.0) { Ok(qn) } else { hp.project(&trial(self.step * self.step / reached)) }
+                        })
+                        .or_else(|_| hp.project_to_limits(&trial(self.step)))
+                        .ok()
+                })
+                .collect();
+            // Near a point already generated, a neighbour is dropped whether it collides or not:
+            // the collision checks (together) are those of the neighbours away from every point
+            // generated before this expansion, and each is read after the test against the
+            // points its earlier siblings added (`fresh`: generated since).
+            let away: Vec<bool> = projected.iter().map(|p| p.as_ref().is_some_and(|qn| !self.generated.any_within(qn))).collect();
+            let mut checks = hp.are_free(&projected.iter().zip(&away).filter(|(_, a)| **a).map(|(p, _)| p.as_deref().expect("away from the rest")).collect::<Vec<_>>()).into_iter();
+            for (qn, away) in projected.into_iter().zip(away) {
+                let Some(qn) = qn.filter(|_| away) else { continue };
+                let free = checks.next().expect("a check per neighbour away from the rest");
+                if free && !fresh.iter().any(|f| self.generated.is_within(f, &qn)) {
+                    self.generated.insert(&qn);
+                    fresh.push(qn);
+                }
             }
             // The new neighbours' d together (the kernel's lanes), queued in the order found.
             let values = hp.d_all(&fresh, self.omega);

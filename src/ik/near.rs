@@ -45,6 +45,11 @@ impl<'a> NearSet<'a> {
         self.points.push(q.to_vec());
     }
 
+    /// Whether `p` is within `r` of `q`, as [`NearSet::any_within`] measures it.
+    pub fn is_within(&self, p: &[f64], q: &[f64]) -> bool {
+        self.wrap.distance(p, q) <= self.r
+    }
+
     /// Whether a point of the set is within `r` of `q` (distance ≤ r).
     pub fn any_within(&self, q: &[f64]) -> bool {
         let centre = self.cell(q);

@@ -362,6 +362,11 @@ impl HoleProblem<'_, '_> {
         self.problem.world.is_valid(self.problem.robot, q)
     }
 
+    /// [`HoleProblem::is_free`] of each of `qs` (the bodies placed in lanes: the same answers).
+    pub fn are_free(&self, qs: &[&[f64]]) -> Vec<bool> {
+        self.problem.world.are_valid(self.problem.robot, qs)
+    }
+
     /// `(position error m, axis error rad)`.
     pub fn errors(&self, q: &[f64]) -> (f64, f64) {
         hole_error(self.problem.robot, &self.problem.world_from_base, &self.hole, q)

@@ -304,3 +304,33 @@ fn pair_queries_are_symmetric_and_follow_the_defaults() {
     assert!(!w2.pair_checked("skin_03", "panda_link7"));
     let _ = CollisionSettings::default();
 }
+
+/// The bodies placed in lanes several configurations at a time answer as one configuration after
+/// the other: the Panda on its panel and a six-joint arm before a wall; configurations at holes
+/// (near the skin, valid and not), uniform in the limits (many colliding), and beyond a limit;
+/// every count from one to nine.
+#[test]
+fn configurations_checked_together_answer_as_one_after_the_other() {
+    let ur5e = rivet::task::load_task_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ur5e_wall.toml"))).unwrap();
+    let (mut valid, mut invalid) = (0, 0);
+    for task in [default_task(), ur5e] {
+        let w = world(&task);
+        let mut qs = random_configurations(&task.robot, 40, 3);
+        for (k, h) in task.scene.holes.iter().step_by(7).enumerate() {
+            qs.extend(on_target(&task, &h.contact(task.collision.rivet_tail), 12, 40 + k as u64));
+        }
+        let mut beyond = qs[0].clone();
+        beyond[1] = task.robot.joints[1].upper + 0.01;
+        qs.push(beyond);
+        let one_by_one: Vec<bool> = qs.iter().map(|q| w.is_valid(&task.robot, q)).collect();
+        for count in 1..=9 {
+            for chunk in qs.chunks(count).zip(one_by_one.chunks(count)) {
+                let refs: Vec<&[f64]> = chunk.0.iter().map(Vec::as_slice).collect();
+                assert_eq!(w.are_valid(&task.robot, &refs), chunk.1, "{count} at a time");
+            }
+        }
+        valid += one_by_one.iter().filter(|v| **v).count();
+        invalid += one_by_one.iter().filter(|v| !**v).count();
+    }
+    assert!(valid > 30 && invalid > 30, "{valid} valid, {invalid} invalid");
+}
