@@ -381,10 +381,7 @@ impl CollisionWorld {
         let mut placed = Vec::with_capacity(self.shapes.len());
         let mut out = Vec::with_capacity(qs.len());
         for chunk in qs.chunks(width) {
-            match &self.lanes {
-                Some(lanes) if chunk.len() > 1 => lanes.place_into(chunk, &self.world_from_base, &mut bodies),
-                _ => body_placements_into(robot, chunk[0], &self.world_from_base, &mut bodies[0]),
-            }
+            self.place_bodies(robot, chunk, &mut bodies);
             for (q, bodies) in chunk.iter().zip(&bodies) {
                 out.push(robot.within_limits(q) && {
                     self.place_shapes(bodies, &mut placed);
@@ -393,6 +390,15 @@ impl CollisionWorld {
             }
         }
         out
+    }
+
+    /// `bodies[l]`: the bodies placed at `qs[l]`, in lanes when there are several (at most
+    /// [`PlacementLanes::lanes`]; the placements of `body_placements_into`, to the bit).
+    fn place_bodies(&self, robot: &Robot, qs: &[&[f64]], bodies: &mut [Vec<Pose>]) {
+        match &self.lanes {
+            Some(lanes) if qs.len() > 1 => lanes.place_into(qs, &self.world_from_base, bodies),
+            _ => body_placements_into(robot, qs[0], &self.world_from_base, &mut bodies[0]),
+        }
     }
 
     /// Whether no checked pair collides at these placements.
@@ -685,13 +691,8 @@ impl CollisionWorld {
             if count == 0 {
                 return None;
             }
-            match &self.lanes {
-                Some(lanes) if count > 1 => {
-                    let refs: [&[f64]; MAX_LANES] = std::array::from_fn(|c| qs[c].as_slice());
-                    lanes.place_into(&refs[..count], &self.world_from_base, &mut bodies);
-                }
-                _ => body_placements_into(robot, &qs[0], &self.world_from_base, &mut bodies[0]),
-            }
+            let refs: [&[f64]; MAX_LANES] = std::array::from_fn(|c| qs[c].as_slice());
+            self.place_bodies(robot, &refs[..count], &mut bodies);
             for c in 0..count {
                 let fraction = ks[c] as f64 / steps as f64;
                 if !robot.within_limits(&qs[c]) {

@@ -87,7 +87,7 @@ pub fn descend_with(hp: &HoleProblem, q0: &[f64], d0: f64, omega: f64, iteration
 
 /// [`descend_with`] from each of `starts`, the descents advanced together: each iteration's
 /// gradients in the kernel's lanes, then the line searches round by round, each round's trials
-/// projected in the projection's lanes and their `d` taken in the kernel's. Each path is
+/// accepted together ([`HoleProblem::accept_all`]) and their `d` taken in the kernel's lanes. Each path is
 /// [`descend_with`]'s from its start, to the bit (the same evaluations, in another order).
 pub fn descend_all(hp: &HoleProblem, starts: &[(&[f64], f64)], omega: f64, iterations: usize, conjugate: bool) -> Vec<Vec<(Vec<f64>, f64)>> {
     let mut all: Vec<(Descent, bool)> = starts.iter().map(|(q, d)| (Descent::new(q, *d), true)).collect();
@@ -111,9 +111,7 @@ pub fn descend_all(hp: &HoleProblem, starts: &[(&[f64], f64)], omega: f64, itera
                 break;
             }
             let trials: Vec<Vec<f64>> = searching.iter().map(|(i, dir, norm)| all[*i].0.trial(dir, *norm)).collect();
-            let projected: Vec<Option<Vec<f64>>> = hp.project_all(&trials).into_iter().map(Result::ok).collect();
-            let mut checks = hp.are_free(&projected.iter().flatten().map(Vec::as_slice).collect::<Vec<_>>()).into_iter();
-            let free: Vec<Option<Vec<f64>>> = projected.into_iter().map(|p| p.filter(|_| checks.next().expect("a check per projection"))).collect();
+            let free = hp.accept_all(&trials);
             let reached: Vec<Vec<f64>> = free.iter().flatten().cloned().collect();
             let mut values = hp.d_all(&reached, omega).into_iter();
             let mut next = Vec::with_capacity(searching.len());
@@ -590,11 +588,9 @@ impl Lattice<'_, '_, '_> {
             // the collision checks (together) are those of the neighbours away from every point
             // generated before this expansion, and each is read after the test against the
             // points its earlier siblings added (`fresh`: generated since).
-            let away: Vec<bool> = projected.iter().map(|p| p.as_ref().is_some_and(|qn| !self.generated.any_within(qn))).collect();
-            let mut checks = hp.are_free(&projected.iter().zip(&away).filter(|(_, a)| **a).map(|(p, _)| p.as_deref().expect("away from the rest")).collect::<Vec<_>>()).into_iter();
-            for (qn, away) in projected.into_iter().zip(away) {
-                let Some(qn) = qn.filter(|_| away) else { continue };
-                let free = checks.next().expect("a check per neighbour away from the rest");
+            let away: Vec<Vec<f64>> = projected.into_iter().flatten().filter(|qn| !self.generated.any_within(qn)).collect();
+            let checks = hp.are_free(&away.iter().map(Vec::as_slice).collect::<Vec<_>>());
+            for (qn, free) in away.into_iter().zip(checks) {
                 if free && !fresh.iter().any(|f| self.generated.is_within(f, &qn)) {
                     self.generated.insert(&qn);
                     fresh.push(qn);

@@ -306,6 +306,15 @@ impl HoleProblem<'_, '_> {
         self.accept_projected(project_to_hole(p.robot, &p.world_from_base, &self.hole, q0, &p.project))
     }
 
+    /// [`HoleProblem::accept`] of each start, the valid ones only (`None` for the rest): the
+    /// starts projected in the projection's lanes, the projections checked together
+    /// ([`HoleProblem::are_free`]); the same answers.
+    pub fn accept_all(&self, starts: &[Vec<f64>]) -> Vec<Option<Vec<f64>>> {
+        let projected: Vec<Option<Vec<f64>>> = self.project_all(starts).into_iter().map(Result::ok).collect();
+        let mut free = self.are_free(&projected.iter().flatten().map(Vec::as_slice).collect::<Vec<_>>()).into_iter();
+        projected.into_iter().map(|q| q.filter(|_| free.next().expect("a check per projection"))).collect()
+    }
+
     /// [`HoleProblem::accept`] of a start whose projection onto [`HoleProblem::hole`] (with
     /// the problem's settings) is `projected`.
     pub fn accept_projected(&self, projected: Option<Vec<f64>>) -> Result<Vec<f64>, Rejection> {
